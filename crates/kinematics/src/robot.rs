@@ -1,0 +1,420 @@
+//! [`Robot`]: a serial chain from URDF, with forward kinematics and the geometric Jacobian.
+//!
+//! Model/workspace split: the `Robot` is the immutable model (joint origins, axes, limits), built
+//! once; FK walks it without allocating. A chain is a list of joints from the base link to the
+//! tip link; each joint `i` contributes `T_i(q_i) = O_i · M_i(q_i)`, where `O_i` is the URDF
+//! `<origin>` (parent link → joint frame, `R = Rz(yaw) Ry(pitch) Rx(roll)`) and `M_i` is a
+//! rotation `Rot(aᵢ, qᵢ)` about the unit axis `aᵢ` (revolute), a translation `qᵢ aᵢ`
+//! (prismatic), or the identity (fixed). `base → link_k = Π_{i ≤ k} T_i(q_i)` (product of
+//! exponentials in the URDF convention).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
+
+use crate::error::KinematicsError;
+
+/// The kind of a movable joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis; the joint value is in rad.
+    Revolute,
+    /// Translation along the axis; the joint value is in m.
+    Prismatic,
+}
+
+/// One movable joint after folding the fixed joints before it into its origin.
+#[derive(Debug, Clone)]
+pub(crate) struct Segment {
+    /// Previous movable joint frame (or base) → this joint's frame at `q = 0`.
+    pub(crate) origin: Isometry3<f64>,
+    /// Unit axis in this joint's frame.
+    pub(crate) axis: Unit<Vector3<f64>>,
+    pub(crate) kind: JointKind,
+}
+
+impl Segment {
+    /// `M(q)`: the joint's own motion.
+    #[inline]
+    pub(crate) fn motion(&self, q: f64) -> Isometry3<f64> {
+        match self.kind {
+            JointKind::Revolute => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&self.axis, q),
+            ),
+            JointKind::Prismatic => Isometry3::from_parts(
+                Translation3::from(self.axis.into_inner() * q),
+                UnitQuaternion::identity(),
+            ),
+        }
+    }
+}
+
+/// One URDF joint along the chain, unfolded (for [`Robot::link_poses`]).
+#[derive(Debug, Clone)]
+struct ChainJoint {
+    origin: Isometry3<f64>,
+    /// `Some(index into q)` for a movable joint.
+    movable: Option<usize>,
+}
+
+/// A serial kinematic chain (base link → tip link) loaded from URDF. See the module docs for the
+/// transform convention.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    name: String,
+    urdf_xml: String,
+    joint_names: Vec<String>,
+    link_names: Vec<String>,
+    lower_rad: Vec<f64>,
+    upper_rad: Vec<f64>,
+    velocity_rad_s: Vec<f64>,
+    chain: Vec<ChainJoint>,
+    segments: Vec<Segment>,
+    /// Last movable joint frame (or base) → tip.
+    tool: Isometry3<f64>,
+}
+
+impl Robot {
+    /// The SIASUN SCR3 model shipped in `robots/scr3.urdf`, base `base_link`, tip `tcp`.
+    pub fn scr3() -> Robot {
+        Self::from_urdf_str(crate::SCR3_URDF, "base_link", "tcp")
+            .expect("the embedded scr3.urdf is valid (checked by the tests)")
+    }
+
+    /// The Franka Emika Panda model shipped in `robots/panda.urdf`, base `panda_link0`, tip
+    /// `panda_link8` (the flange, 0.107 m beyond joint 7).
+    pub fn panda() -> Robot {
+        Self::from_urdf_str(crate::PANDA_URDF, "panda_link0", "panda_link8")
+            .expect("the embedded panda.urdf is valid (checked by the tests)")
+    }
+
+    /// Reads a URDF file and builds the chain from `base_link` to `tip_link`.
+    pub fn from_urdf_file(
+        path: impl AsRef<Path>,
+        base_link: &str,
+        tip_link: &str,
+    ) -> Result<Robot, KinematicsError> {
+        let path = path.as_ref();
+        let xml = std::fs::read_to_string(path).map_err(|e| KinematicsError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf_str(&xml, base_link, tip_link)
+    }
+
+    /// Parses URDF text and builds the chain from `base_link` to `tip_link` (the tip must be a
+    /// descendant of the base). Supported joints: revolute, continuous (limits ±∞), prismatic,
+    /// fixed.
+    pub fn from_urdf_str(
+        xml: &str,
+        base_link: &str,
+        tip_link: &str,
+    ) -> Result<Robot, KinematicsError> {
+        let urdf = urdf_rs::read_from_string(xml)
+            .map_err(|e| KinematicsError::InvalidUrdf(e.to_string()))?;
+        for link in [base_link, tip_link] {
+            if !urdf.links.iter().any(|l| l.name == link) {
+                return Err(KinematicsError::MissingLink(link.to_string()));
+            }
+        }
+        let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+        for j in &urdf.joints {
+            if parent_joint.insert(j.child.link.as_str(), j).is_some() {
+                return Err(KinematicsError::InvalidUrdf(format!(
+                    "link `{}` is the child of more than one joint",
+                    j.child.link
+                )));
+            }
+        }
+        // Walk up from the tip to the base.
+        let mut joints_rev: Vec<&urdf_rs::Joint> = Vec::new();
+        let mut link = tip_link;
+        while link != base_link {
+            let Some(j) = parent_joint.get(link) else {
+                return Err(KinematicsError::InvalidUrdf(format!(
+                    "tip link `{tip_link}` is not below base link `{base_link}`"
+                )));
+            };
+            if joints_rev.len() > urdf.joints.len() {
+                return Err(KinematicsError::InvalidUrdf(
+                    "the joint graph has a cycle".into(),
+                ));
+            }
+            joints_rev.push(j);
+            link = j.parent.link.as_str();
+        }
+        joints_rev.reverse();
+
+        let mut robot = Robot {
+            name: urdf.name.clone(),
+            urdf_xml: xml.to_string(),
+            joint_names: Vec::new(),
+            link_names: vec![base_link.to_string()],
+            lower_rad: Vec::new(),
+            upper_rad: Vec::new(),
+            velocity_rad_s: Vec::new(),
+            chain: Vec::new(),
+            segments: Vec::new(),
+            tool: Isometry3::identity(),
+        };
+        let mut pending = Isometry3::identity();
+        for j in joints_rev {
+            let origin = pose_to_isometry(&j.origin, &j.name)?;
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Fixed => None,
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    Some(JointKind::Revolute)
+                }
+                urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic),
+                ref other => {
+                    return Err(KinematicsError::InvalidUrdf(format!(
+                        "joint `{}` has unsupported type {other:?}",
+                        j.name
+                    )))
+                }
+            };
+            robot.link_names.push(j.child.link.clone());
+            match kind {
+                None => {
+                    pending *= origin;
+                    robot.chain.push(ChainJoint {
+                        origin,
+                        movable: None,
+                    });
+                }
+                Some(kind) => {
+                    let axis = Vector3::from(j.axis.xyz.0);
+                    if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-12 {
+                        return Err(KinematicsError::InvalidUrdf(format!(
+                            "joint `{}` has a zero or non-finite axis",
+                            j.name
+                        )));
+                    }
+                    let (lo, hi) = if j.joint_type == urdf_rs::JointType::Continuous {
+                        (f64::NEG_INFINITY, f64::INFINITY)
+                    } else {
+                        (j.limit.lower, j.limit.upper)
+                    };
+                    if lo.is_nan() || hi.is_nan() || lo > hi {
+                        return Err(KinematicsError::InvalidUrdf(format!(
+                            "joint `{}` has invalid limits [{lo}, {hi}]",
+                            j.name
+                        )));
+                    }
+                    let vel = j.limit.velocity;
+                    if !(vel.is_finite() && vel >= 0.0) {
+                        return Err(KinematicsError::InvalidUrdf(format!(
+                            "joint `{}` has an invalid velocity limit {vel}",
+                            j.name
+                        )));
+                    }
+                    let index = robot.segments.len();
+                    robot.segments.push(Segment {
+                        origin: pending * origin,
+                        axis: Unit::new_normalize(axis),
+                        kind,
+                    });
+                    pending = Isometry3::identity();
+                    robot.chain.push(ChainJoint {
+                        origin,
+                        movable: Some(index),
+                    });
+                    robot.joint_names.push(j.name.clone());
+                    robot.lower_rad.push(lo);
+                    robot.upper_rad.push(hi);
+                    robot.velocity_rad_s.push(vel);
+                }
+            }
+        }
+        robot.tool = pending;
+        Ok(robot)
+    }
+
+    /// The URDF `<robot name>`, e.g. `"scr3"`.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The URDF source text the robot was built from.
+    pub fn urdf_xml(&self) -> &str {
+        &self.urdf_xml
+    }
+
+    /// Number of movable joints `n`.
+    pub fn dof(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// Names of the movable joints, base first.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// The links along the chain, base link first, tip link last (fixed-joint links included).
+    pub fn link_names(&self) -> &[String] {
+        &self.link_names
+    }
+
+    /// Lower joint limits, rad (m for prismatic joints); `-∞` for continuous joints.
+    pub fn lower_limits_rad(&self) -> &[f64] {
+        &self.lower_rad
+    }
+
+    /// Upper joint limits, rad (m for prismatic joints); `+∞` for continuous joints.
+    pub fn upper_limits_rad(&self) -> &[f64] {
+        &self.upper_rad
+    }
+
+    /// Joint velocity limits, rad/s (m/s for prismatic joints).
+    pub fn velocity_limits_rad_s(&self) -> &[f64] {
+        &self.velocity_rad_s
+    }
+
+    /// Whether every value of `q` is within the joint limits (inclusive).
+    pub fn within_limits(&self, q: &[f64]) -> bool {
+        q.len() == self.dof()
+            && q.iter()
+                .zip(self.lower_rad.iter().zip(&self.upper_rad))
+                .all(|(v, (lo, hi))| *v >= *lo && *v <= *hi)
+    }
+
+    pub(crate) fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    pub(crate) fn tool(&self) -> &Isometry3<f64> {
+        &self.tool
+    }
+
+    /// Checks length and finiteness of a joint vector.
+    pub(crate) fn check_q(&self, q: &[f64], what: &'static str) -> Result<(), KinematicsError> {
+        if q.len() != self.dof() {
+            return Err(KinematicsError::WrongDof {
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        if !q.iter().all(|v| v.is_finite()) {
+            return Err(KinematicsError::NonFinite { what });
+        }
+        Ok(())
+    }
+
+    /// Forward kinematics: the pose `base → tip` at joint values `q` (rad / m),
+    /// `Π_i O_i M_i(q_i) · T_tool`.
+    pub fn fk(&self, q: &[f64]) -> Result<Isometry3<f64>, KinematicsError> {
+        self.check_q(q, "joint values")?;
+        Ok(self.fk_unchecked(q))
+    }
+
+    /// FK without input checks (`q.len() == dof`, finite).
+    #[inline]
+    pub(crate) fn fk_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
+        let mut t = Isometry3::identity();
+        for (seg, &qi) in self.segments.iter().zip(q) {
+            t = t * seg.origin * seg.motion(qi);
+        }
+        t * self.tool
+    }
+
+    /// The pose `base → link` of every entry of [`Robot::link_names`] (the first is the
+    /// identity).
+    pub fn link_poses(&self, q: &[f64]) -> Result<Vec<Isometry3<f64>>, KinematicsError> {
+        self.check_q(q, "joint values")?;
+        let mut out = Vec::with_capacity(self.link_names.len());
+        let mut t = Isometry3::identity();
+        out.push(t);
+        for cj in &self.chain {
+            t *= cj.origin;
+            if let Some(i) = cj.movable {
+                let seg = &self.segments[i];
+                let m = match seg.kind {
+                    JointKind::Revolute => Isometry3::from_parts(
+                        Translation3::identity(),
+                        UnitQuaternion::from_axis_angle(&seg.axis, q[i]),
+                    ),
+                    JointKind::Prismatic => Isometry3::from_parts(
+                        Translation3::from(seg.axis.into_inner() * q[i]),
+                        UnitQuaternion::identity(),
+                    ),
+                };
+                t *= m;
+            }
+            out.push(t);
+        }
+        Ok(out)
+    }
+
+    /// The geometric Jacobian at the tip, in the base frame: column `i` is
+    /// `[zᵢ × (p_tip − pᵢ); zᵢ]` for a revolute joint and `[zᵢ; 0]` for a prismatic one, where
+    /// `zᵢ` is joint `i`'s world axis and `pᵢ` its world origin, so `[v; ω] = J q̇`.
+    pub fn jacobian(&self, q: &[f64]) -> Result<Matrix6xX<f64>, KinematicsError> {
+        self.check_q(q, "joint values")?;
+        let mut buf = vec![0.0; 6 * self.dof()];
+        self.fk_jacobian_into(q, &mut buf);
+        Ok(Matrix6xX::from_column_slice(&buf))
+    }
+
+    /// FK plus the Jacobian written column-major into `jac` (`6·n` values, rows `[v; ω]`),
+    /// without allocating. One pass: first stores each joint's world axis and origin, then
+    /// turns the origins into lever arms once the tip is known.
+    #[inline]
+    pub(crate) fn fk_jacobian_into(&self, q: &[f64], jac: &mut [f64]) -> Isometry3<f64> {
+        let mut t = Isometry3::identity();
+        for (i, (seg, &qi)) in self.segments.iter().zip(q).enumerate() {
+            t *= seg.origin;
+            let z = t.rotation * seg.axis.into_inner();
+            let p = t.translation.vector;
+            let c = &mut jac[6 * i..6 * i + 6];
+            match seg.kind {
+                JointKind::Revolute => {
+                    c[0] = p.x;
+                    c[1] = p.y;
+                    c[2] = p.z;
+                    c[3] = z.x;
+                    c[4] = z.y;
+                    c[5] = z.z;
+                }
+                JointKind::Prismatic => {
+                    c[0] = z.x;
+                    c[1] = z.y;
+                    c[2] = z.z;
+                    c[3] = 0.0;
+                    c[4] = 0.0;
+                    c[5] = 0.0;
+                }
+            }
+            t *= seg.motion(qi);
+        }
+        let tip = t * self.tool;
+        let pt = tip.translation.vector;
+        for (i, seg) in self.segments.iter().enumerate() {
+            if seg.kind == JointKind::Revolute {
+                let c = &mut jac[6 * i..6 * i + 6];
+                let r = pt - Vector3::new(c[0], c[1], c[2]);
+                let z = Vector3::new(c[3], c[4], c[5]);
+                let v = z.cross(&r);
+                c[0] = v.x;
+                c[1] = v.y;
+                c[2] = v.z;
+            }
+        }
+        tip
+    }
+}
+
+fn pose_to_isometry(pose: &urdf_rs::Pose, joint: &str) -> Result<Isometry3<f64>, KinematicsError> {
+    let [x, y, z] = pose.xyz.0;
+    let [r, p, yaw] = pose.rpy.0;
+    if ![x, y, z, r, p, yaw].iter().all(|v| v.is_finite()) {
+        return Err(KinematicsError::InvalidUrdf(format!(
+            "joint `{joint}` has a non-finite origin"
+        )));
+    }
+    Ok(Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, p, yaw),
+    ))
+}
