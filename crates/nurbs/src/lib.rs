@@ -1,2 +1,46 @@
-//! NURBS curves: interpolation, least-squares approximation, evaluation, time
-//! parametrisation and smoothness metrics (filled in by the NURBS issue).
+//! NURBS curves for smoothing jittery robot paths: evaluation, interpolation, least-squares
+//! approximation, key-point smoothing, arc-length time parametrisation and smoothness metrics.
+//!
+//! The algorithms follow *The NURBS Book* (Piegl & Tiller, 2nd ed.; cited as "NB") and the
+//! paper's "NURBS curve smoothing" section (Eq. 23–30):
+//!
+//! * [`NurbsCurve`] — a clamped rational B-spline over `SVector<f64, D>` (NB Eq. 4.1), with point
+//!   and derivative evaluation (NB A2.1–A2.3, A4.1–A4.2) that never allocates, and a span-caching
+//!   [`Evaluator`] for many parameters.
+//! * [`interpolate`] — global interpolation (NB §9.2.1–9.2.2, paper Eq. 23–26) solved as a banded
+//!   system in O(n) time and memory.
+//! * [`approximate`] — least squares with pinned ends (NB §9.4.1), by control-point count or by
+//!   tolerance, with an optional bending penalty.
+//! * [`keypoints`] / [`smooth_keypoints`] — the paper's "11 critical points" method.
+//! * [`ArcLengthTable`] / [`resample`] — time parametrisation at a fixed period under speed and
+//!   acceleration limits.
+//! * [`metrics`] — G0 (Eq. 29), G1 (Eq. 30), turning, curvature, jerk and
+//!   [`compare_smoothness`].
+//!
+//! Degenerate input: consecutive duplicate points are **dropped** (see [`dedup_points`]); fewer
+//! distinct points than `degree + 1` **lowers the degree** (to `points − 1`, at least 1); a
+//! single distinct point or a non-finite coordinate is an error.
+
+mod approximate;
+mod banded;
+pub mod basis;
+mod curve;
+mod error;
+mod interpolate;
+mod keypoints;
+pub mod metrics;
+mod params;
+mod timing;
+
+pub use approximate::{
+    approximate, approximate_with_report, ApproximationOptions, ApproximationReport,
+    ApproximationTarget,
+};
+pub use basis::MAX_DEGREE;
+pub use curve::{Derivatives, Evaluator, NurbsCurve};
+pub use error::NurbsError;
+pub use interpolate::{interpolate, InterpolationOptions};
+pub use keypoints::{keypoints, keypoints_with, smooth_keypoints, KeypointOptions};
+pub use metrics::{compare_smoothness, SmoothnessReport};
+pub use params::{dedup_points, parameters, Parametrization};
+pub use timing::{resample, ArcLengthTable, Sample, TimingLimits};

@@ -1,0 +1,313 @@
+//! Least-squares approximation with pinned ends (NB §9.4.1) and an optional bending penalty.
+
+use nalgebra::SVector;
+
+use crate::banded::BandMatrix;
+use crate::basis::{basis_funs, ders_basis_funs, find_span, MAX_DEGREE, MAX_DERIV, ORDER_BUF};
+use crate::interpolate::{interpolate, InterpolationOptions};
+use crate::params::{dedup_points, parameters, Parametrization};
+use crate::{NurbsCurve, NurbsError};
+
+/// What [`approximate`] aims for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ApproximationTarget {
+    /// Exactly this many control points (`degree + 1 ..= points`; the upper end is interpolation).
+    ControlPoints(usize),
+    /// The fewest control points whose fit has max error `max_k |Q_k − C(ū_k)| <= tolerance`
+    /// (in the points' units). Found by doubling then bisection on the count.
+    Tolerance(f64),
+}
+
+/// Options for [`approximate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApproximationOptions {
+    /// Degree `p` (default 3). Lowered to `points − 1` for fewer points.
+    pub degree: usize,
+    /// Control-point count or tolerance (default `Tolerance(0.002)`, 2 mm for paths in metres).
+    pub target: ApproximationTarget,
+    /// Parameters of the data points (default chord length).
+    pub parametrization: Parametrization,
+    /// Bending penalty weight `λ >= 0` (default 0): minimises
+    /// `Σ_k |Q_k − C(ū_k)|² + λ · n_pts · ∫_0^1 |C''(u)|² du`. The `n_pts` factor makes `λ`
+    /// independent of the number of points; `λ ≈ 1e-6..1e-4` is mild for metre-scale paths.
+    pub smoothing: f64,
+}
+
+impl Default for ApproximationOptions {
+    fn default() -> Self {
+        Self {
+            degree: 3,
+            target: ApproximationTarget::Tolerance(0.002),
+            parametrization: Parametrization::ChordLength,
+            smoothing: 0.0,
+        }
+    }
+}
+
+/// A fit and its diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApproximationReport<const D: usize> {
+    /// The fitted curve (non-rational, weights 1; ends pinned at the first and last point).
+    pub curve: NurbsCurve<D>,
+    /// `max_k |Q_k − C(ū_k)|` over the de-duplicated points (points' units).
+    pub max_error: f64,
+    /// Root-mean-square of the same residuals.
+    pub rms_error: f64,
+    /// Parameters `ū_k` assigned to the de-duplicated points.
+    pub params: Vec<f64>,
+    /// Number of fits tried (1 for a fixed count).
+    pub fits_tried: usize,
+}
+
+/// Least-squares fit (see [`approximate_with_report`]); returns only the curve.
+pub fn approximate<const D: usize>(
+    points: &[SVector<f64, D>],
+    opts: &ApproximationOptions,
+) -> Result<NurbsCurve<D>, NurbsError> {
+    approximate_with_report(points, opts).map(|r| r.curve)
+}
+
+/// Least-squares approximation with `C(0) = Q_0`, `C(1) = Q_m` (NB §9.4.1, Eq. 9.63–9.67, knots
+/// Eq. 9.68–9.69). The normal matrix `NᵀN (+ λ n_pts K)` is banded with half-bandwidth `p`, so a
+/// fit costs O(m p² + n p²). Input cleaning as in [`crate::interpolate`].
+pub fn approximate_with_report<const D: usize>(
+    points: &[SVector<f64, D>],
+    opts: &ApproximationOptions,
+) -> Result<ApproximationReport<D>, NurbsError> {
+    if opts.degree == 0 || opts.degree > MAX_DEGREE {
+        return Err(NurbsError::InvalidDegree {
+            degree: opts.degree,
+            max: MAX_DEGREE,
+        });
+    }
+    if !(opts.smoothing.is_finite() && opts.smoothing >= 0.0) {
+        return Err(NurbsError::InvalidOption(format!(
+            "smoothing {} must be finite and >= 0",
+            opts.smoothing
+        )));
+    }
+    let (q, _) = dedup_points(points)?;
+    if q.len() < 2 {
+        return Err(NurbsError::TooFewPoints {
+            needed: 2,
+            got: q.len(),
+        });
+    }
+    let p = opts.degree.min(q.len() - 1);
+    let ubar = parameters(&q, opts.parametrization)?;
+    let lambda = opts.smoothing * q.len() as f64;
+    let m1 = q.len();
+    match opts.target {
+        ApproximationTarget::ControlPoints(c) => {
+            if c < p + 1 || c > m1 {
+                return Err(NurbsError::InvalidOption(format!(
+                    "{c} control points; need {}..={m1}",
+                    p + 1
+                )));
+            }
+            let curve = fit(&q, &ubar, p, c, lambda, opts.parametrization)?;
+            Ok(report(curve, &q, ubar, 1))
+        }
+        ApproximationTarget::Tolerance(tol) => {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(NurbsError::InvalidOption(format!(
+                    "tolerance {tol} must be finite and > 0"
+                )));
+            }
+            let mut tried = 0;
+            let mut attempt = |c: usize| -> Result<(NurbsCurve<D>, f64), NurbsError> {
+                tried += 1;
+                let curve = fit(&q, &ubar, p, c, lambda, opts.parametrization)?;
+                let e = max_error(&curve, &q, &ubar);
+                Ok((curve, e))
+            };
+            let mut lo = p + 1; // largest count known to fail (or the minimum)
+            let (c0, e0) = attempt(lo)?;
+            if e0 <= tol {
+                return Ok(report(c0, &q, ubar, tried));
+            }
+            let mut best = e0;
+            let mut hi = lo;
+            let good = loop {
+                if hi == m1 {
+                    return Err(NurbsError::ToleranceUnreachable {
+                        tolerance: tol,
+                        best,
+                    });
+                }
+                hi = (hi * 2).min(m1);
+                let (c, e) = attempt(hi)?;
+                best = best.min(e);
+                if e <= tol {
+                    break c;
+                }
+                lo = hi;
+            };
+            let mut good = good;
+            while hi - lo > 1 {
+                let mid = (lo + hi) / 2;
+                let (c, e) = attempt(mid)?;
+                if e <= tol {
+                    hi = mid;
+                    good = c;
+                } else {
+                    lo = mid;
+                }
+            }
+            Ok(report(good, &q, ubar, tried))
+        }
+    }
+}
+
+fn max_error<const D: usize>(curve: &NurbsCurve<D>, q: &[SVector<f64, D>], ubar: &[f64]) -> f64 {
+    let mut ev = curve.evaluator();
+    q.iter()
+        .zip(ubar)
+        .map(|(p, &u)| (ev.point(u) - p).norm())
+        .fold(0.0, f64::max)
+}
+
+fn report<const D: usize>(
+    curve: NurbsCurve<D>,
+    q: &[SVector<f64, D>],
+    ubar: Vec<f64>,
+    fits_tried: usize,
+) -> ApproximationReport<D> {
+    let mut ev = curve.evaluator();
+    let (mut mx, mut ss) = (0.0_f64, 0.0);
+    for (p, &u) in q.iter().zip(&ubar) {
+        let e = (ev.point(u) - p).norm();
+        mx = mx.max(e);
+        ss += e * e;
+    }
+    let rms = (ss / q.len() as f64).sqrt();
+    ApproximationReport {
+        curve,
+        max_error: mx,
+        rms_error: rms,
+        params: ubar,
+        fits_tried,
+    }
+}
+
+/// NB Eq. 9.68–9.69: `d = (m+1)/(n−p+1)`, `u_{p+j} = (1−α) ū_{i−1} + α ū_i`, `i = ⌊jd⌋`,
+/// `α = jd − i`, `j = 1..n−p` (`n + 1` control points, `m + 1` data points).
+fn approximation_knots(ubar: &[f64], p: usize, n_ctrl: usize) -> Vec<f64> {
+    let m = ubar.len() - 1;
+    let n = n_ctrl - 1;
+    let d = (m + 1) as f64 / (n - p + 1) as f64;
+    let mut k = Vec::with_capacity(n_ctrl + p + 1);
+    k.extend(std::iter::repeat_n(0.0, p + 1));
+    for j in 1..=n - p {
+        let jd = j as f64 * d;
+        let i = (jd.floor() as usize).clamp(1, m);
+        let alpha = jd - i as f64;
+        k.push((1.0 - alpha) * ubar[i - 1] + alpha * ubar[i]);
+    }
+    k.extend(std::iter::repeat_n(1.0, p + 1));
+    k
+}
+
+/// 5-point Gauss–Legendre nodes and weights on [-1, 1] (exact to degree 9, so the penalty
+/// Gram matrix is exact for `p <= 5`).
+const GL5: [(f64, f64); 5] = [
+    (0.0, 0.568_888_888_888_888_9),
+    (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+    (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+    (-0.906_179_845_938_664, 0.236_926_885_056_189_08),
+    (0.906_179_845_938_664, 0.236_926_885_056_189_08),
+];
+
+fn fit<const D: usize>(
+    q: &[SVector<f64, D>],
+    ubar: &[f64],
+    p: usize,
+    n_ctrl: usize,
+    lambda: f64,
+    param: Parametrization,
+) -> Result<NurbsCurve<D>, NurbsError> {
+    if n_ctrl == q.len() {
+        let o = InterpolationOptions {
+            degree: p,
+            parametrization: param,
+            end_tangents: None,
+        };
+        return interpolate(q, &o);
+    }
+    let n = n_ctrl - 1;
+    let knots = approximation_knots(ubar, p, n_ctrl);
+    let (q0, qm) = (q[0], q[q.len() - 1]);
+    let unknowns = n - 1; // P_1..P_{n-1}
+    let mut ctrl = Vec::with_capacity(n_ctrl);
+    ctrl.push(q0);
+    if unknowns > 0 {
+        let mut a = BandMatrix::zeros(unknowns, p, p);
+        let mut rhs = vec![SVector::<f64, D>::zeros(); unknowns];
+        let mut nb = [0.0; ORDER_BUF];
+        for (k, (qk, &u)) in q.iter().zip(ubar).enumerate().take(q.len() - 1).skip(1) {
+            let _ = k;
+            let s = find_span(p, &knots, u);
+            basis_funs(s, u, p, &knots, &mut nb);
+            // R_k = Q_k − N_0(ū_k) Q_0 − N_n(ū_k) Q_m (NB Eq. 9.63).
+            let mut r = *qk;
+            for j in 0..=p {
+                let col = s - p + j;
+                if col == 0 {
+                    r -= q0 * nb[j];
+                } else if col == n {
+                    r -= qm * nb[j];
+                }
+            }
+            for ja in 0..=p {
+                let ca = s - p + ja;
+                if ca == 0 || ca == n {
+                    continue;
+                }
+                rhs[ca - 1] += r * nb[ja];
+                for jb in 0..=p {
+                    let cb = s - p + jb;
+                    if cb == 0 || cb == n {
+                        continue;
+                    }
+                    a.add(ca - 1, cb - 1, nb[ja] * nb[jb]);
+                }
+            }
+        }
+        if lambda > 0.0 && p >= 2 {
+            let mut nd = [[0.0; ORDER_BUF]; MAX_DERIV + 1];
+            for s in p..=n {
+                let (ua, ub) = (knots[s], knots[s + 1]);
+                if ub <= ua {
+                    continue;
+                }
+                let h = 0.5 * (ub - ua);
+                for (x, w) in GL5 {
+                    let u = ua + h * (x + 1.0);
+                    ders_basis_funs(s, u, p, 2, &knots, &mut nd);
+                    let wt = lambda * w * h;
+                    for ja in 0..=p {
+                        let ca = s - p + ja;
+                        if ca == 0 || ca == n {
+                            continue;
+                        }
+                        for jb in 0..=p {
+                            let cb = s - p + jb;
+                            let v = wt * nd[2][ja] * nd[2][jb];
+                            if cb == 0 {
+                                rhs[ca - 1] -= q0 * v;
+                            } else if cb == n {
+                                rhs[ca - 1] -= qm * v;
+                            } else {
+                                a.add(ca - 1, cb - 1, v);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        a.solve_in_place(&mut rhs)?;
+        ctrl.extend(rhs);
+    }
+    ctrl.push(qm);
+    NurbsCurve::non_rational(p, knots, ctrl)
+}
