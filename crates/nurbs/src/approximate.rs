@@ -190,22 +190,27 @@ fn report<const D: usize>(
     }
 }
 
-/// NB Eq. 9.68–9.69: `d = (m+1)/(n−p+1)`, `u_{p+j} = (1−α) ū_{i−1} + α ū_i`, `i = ⌊jd⌋`,
-/// `α = jd − i`, `j = 1..n−p` (`n + 1` control points, `m + 1` data points).
+/// Knots for `n + 1` control points and `m + 1` data points: the averaged knots (NB Eq. 9.8) of
+/// `n + 1` virtual parameters `v_i = ū(i·m/n)` (ū linearly interpolated at fractional indices).
+/// Like NB Eq. 9.68–9.69 this puts data in every knot span, and in addition satisfies the
+/// Schoenberg–Whitney condition for the *interior* points (data point `round(i·m/n)` lies in the
+/// support of `N_i`, strictly increasing in `i`), so the pinned-end normal matrix is
+/// non-singular for every count up to `m + 1`; NB Eq. 9.69 alone is singular for counts near `m`.
 fn approximation_knots(ubar: &[f64], p: usize, n_ctrl: usize) -> Vec<f64> {
     let m = ubar.len() - 1;
     let n = n_ctrl - 1;
-    let d = (m + 1) as f64 / (n - p + 1) as f64;
-    let mut k = Vec::with_capacity(n_ctrl + p + 1);
-    k.extend(std::iter::repeat_n(0.0, p + 1));
-    for j in 1..=n - p {
-        let jd = j as f64 * d;
-        let i = (jd.floor() as usize).clamp(1, m);
-        let alpha = jd - i as f64;
-        k.push((1.0 - alpha) * ubar[i - 1] + alpha * ubar[i]);
-    }
-    k.extend(std::iter::repeat_n(1.0, p + 1));
-    k
+    let virt: Vec<f64> = (0..=n)
+        .map(|i| {
+            if i == n {
+                return 1.0;
+            }
+            let x = i as f64 * m as f64 / n as f64;
+            let k = (x.floor() as usize).min(m - 1);
+            let a = x - k as f64;
+            (1.0 - a) * ubar[k] + a * ubar[k + 1]
+        })
+        .collect();
+    crate::interpolate::averaged_knots(&virt, p)
 }
 
 /// 5-point Gauss–Legendre nodes and weights on [-1, 1] (exact to degree 9, so the penalty

@@ -274,6 +274,21 @@ impl<const D: usize> NurbsCurve<D> {
         Ok(self.derivatives_in_span(self.span(u), u, order))
     }
 
+    /// Left-hand limits of the derivatives at `u` (differs from [`derivatives`](Self::derivatives)
+    /// only at interior knots, where it uses the polynomial piece ending at `u`). Used to check
+    /// G0/C1/C2 continuity across knots (paper Eq. 29, step (6) of the fitting process).
+    pub fn derivatives_left(&self, u: f64, order: usize) -> Result<Derivatives<D>, NurbsError> {
+        if order > MAX_DERIV {
+            return Err(NurbsError::DerivativeOrder(order));
+        }
+        let u = self.clamp_param(u);
+        let mut s = self.span(u);
+        while s > self.degree && self.knots[s] >= u {
+            s -= 1;
+        }
+        Ok(self.derivatives_in_span(s, u, order))
+    }
+
     /// A span-caching evaluator for many (ideally sorted) parameters.
     pub fn evaluator(&self) -> Evaluator<'_, D> {
         Evaluator {
