@@ -1,0 +1,336 @@
+"""What the four off-policy actor-critic agents share.
+
+* :class:`AgentConfig` — the hyperparameters common to DDPG, TD3, DARC and M2ACD, with their
+  defaults (each algorithm extends it by its own dataclass).
+* :class:`ObsNormalizer` — the fixed affine observation map ``ŝ = (s − mean) / std`` applied
+  before every network (and stored in the exported policy).
+* :class:`Agent` — the base class: networks, target copies, Adam optimizers, the Polyak soft
+  update ``θ⁻ ← τ·θ + (1 − τ)·θ⁻``, Gaussian exploration noise, minibatch conversion, state
+  dicts for checkpoints. Each algorithm module implements only what its paper defines:
+  :meth:`Agent.policy` (the noiseless acting rule), :meth:`Agent.explore` and :meth:`Agent.update`.
+
+Actions are always in ``[-1, 1]^m`` inside the agents (tanh actors); :func:`scale_action`
+maps them onto an environment's Box bounds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import dataclasses
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from m2acd.agents.buffer import Batch
+from m2acd.agents.networks import q_value
+
+
+@dataclass
+class AgentConfig:
+    """Hyperparameters shared by all four algorithms (defaults tuned for the SCR3 reach task)."""
+
+    hidden_sizes: tuple[int, ...] = (128, 128)
+    """Hidden layer widths of every actor and critic MLP (ReLU)."""
+    actor_lr: float = 1e-3
+    """Adam learning rate β of the actors (Eq. 17)."""
+    critic_lr: float = 1e-3
+    """Adam learning rate α of the critics (Eq. 16)."""
+    gamma: float = 0.95
+    """Discount factor γ of the TD target (Eq. 13). Episodes are ≤ 100 steps."""
+    tau: float = 0.005
+    """Soft target update rate τ (Eq. 18–19): ``θ⁻ ← τ·θ + (1 − τ)·θ⁻``."""
+    target_update_interval: int = 1
+    """Gradient steps between soft target updates (the paper's "network update rate")."""
+    batch_size: int = 256
+    """Minibatch size N of the losses (Eq. 15)."""
+    buffer_size: int = 100_000
+    """Replay buffer capacity (transitions)."""
+    learning_starts: int = 500
+    """Env transitions collected with uniform random actions before learning starts; the
+    observation normalizer is frozen from them."""
+    updates_per_step: float = 1.0
+    """Gradient steps per collected env transition (update-to-data ratio)."""
+    exploration_noise: float = 0.1
+    """Std of the Gaussian action noise ξ added while collecting data (action units, [-1, 1])."""
+    normalize_obs: bool = True
+    """Normalize observations by the mean/std of the warm-up transitions (frozen afterwards)."""
+    obs_std_floor: float = 1e-2
+    """Lower bound of a normalizer std (constant features are not blown up)."""
+    max_grad_norm: float = 0.0
+    """Clip gradient norms to this value before each Adam step; 0 disables clipping."""
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` for an out-of-range hyperparameter."""
+        checks = [
+            (len(self.hidden_sizes) > 0 and all(int(h) > 0 for h in self.hidden_sizes), "hidden_sizes must be positive"),
+            (self.actor_lr > 0 and self.critic_lr > 0, "learning rates must be > 0"),
+            (0.0 <= self.gamma < 1.0, "gamma must be in [0, 1)"),
+            (0.0 < self.tau <= 1.0, "tau must be in (0, 1]"),
+            (self.target_update_interval >= 1, "target_update_interval must be >= 1"),
+            (self.batch_size >= 1, "batch_size must be >= 1"),
+            (self.buffer_size >= self.batch_size, "buffer_size must be >= batch_size"),
+            (self.learning_starts >= 1, "learning_starts must be >= 1"),
+            (self.updates_per_step > 0, "updates_per_step must be > 0"),
+            (self.exploration_noise >= 0, "exploration_noise must be >= 0"),
+            (self.obs_std_floor > 0, "obs_std_floor must be > 0"),
+            (self.max_grad_norm >= 0, "max_grad_norm must be >= 0"),
+        ]
+        for ok, msg in checks:
+            if not ok:
+                raise ValueError(f"{type(self).__name__}: {msg}")
+
+    def to_dict(self) -> dict:
+        """JSON-able field values."""
+        d = dataclasses.asdict(self)
+        d["hidden_sizes"] = list(self.hidden_sizes)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> AgentConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are an error."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - names
+        if unknown:
+            raise ValueError(f"{cls.__name__}: unknown hyperparameters {sorted(unknown)}")
+        d = dict(d)
+        if "hidden_sizes" in d:
+            d["hidden_sizes"] = tuple(int(h) for h in d["hidden_sizes"])
+        cfg = cls(**d)
+        cfg.validate()
+        return cfg
+
+
+class ObsNormalizer(nn.Module):
+    """The fixed affine map ``ŝ = (s − mean) / std`` (identity until :meth:`fit`)."""
+
+    def __init__(self, obs_dim: int) -> None:
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(obs_dim))
+        self.register_buffer("std", torch.ones(obs_dim))
+        self.register_buffer("fitted", torch.zeros((), dtype=torch.bool))
+
+    def fit(self, obs: np.ndarray, std_floor: float) -> None:
+        """Set mean/std from samples ``obs [n, obs_dim]``: ``std = max(std(obs), std_floor)``."""
+        obs64 = np.asarray(obs, np.float64)
+        if obs64.ndim != 2 or len(obs64) == 0 or not np.all(np.isfinite(obs64)):
+            raise ValueError("ObsNormalizer.fit needs a finite, non-empty [n, obs_dim] array")
+        self.mean.copy_(torch.from_numpy(obs64.mean(0).astype(np.float32)))
+        self.std.copy_(torch.from_numpy(np.maximum(obs64.std(0), std_floor).astype(np.float32)))
+        self.fitted.fill_(True)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return (obs - self.mean) / self.std
+
+
+@contextlib.contextmanager
+def seeded(seed: int) -> Iterator[None]:
+    """Run a block with the global torch RNG seeded to ``seed``, restoring it afterwards.
+
+    Used for network initialisation, so an agent's initial weights depend only on its seed.
+    """
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        yield
+
+
+def soft_update(target: nn.Module, online: nn.Module, tau: float) -> None:
+    """Polyak averaging (Eq. 18–19): ``θ⁻ ← τ·θ + (1 − τ)·θ⁻`` for every parameter, in place."""
+    with torch.no_grad():
+        tp = list(target.parameters())
+        op = list(online.parameters())
+        torch._foreach_lerp_(tp, op, tau)
+
+
+def scale_action(action: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Map an action in ``[-1, 1]`` to the Box ``[low, high]``: ``low + (a + 1)·(high − low)/2``."""
+    return low + (np.clip(action, -1.0, 1.0) + 1.0) * 0.5 * (high - low)
+
+
+@dataclass
+class TorchBatch:
+    """A minibatch as torch tensors, observations already normalized (ŝ)."""
+
+    obs: torch.Tensor
+    act: torch.Tensor
+    rew: torch.Tensor
+    next_obs: torch.Tensor
+    done: torch.Tensor
+
+
+#: ``sample(n)`` draws a minibatch of ``n`` transitions (the loop binds buffer and RNG).
+Sampler = Callable[[int], Batch]
+
+
+class Agent:
+    """Base class of the off-policy agents (one instance = online + target networks + optimizers).
+
+    Subclasses build their networks in ``__init__`` via :meth:`_add_network` and implement
+    :meth:`policy`, :meth:`explore` and :meth:`update`.
+    """
+
+    #: Algorithm name (``"ddpg"``, ``"td3"``, ``"darc"``, ``"m2acd"``).
+    name: str = "base"
+    #: Acting rule written into the exported policy (``"actor"``, ``"darc"``, ``"m2acd-eq8"``).
+    acting: str = "actor"
+
+    def __init__(self, obs_dim: int, act_dim: int, config: AgentConfig, seed: int) -> None:
+        config.validate()
+        self.obs_dim, self.act_dim, self.config, self.seed = obs_dim, act_dim, config, seed
+        self.normalizer = ObsNormalizer(obs_dim)
+        self.gen = torch.Generator().manual_seed(int(seed) + 1)
+        """Torch RNG for exploration and target-policy noise (checkpointed)."""
+        self.online: dict[str, nn.Module] = {}
+        self.targets: dict[str, nn.Module] = {}
+        self.optimizers: dict[str, torch.optim.Optimizer] = {}
+        self.updates = 0
+        """Gradient steps taken so far."""
+
+    # -- construction helpers -------------------------------------------------------------
+    def _add_network(self, name: str, net: nn.Module, target: bool = True) -> nn.Module:
+        """Register an online network (and a deep-copied target, θ⁻ = θ, if ``target``)."""
+        self.online[name] = net
+        if target:
+            t = copy.deepcopy(net)
+            for p in t.parameters():
+                p.requires_grad_(False)
+            self.targets[name] = t
+        return net
+
+    def _add_optimizer(self, name: str, nets: list[str], lr: float) -> torch.optim.Optimizer:
+        """One Adam over the parameters of ``nets`` (the fused implementation: one kernel per step)."""
+        params = [p for n in nets for p in self.online[n].parameters()]
+        try:
+            opt = torch.optim.Adam(params, lr=lr, fused=True)
+        except (RuntimeError, TypeError):
+            opt = torch.optim.Adam(params, lr=lr, foreach=True)
+        self.optimizers[name] = opt
+        return opt
+
+    # -- what subclasses define ------------------------------------------------------------
+    def policy(self, obs_n: torch.Tensor) -> torch.Tensor:
+        """The noiseless acting rule on normalized observations ``[n, obs_dim]`` → ``[n, act_dim]``."""
+        raise NotImplementedError
+
+    def explore(self, obs_n: torch.Tensor, episodes: int) -> torch.Tensor:
+        """The data-collecting action (with exploration); ``episodes`` = episodes finished so far."""
+        raise NotImplementedError
+
+    def update(self, sample: Sampler) -> dict[str, torch.Tensor]:
+        """One gradient step; returns detached diagnostics (losses, mean Q)."""
+        raise NotImplementedError
+
+    # -- shared machinery ------------------------------------------------------------------
+    def gaussian(self, shape: tuple[int, ...] | torch.Size, std: float) -> torch.Tensor:
+        """``N(0, std²)`` noise from the agent's own generator."""
+        return torch.randn(shape, generator=self.gen) * std
+
+    def noisy(self, action: torch.Tensor) -> torch.Tensor:
+        """``clip(a + ξ, −1, 1)``, ``ξ ~ N(0, exploration_noise²)`` (Eq. 7's ξ)."""
+        if self.config.exploration_noise == 0:
+            return action
+        return (action + self.gaussian(action.shape, self.config.exploration_noise)).clamp(-1.0, 1.0)
+
+    def to_torch(self, batch: Batch) -> TorchBatch:
+        """Convert a raw numpy minibatch, normalizing both observations."""
+        norm = self.normalizer
+        return TorchBatch(
+            norm(torch.from_numpy(batch.obs)),
+            torch.from_numpy(batch.act),
+            torch.from_numpy(batch.rew),
+            norm(torch.from_numpy(batch.next_obs)),
+            torch.from_numpy(batch.done),
+        )
+
+    def step(self, opt_name: str, loss: torch.Tensor) -> None:
+        """zero_grad → backward → (clip) → Adam step of one optimizer."""
+        opt = self.optimizers[opt_name]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.config.max_grad_norm > 0:
+            params = [p for g in opt.param_groups for p in g["params"]]
+            nn.utils.clip_grad_norm_(params, self.config.max_grad_norm)
+        opt.step()
+
+    def maybe_update_targets(self, names: list[str] | None = None) -> bool:
+        """Soft-update the targets of ``names`` (all by default) every ``target_update_interval``
+        gradient steps (Eq. 18–19); returns whether it did."""
+        if self.updates % self.config.target_update_interval != 0:
+            return False
+        for n in names if names is not None else list(self.targets):
+            soft_update(self.targets[n], self.online[n], self.config.tau)
+        return True
+
+    def q(self, net: str, obs_n: torch.Tensor, act: torch.Tensor, target: bool = False) -> torch.Tensor:
+        """``Q(ŝ, a)`` of online (or target) critic ``net`` as ``[n]``."""
+        return q_value((self.targets if target else self.online)[net], obs_n, act)
+
+    @torch.no_grad()
+    def act_numpy(self, obs: np.ndarray, explore: bool = False, episodes: int = 0) -> np.ndarray:
+        """Raw observations ``[n, obs_dim]`` → actions ``[n, act_dim]`` in ``[-1, 1]`` (float32)."""
+        obs_n = self.normalizer(torch.as_tensor(np.asarray(obs, np.float32)))
+        a = self.explore(obs_n, episodes) if explore else self.policy(obs_n)
+        return a.numpy().astype(np.float32, copy=False)
+
+    def exported_networks(self) -> dict[str, nn.Sequential]:
+        """The online networks the exported policy needs, by export name."""
+        return {n: m for n, m in self.online.items()}  # type: ignore[misc]
+
+    def state_dict(self) -> dict:
+        """Everything needed to continue training bit-for-bit (weights, targets, Adam, RNG)."""
+        return {
+            "online": {n: m.state_dict() for n, m in self.online.items()},
+            "targets": {n: m.state_dict() for n, m in self.targets.items()},
+            "optimizers": {n: o.state_dict() for n, o in self.optimizers.items()},
+            "normalizer": self.normalizer.state_dict(),
+            "gen": self.gen.get_state(),
+            "updates": self.updates,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict` output."""
+        for n, m in self.online.items():
+            m.load_state_dict(state["online"][n])
+        for n, m in self.targets.items():
+            m.load_state_dict(state["targets"][n])
+        for n, o in self.optimizers.items():
+            o.load_state_dict(state["optimizers"][n])
+        self.normalizer.load_state_dict(state["normalizer"])
+        self.gen.set_state(state["gen"])
+        self.updates = int(state["updates"])
+
+
+def config_field_docs(cls: type) -> dict[str, str]:
+    """Field name → its docstring (the string literal after the field), for ``--help`` texts."""
+    import ast
+    import inspect
+
+    out: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not dataclasses.is_dataclass(klass):
+            continue
+        try:
+            tree = ast.parse(inspect.getsource(klass))
+        except (OSError, TypeError):
+            continue
+        body = tree.body[0].body  # type: ignore[attr-defined]
+        for a, b in zip(body, body[1:]):
+            if isinstance(a, ast.AnnAssign) and isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant):
+                out[a.target.id] = str(b.value.value)  # type: ignore[attr-defined]
+    return out
+
+
+__all__ = [
+    "Agent",
+    "AgentConfig",
+    "ObsNormalizer",
+    "Sampler",
+    "TorchBatch",
+    "config_field_docs",
+    "scale_action",
+    "seeded",
+    "soft_update",
+]
