@@ -32,9 +32,27 @@ pub(crate) struct Segment {
     /// Unit axis in this joint's frame.
     pub(crate) axis: Unit<Vector3<f64>>,
     pub(crate) kind: JointKind,
+    /// `axis` expressed in the previous frame (`origin.rotation · axis`).
+    pub(crate) axis_in_parent: Vector3<f64>,
 }
 
 impl Segment {
+    /// `O · M(q)`: previous frame → this joint's frame after its motion, fused into one
+    /// isometry (`(t_O, R_O Rot(a, q))` or `(t_O + R_O a q, R_O)`).
+    #[inline]
+    pub(crate) fn local(&self, q: f64) -> Isometry3<f64> {
+        match self.kind {
+            JointKind::Revolute => Isometry3::from_parts(
+                self.origin.translation,
+                self.origin.rotation * UnitQuaternion::from_axis_angle(&self.axis, q),
+            ),
+            JointKind::Prismatic => Isometry3::from_parts(
+                Translation3::from(self.origin.translation.vector + self.axis_in_parent * q),
+                self.origin.rotation,
+            ),
+        }
+    }
+
     /// `M(q)`: the joint's own motion.
     #[inline]
     pub(crate) fn motion(&self, q: f64) -> Isometry3<f64> {
@@ -211,10 +229,13 @@ impl Robot {
                         )));
                     }
                     let index = robot.segments.len();
+                    let seg_origin = pending * origin;
+                    let axis = Unit::new_normalize(axis);
                     robot.segments.push(Segment {
-                        origin: pending * origin,
-                        axis: Unit::new_normalize(axis),
+                        origin: seg_origin,
+                        axis,
                         kind,
+                        axis_in_parent: seg_origin.rotation * axis.into_inner(),
                     });
                     pending = Isometry3::identity();
                     robot.chain.push(ChainJoint {
@@ -314,7 +335,7 @@ impl Robot {
     pub(crate) fn fk_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
         let mut t = Isometry3::identity();
         for (seg, &qi) in self.segments.iter().zip(q) {
-            t = t * seg.origin * seg.motion(qi);
+            t *= seg.local(qi);
         }
         t * self.tool
     }
@@ -364,9 +385,8 @@ impl Robot {
     pub(crate) fn fk_jacobian_into(&self, q: &[f64], jac: &mut [f64]) -> Isometry3<f64> {
         let mut t = Isometry3::identity();
         for (i, (seg, &qi)) in self.segments.iter().zip(q).enumerate() {
-            t *= seg.origin;
-            let z = t.rotation * seg.axis.into_inner();
-            let p = t.translation.vector;
+            let z = t.rotation * seg.axis_in_parent;
+            let p = t.translation.vector + t.rotation * seg.origin.translation.vector;
             let c = &mut jac[6 * i..6 * i + 6];
             match seg.kind {
                 JointKind::Revolute => {
@@ -386,7 +406,7 @@ impl Robot {
                     c[5] = 0.0;
                 }
             }
-            t *= seg.motion(qi);
+            t *= seg.local(qi);
         }
         let tip = t * self.tool;
         let pt = tip.translation.vector;

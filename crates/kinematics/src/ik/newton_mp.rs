@@ -39,16 +39,21 @@ pub struct NewtonMp {
     /// `δ`: an attempt whose step `|ΔΘ|` falls below this without success is abandoned, rad.
     /// Default `1e-14`.
     pub step_tolerance_rad: f64,
-    /// Newton iterations per attempt. Default `64`.
+    /// Newton iterations per attempt (Newton converges quadratically or not at all, so a short
+    /// attempt followed by a restart is cheaper than a long one). Default `20`.
     pub max_iterations: usize,
-    /// Random restarts after the attempt from the seed. Default `100`.
+    /// Random restarts after the attempt from the seed. Default `300`.
     pub max_restarts: usize,
-    /// Halvings of `ω` per iteration. Default `20`.
+    /// Halvings of `ω` per iteration. Default `8`.
     pub max_halvings: usize,
     /// `λ` of the damped pseudo-inverse used near singularities. Default `1e-4`.
     pub damping: f64,
     /// Relative Cholesky pivot below which `JJᵀ` counts as rank deficient. Default `1e-12`.
     pub rank_tolerance: f64,
+    /// Trust-region cap: a Newton step whose largest joint component exceeds this is scaled down
+    /// to it before the line search (keeps far-from-solution steps from being wasted on the joint
+    /// limits), rad. Default `1.0`.
+    pub max_step_rad: f64,
     /// Solve for the position of the tip only (3×n Jacobian). Default `false`.
     pub position_only: bool,
     /// Seed of the restart generator. Default `0`.
@@ -61,11 +66,12 @@ impl Default for NewtonMp {
             position_tolerance_m: 1e-9,
             rotation_tolerance_rad: 1e-9,
             step_tolerance_rad: 1e-14,
-            max_iterations: 64,
-            max_restarts: 100,
-            max_halvings: 20,
+            max_iterations: 20,
+            max_restarts: 300,
+            max_halvings: 8,
             damping: 1e-4,
             rank_tolerance: 1e-12,
+            max_step_rad: 1.0,
             position_only: false,
             seed: 0,
         }
@@ -124,6 +130,11 @@ impl NewtonMp {
         if !pos(self.damping) || !(self.rank_tolerance.is_finite() && self.rank_tolerance >= 0.0) {
             return Err(KinematicsError::InvalidParameter(
                 "damping must be > 0, rank_tolerance ≥ 0".into(),
+            ));
+        }
+        if !pos(self.max_step_rad) {
+            return Err(KinematicsError::InvalidParameter(
+                "max_step_rad must be finite and > 0".into(),
             ));
         }
         if self.max_iterations == 0 {
@@ -213,6 +224,11 @@ impl InverseKinematicsSolver for NewtonMp {
                 for (k, d) in dq.iter_mut().enumerate() {
                     let col = &jac[6 * k..6 * k + m];
                     *d = col.iter().zip(&y[..m]).map(|(j, y)| j * y).sum();
+                }
+                let dmax = dq.iter().fold(0.0_f64, |a, d| a.max(d.abs()));
+                if dmax > self.max_step_rad {
+                    let k = self.max_step_rad / dmax;
+                    dq.iter_mut().for_each(|d| *d *= k);
                 }
                 // Eq. 5: halve ω while the residual does not decrease.
                 let mut omega = 1.0;

@@ -20,9 +20,9 @@ use crate::robot::{JointKind, Robot};
 ///
 /// 1. `w_t = p_t − R_t d`; θ1–θ4 by Newton-MP on `w(θ1..θ4)` with the 3×4 Jacobian `J_w`
 ///    (`J⁺ = J_wᵀ(J_w J_wᵀ)⁻¹`, damped when singular), the redundancy resolved in the null space
-///    towards the seed: `ΔΘ = z + J⁺(e − J_w z)`, `z = null_space_gain · (Θ_seed − Θ)`, i.e.
+///    towards the seed: `ΔΘ = z + J⁺(e − J_w z)`, `z = null_space_gain · (Θ_ref − Θ)`, i.e.
 ///    `J⁺e + (I − J⁺J_w) z`; `ω` halved while `‖e‖` does not decrease (Eq. 5); joint limits by
-///    clamping.
+///    clamping. `Θ_ref` is the seed (or, after a restart, the restart's starting point).
 /// 2. θ5–θ7 from `(⁰₄T)⁻¹ · ⁰₇T`: with `A = ⁰₄T · O₅` (joint 5's frame at θ5 = 0),
 ///    `M = R_Aᵀ R_t R_toolᵀ = Rz(θ5) Ry(θ6) Rz(θ7)`, so `θ6 = ±atan2(√(M₀₂² + M₁₂²), M₂₂)`,
 ///    `θ5 = atan2(±M₁₂, ±M₀₂)`, `θ7 = atan2(±M₂₁, ∓M₂₀)`; of the two solutions (and their 2π
@@ -252,7 +252,8 @@ impl InverseKinematicsSolver for Scr3Decoupled {
         let q_seed4 = Vector4::new(seed[0], seed[1], seed[2], seed[3]);
         let mut q4 = q_seed4;
         clamp4(&mut q4);
-        let q_seed4c = q4;
+        // The null-space reference: the (clamped) seed, or the restart's starting point.
+        let mut q_ref4 = q4;
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let wrist_tol = 0.5 * self.position_tolerance_m;
         let mut iterations = 0usize;
@@ -264,6 +265,7 @@ impl InverseKinematicsSolver for Scr3Decoupled {
                 let mut tmp = [0.0; 7];
                 super::random_configuration(robot, &mut rng, &mut tmp);
                 q4 = Vector4::new(tmp[0], tmp[1], tmp[2], tmp[3]);
+                q_ref4 = q4;
             }
             // Step 1: θ1–θ4 place the wrist centre.
             let (mut w, mut jw) = wrist_and_jacobian(robot, &q4, wrist.h5);
@@ -276,7 +278,7 @@ impl InverseKinematicsSolver for Scr3Decoupled {
                 iterations += 1;
                 let a: Matrix3<f64> = jw * jw.transpose();
                 let max_diag = a.diagonal().max();
-                let zpull = (q_seed4c - q4) * self.null_space_gain;
+                let zpull = (q_ref4 - q4) * self.null_space_gain;
                 let rhs = e - jw * zpull;
                 let y = match a.cholesky() {
                     Some(ch)
