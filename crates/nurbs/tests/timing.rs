@@ -1,0 +1,171 @@
+//! Arc length, time parametrisation and the smoothness comparison.
+
+mod common;
+
+use common::{helix, jitter};
+use m2acd_nurbs::metrics::{g1_variation, max_jerk};
+use m2acd_nurbs::{
+    approximate, compare_smoothness, interpolate, resample, smooth_keypoints, ApproximationOptions,
+    ArcLengthTable, InterpolationOptions, NurbsCurve, NurbsError, TimingLimits,
+};
+use nalgebra::{Vector2, Vector3};
+
+fn check_limits<const D: usize>(s: &[m2acd_nurbs::Sample<D>], lim: &TimingLimits) {
+    let eps = 1e-9;
+    for w in s.windows(2) {
+        let dt = w[1].time_s - w[0].time_s;
+        assert!(dt > 0.0 && dt <= lim.period_s + 1e-12, "dt {dt}");
+        assert!(w[1].u >= w[0].u - 1e-15, "u goes back");
+    }
+    for x in s {
+        assert!(
+            x.velocity.norm() <= lim.max_speed * (1.0 + eps),
+            "speed {}",
+            x.velocity.norm()
+        );
+        assert!(
+            x.acceleration.norm() <= lim.max_accel * (1.0 + eps),
+            "accel {} at t={}",
+            x.acceleration.norm(),
+            x.time_s
+        );
+        assert!(x
+            .position
+            .iter()
+            .chain(x.velocity.iter())
+            .chain(x.acceleration.iter())
+            .all(|v| v.is_finite()));
+    }
+}
+
+#[test]
+fn arc_length_of_exact_shapes() {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let arc = NurbsCurve::new(
+        2,
+        vec![0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+        vec![
+            Vector2::new(1.0, 0.0),
+            Vector2::new(1.0, 1.0),
+            Vector2::new(0.0, 1.0),
+        ],
+        vec![1.0, h, 1.0],
+    )
+    .unwrap();
+    let t = ArcLengthTable::new(&arc, 32);
+    assert!(
+        (t.length() - std::f64::consts::FRAC_PI_2).abs() < 1e-12,
+        "{}",
+        t.length()
+    );
+    // Inverse: the point at arc length s is at angle s.
+    for i in 0..=20 {
+        let s = t.length() * i as f64 / 20.0;
+        let p = arc.point(t.param_at(&arc, s));
+        assert!((p.y.atan2(p.x) - s).abs() < 1e-10, "s={s}");
+    }
+}
+
+#[test]
+fn straight_line_trapezoid() {
+    let pts = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(0.5, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+    ];
+    let c = interpolate(&pts, &InterpolationOptions::default()).unwrap();
+    let lim = TimingLimits {
+        period_s: 0.016,
+        max_speed: 0.5,
+        max_accel: 1.0,
+    };
+    let s = resample(&c, &lim).unwrap();
+    check_limits(&s, &lim);
+    // Trapezoid with a_t = a/√2 on a straight line: T = L/v + v/a_t.
+    let a_t = 1.0 / std::f64::consts::SQRT_2;
+    let t_expect = 1.0 / 0.5 + 0.5 / a_t;
+    let last = s.last().unwrap();
+    // Never faster than the optimum, and within a grid cell of it.
+    assert!(
+        last.time_s >= t_expect - 1e-9 && last.time_s < t_expect * 1.005,
+        "{} vs {t_expect}",
+        last.time_s
+    );
+    assert!((last.position - pts[2]).norm() < 1e-12 && last.velocity.norm() < 1e-9);
+    assert_eq!(s[0].position, pts[0]);
+    let vpeak = s.iter().map(|x| x.velocity.norm()).fold(0.0, f64::max);
+    assert!((vpeak - 0.5).abs() < 1e-9, "cruise {vpeak}");
+    // Mid-cruise velocity points along +x.
+    let mid = &s[s.len() / 2];
+    assert!((mid.velocity - Vector3::new(0.5, 0.0, 0.0)).norm() < 1e-9);
+}
+
+#[test]
+fn curved_path_respects_limits_and_is_deterministic() {
+    let noisy = jitter(&helix(80, 1.0), 0.002, 5);
+    let c = smooth_keypoints(&noisy, 11, &InterpolationOptions::default()).unwrap();
+    let lim = TimingLimits {
+        period_s: 0.016,
+        max_speed: 0.25,
+        max_accel: 0.5,
+    };
+    let s = resample(&c, &lim).unwrap();
+    check_limits(&s, &lim);
+    assert!(s.len() > 10);
+    let again = resample(&c, &lim).unwrap();
+    assert_eq!(s, again);
+    assert!(max_jerk(&s).is_finite());
+    let bad = TimingLimits {
+        max_speed: f64::NAN,
+        ..lim
+    };
+    assert!(matches!(
+        resample(&c, &bad),
+        Err(NurbsError::InvalidOption(_))
+    ));
+    let bad = TimingLimits {
+        period_s: 0.0,
+        ..lim
+    };
+    assert!(matches!(
+        resample(&c, &bad),
+        Err(NurbsError::InvalidOption(_))
+    ));
+}
+
+#[test]
+fn smoothing_improves_tangential_continuity() {
+    // A 40-point jittery TCP path like the policy's (~1 mm steps in z of 2 mm noise).
+    let raw = jitter(&helix(40, 0.5), 0.002, 11);
+    let c = smooth_keypoints(&raw, 11, &InterpolationOptions::default()).unwrap();
+    let r = compare_smoothness(&raw, &c);
+    assert_eq!(r.samples, 40);
+    assert!((r.g1_raw - g1_variation(&raw)).abs() < 1e-15);
+    assert!(r.g1_smoothed < r.g1_raw, "{r:?}");
+    let imp = r.g1_improvement_percent.unwrap();
+    assert!(imp > 50.0, "{imp}");
+    assert!(r.max_turning_smoothed_rad < r.max_turning_raw_rad);
+    assert!(r.jerk_smoothed < r.jerk_raw);
+    assert!(r.g0_max_gap < 1e-12);
+    assert!(r.max_deviation < 0.01);
+    // The approximation path gives the same kind of improvement.
+    let a = approximate(
+        &raw,
+        &ApproximationOptions {
+            target: m2acd_nurbs::ApproximationTarget::ControlPoints(8),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(compare_smoothness(&raw, &a).g1_smoothed < r.g1_raw);
+    // A straight line has G1 variation 0 and no improvement ratio.
+    let line = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 1.0, 0.0),
+        Vector3::new(2.0, 2.0, 0.0),
+    ];
+    let lc = interpolate(&line, &InterpolationOptions::default()).unwrap();
+    let lr = compare_smoothness(&line, &lc);
+    assert!(lr.g1_raw < 1e-12);
+    assert!(lr.g1_improvement_percent.is_none() || lr.g1_smoothed > 0.0);
+}
