@@ -21,6 +21,12 @@
 //! distinct points than `degree + 1` **lowers the degree** (to `points − 1`, at least 1); a
 //! single distinct point or a non-finite coordinate is an error.
 
+// `!(x > 0.0)` is used on purpose: unlike `x <= 0.0` it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the NURBS Book's algorithms (A2.2, A2.3, A4.2), which index several arrays
+// with the same counter.
+#![allow(clippy::needless_range_loop)]
+
 mod approximate;
 mod banded;
 pub mod basis;
