@@ -106,7 +106,8 @@ pub(crate) fn random_configuration(robot: &Robot, rng: &mut ChaCha8Rng, out: &mu
 }
 
 /// The Moore–Penrose pseudo-inverse `J⁺` of an `m×n` matrix as the paper defines it (Eq. 3–4):
-/// `J⁺ = Jᵀ(JJᵀ)⁻¹` when `J` has full row rank (`m ≤ n`, `JJᵀ` well conditioned), otherwise
+/// `J⁺ = Jᵀ(JJᵀ)⁻¹` when `J` has full row rank and is well conditioned (`m ≤ n`,
+/// `σ_min > 1e-3 σ_max`), otherwise
 /// the SVD pseudo-inverse `V Σ⁺ Uᵀ` with singular values below `rank_tol · σ_max` dropped.
 /// Satisfies `J J⁺ J = J`.
 pub fn pseudo_inverse(j: &DMatrix<f64>, rank_tol: f64) -> Result<DMatrix<f64>, KinematicsError> {
@@ -119,21 +120,16 @@ pub fn pseudo_inverse(j: &DMatrix<f64>, rank_tol: f64) -> Result<DMatrix<f64>, K
         )));
     }
     let (m, n) = j.shape();
-    if m <= n {
-        let jjt = j * j.transpose();
-        if let Some(ch) = jjt.clone().cholesky() {
-            let l = ch.l();
-            let max_diag = jjt.diagonal().max();
-            let min_piv = (0..m)
-                .map(|i| l[(i, i)] * l[(i, i)])
-                .fold(f64::INFINITY, f64::min);
-            if m == 0 || min_piv > rank_tol * max_diag.max(f64::MIN_POSITIVE) {
-                return Ok(j.transpose() * ch.inverse());
-            }
-        }
-    }
     let svd = j.clone().svd(true, true);
     let smax = svd.singular_values.max();
+    let smin = svd.singular_values.min();
+    // Full row rank and well conditioned (σ_min > 1e-3 σ_max, so cond(JJᵀ) < 1e6 and the
+    // normal-equation form is accurate to ~1e-10): the paper's Jᵀ(JJᵀ)⁻¹.
+    if m <= n && m > 0 && smin > 1e-3 * smax {
+        if let Some(inv) = (j * j.transpose()).try_inverse() {
+            return Ok(j.transpose() * inv);
+        }
+    }
     svd.pseudo_inverse(rank_tol * smax)
         .map_err(|e| KinematicsError::InvalidParameter(format!("SVD pseudo-inverse: {e}")))
 }
