@@ -97,11 +97,12 @@ fn pseudo_inverse_of_rank_deficient_jacobian() {
     assert!((&jp * &j * &jp - &jp).abs().max() < 1e-8);
 }
 
-/// Tool pointing down (tcp z = −z of base) at a position.
-fn tool_down(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+/// Tool pointing down (tcp z = −z of base) at a position, as a half turn about `axis`
+/// (`x` or `y`: both common forms).
+fn tool_down(x: f64, y: f64, z: f64, axis: nalgebra::Unit<Vector3<f64>>) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(x, y, z),
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+        UnitQuaternion::from_axis_angle(&axis, std::f64::consts::PI),
     )
 }
 
@@ -109,18 +110,20 @@ fn tool_down(x: f64, y: f64, z: f64) -> Isometry3<f64> {
 fn fig10_poses_are_reachable_tool_down() {
     let robot = Robot::scr3();
     for (x, y, z) in [(0.5448, 0.0229, 0.4706), (0.6470, 0.0266, 0.0408)] {
-        let target = tool_down(x, y, z);
-        for solver in [
-            &Scr3Decoupled::default() as &dyn InverseKinematicsSolver,
-            &NewtonMp::default(),
-        ] {
-            let sol = solver.solve(&robot, &target, &SCR3_READY).unwrap();
-            let t = robot.fk(&sol.q).unwrap();
-            assert!(pose_distance(&t, &target).0 < 1e-9);
-            assert!(
-                (t.rotation * Vector3::z() + Vector3::z()).norm() < 1e-9,
-                "tool points down"
-            );
+        for axis in [Vector3::x_axis(), Vector3::y_axis()] {
+            let target = tool_down(x, y, z, axis);
+            for solver in [
+                &Scr3Decoupled::default() as &dyn InverseKinematicsSolver,
+                &NewtonMp::default(),
+            ] {
+                let sol = solver.solve(&robot, &target, &SCR3_READY).unwrap();
+                let t = robot.fk(&sol.q).unwrap();
+                assert!(pose_distance(&t, &target).0 < 1e-9);
+                assert!(
+                    (t.rotation * Vector3::z() + Vector3::z()).norm() < 1e-9,
+                    "tool points down"
+                );
+            }
         }
     }
 }
