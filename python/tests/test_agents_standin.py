@@ -31,14 +31,17 @@ OBSERVATION_NAMES = (
 ROBOT = "point"
 
 
-def _reward(kind: str, d: np.ndarray, success: np.ndarray) -> np.ndarray:
+def _reward(kind: str, d: np.ndarray, d_prev: np.ndarray, success: np.ndarray, timeout: np.ndarray) -> np.ndarray:
+    """Like the real env: TSR = capture-weighted blend of progress on a 0.02 m and a 0.005 m scale."""
     if kind == "dense":
-        return (-d).astype(np.float32)
+        return (-d + 1.0 * success).astype(np.float32)
     if kind == "sparse":
         return np.where(success, 0.0, -1.0).astype(np.float32)
-    # a small two-stage shaping: far → −d/0.1, near (< 0.05 m) → a bonus growing as d shrinks
-    near = np.clip((0.05 - d) / 0.04, 0.0, 1.0) ** 2
-    return (-d / 0.1 + near + 5.0 * success).astype(np.float32)
+    rho = np.clip((0.12 - d) / 0.09, 0.0, 1.0) ** 2
+    rho = np.where(d <= 0.03, 1.0, rho)
+    approach = np.clip((d_prev - d) / 0.02, -1, 1)
+    close = np.clip((d_prev - d) / 0.005, -1, 1)
+    return (rho * close + (1 - rho) * approach + 1.0 * success - 0.5 * timeout).astype(np.float32)
 
 
 class PointReachVecEnv(VectorEnv):
@@ -90,6 +93,7 @@ class PointReachVecEnv(VectorEnv):
     def step(self, actions):
         a = np.clip(np.asarray(actions, np.float64).reshape(self.num_envs, 3), -1, 1)
         live = ~self.needs_reset
+        d_prev = np.linalg.norm(self.target - self.tcp, axis=1)
         self.tcp[live] += STEP_M * a[live]
         self.prev[live] = a[live]
         self.t[live] += 1
@@ -97,7 +101,7 @@ class PointReachVecEnv(VectorEnv):
         success = (d < SUCCESS_M) & live
         term = success.copy()
         trunc = (self.t >= MAX_STEPS) & live & ~term
-        rew = np.where(live, _reward(self.reward_kind, d, success), 0.0).astype(np.float32)
+        rew = np.where(live, _reward(self.reward_kind, d, d_prev, success, trunc), 0.0).astype(np.float32)
         for i in np.flatnonzero(~live):
             self._reset_one(i)
         obs = self._obs()

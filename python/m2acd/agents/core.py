@@ -33,7 +33,7 @@ from m2acd.agents.networks import q_value
 class AgentConfig:
     """Hyperparameters shared by all four algorithms (defaults tuned for the SCR3 reach task)."""
 
-    hidden_sizes: tuple[int, ...] = (128, 128)
+    hidden_sizes: tuple[int, ...] = (64, 64)
     """Hidden layer widths of every actor and critic MLP (ReLU)."""
     actor_lr: float = 1e-3
     """Adam learning rate β of the actors (Eq. 17)."""
@@ -45,7 +45,7 @@ class AgentConfig:
     """Soft target update rate τ (Eq. 18–19): ``θ⁻ ← τ·θ + (1 − τ)·θ⁻``."""
     target_update_interval: int = 1
     """Gradient steps between soft target updates (the paper's "network update rate")."""
-    batch_size: int = 256
+    batch_size: int = 128
     """Minibatch size N of the losses (Eq. 15)."""
     buffer_size: int = 100_000
     """Replay buffer capacity (transitions)."""
