@@ -1,0 +1,276 @@
+"""``m2acd-compare``: train several algorithms × seeds × rewards and write the paper-style report.
+
+``m2acd-compare --algos ddpg td3 darc m2acd --seeds 0 1 2 3 4 --steps N --out report/`` runs
+every (algorithm, reward, seed) — TSR for all, plus dense for M2ACD (``--dense-for``) — in
+parallel worker processes (one per core by default, one torch thread each) and writes to ``out``:
+
+* ``curves.csv`` — every evaluation: algo, reward, seed, env_steps, success_rate, mean_return, …
+* ``summary.csv`` — per run: env steps to first ≥ 95 % eval success, final success, training
+  wall-clock, time per training episode, and the *mutation of success rate* (paper Table 4):
+  whether eval success ever drops by more than 10 points after first reaching 100 %
+  (empty when it never reached 100 %).
+* ``table4.md`` — per algorithm/reward medians over seeds, in the layout of Table 4.
+* ``fig8_9_success.png`` / ``fig8_9_return.png`` — eval success and return vs env steps, mean ±
+  std over seeds (Fig. 8–9); ``tsr_vs_dense.png`` — M2ACD with TSR vs dense reward.
+* ``fig12_13_smoothness.png`` — a few planned TCP paths of the first M2ACD policy, raw vs
+  NURBS-smoothed (Fig. 12–13), when the NURBS engine is available in the Python module.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import statistics
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from m2acd.agents import ALGORITHMS
+from m2acd.agents.loop import DEFAULT_ENV_ID
+
+#: ``tcp_x, tcp_y, tcp_z`` (m, base frame) in the 26-dim observation.
+TCP_SLICE = slice(14, 17)
+
+
+def steps_to(evals: list[dict], level: float) -> int | None:
+    """Env steps of the first evaluation with success ≥ ``level`` (None if none)."""
+    for e in evals:
+        if e["success_rate"] >= level:
+            return int(e["env_steps"])
+    return None
+
+
+def mutation(evals: list[dict], drop: float = 0.10) -> bool | None:
+    """Table 4: after first reaching 100 % success, does it ever fall below 100 % − ``drop``?
+    ``None`` when it never reached 100 %."""
+    rates = [e["success_rate"] for e in evals]
+    if 1.0 not in rates:
+        return None
+    first = rates.index(1.0)
+    return any(r < 1.0 - drop for r in rates[first:])
+
+
+def run_one(job: dict) -> dict:
+    """Train one (algo, reward, seed) run; returns its summary and eval curve (worker process)."""
+    import torch
+
+    from m2acd.agents.loop import TrainConfig, train
+
+    torch.set_num_threads(1)
+    cfg = TrainConfig(
+        algo=job["algo"], seed=job["seed"], total_steps=job["steps"], num_envs=job["num_envs"], env_id=job["env_id"],
+        env_kwargs={**job["env_kwargs"], "reward": job["reward"]}, eval_interval=job["eval_interval"],
+        eval_episodes=job["eval_episodes"], checkpoint_interval=max(job["steps"], 1), tensorboard=False,
+        preset=job.get("preset", "default"), overrides=job.get("overrides", {}),
+    )
+    run_dir = Path(job["out"]) / "runs" / f"{job['algo']}-{job['reward']}-s{job['seed']}"
+    if (run_dir / "result.json").is_file():  # finished earlier: reuse
+        res = json.loads((run_dir / "result.json").read_text())
+    else:
+        import shutil
+
+        shutil.rmtree(run_dir, ignore_errors=True)
+        r = train(cfg, run_dir, progress=False, command="m2acd-compare")
+        res = json.loads((run_dir / "result.json").read_text())
+        del r
+    evals = res["evals"]
+    return {
+        "algo": job["algo"], "reward": job["reward"], "seed": job["seed"], "run_dir": str(run_dir),
+        "steps_to_95": steps_to(evals, 0.95), "steps_to_99": steps_to(evals, 0.99),
+        "final_success": evals[-1]["success_rate"], "train_wall_s": res["train_wall_s"],
+        "time_per_episode_s": res["train_time_per_episode_s"], "mutation": mutation(evals), "evals": evals,
+    }
+
+
+def _median(xs):
+    xs = [x for x in xs if x is not None]
+    return statistics.median(xs) if xs else None
+
+
+def write_report(results: list[dict], out: Path, eval_interval: int) -> None:
+    """CSV files, Table 4 and the figures from finished runs."""
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "curves.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["algo", "reward", "seed", "env_steps", "success_rate", "mean_return", "mean_final_distance_m",
+                    "train_wall_s"])
+        for r in results:
+            for e in r["evals"]:
+                w.writerow([r["algo"], r["reward"], r["seed"], e["env_steps"], e["success_rate"], e["mean_return"],
+                            e["mean_final_distance_m"], round(e["train_wall_s"], 3)])
+    keys = ["algo", "reward", "seed", "steps_to_95", "steps_to_99", "final_success", "train_wall_s",
+            "time_per_episode_s", "mutation"]
+    with open(out / "summary.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(keys)
+        for r in results:
+            w.writerow(["" if r[k] is None else r[k] for k in keys])
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in results:
+        groups.setdefault((r["algo"], r["reward"]), []).append(r)
+    lines = ["| Algorithm | Reward | Seeds | Env steps to 95 % (median) | Final success (median) | Train wall (s, median) "
+             "| Time (s/episode) | Mutation of success rate |", "|---|---|---|---|---|---|---|---|"]
+    for (algo, reward), rs in sorted(groups.items()):
+        muts = [r["mutation"] for r in rs]
+        mut = "✓" if any(m is True for m in muts) else ("×" if any(m is False for m in muts) else "n/a (never 100 %)")
+        never = sum(r["steps_to_95"] is None for r in rs)
+        s95 = _median([r["steps_to_95"] for r in rs])
+        lines.append(
+            f"| {algo} | {reward} | {len(rs)} | {s95 if s95 is not None else 'never'}{f' ({never} never)' if never else ''} "
+            f"| {_median([r['final_success'] for r in rs]):.3f} | {_median([r['train_wall_s'] for r in rs]):.1f} "
+            f"| {_median([r['time_per_episode_s'] for r in rs]):.3f} | {mut} |"
+        )
+    (out / "table4.md").write_text("\n".join(lines) + "\n")
+    _plots(groups, out, eval_interval)
+
+
+def _curve(rs: list[dict], key: str, eval_interval: int):
+    import numpy as np
+
+    by_step: dict[int, list[float]] = {}
+    for r in rs:
+        for e in r["evals"]:
+            step = int(round(e["env_steps"] / eval_interval) * eval_interval) if eval_interval else e["env_steps"]
+            by_step.setdefault(step, []).append(e[key])
+    steps = sorted(by_step)
+    mean = np.array([np.mean(by_step[s]) for s in steps])
+    std = np.array([np.std(by_step[s]) for s in steps])
+    return np.array(steps), mean, std
+
+
+def _plots(groups, out: Path, eval_interval: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for key, fname, ylabel in (("success_rate", "fig8_9_success.png", "eval success rate"),
+                               ("mean_return", "fig8_9_return.png", "eval mean return")):
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+        for (algo, reward), rs in sorted(groups.items()):
+            if reward != "tsr":
+                continue
+            x, m, s = _curve(rs, key, eval_interval)
+            ax.plot(x, m, label=algo.upper())
+            ax.fill_between(x, m - s, m + s, alpha=0.2)
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{ylabel} (TSR), mean ± std over seeds")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out / fname, dpi=120)
+        plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for (algo, reward), rs in sorted(groups.items()):
+        if algo != "m2acd":
+            continue
+        x, m, s = _curve(rs, "success_rate", eval_interval)
+        ax.plot(x, m, label=f"M2ACD, {reward}")
+        ax.fill_between(x, m - s, m + s, alpha=0.2)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("eval success rate")
+    ax.set_title("M2ACD: TSR vs dense reward (mean ± std over seeds)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "tsr_vs_dense.png", dpi=120)
+    plt.close(fig)
+
+
+def smoothness_figure(policy_dir: str, out: Path, n_paths: int = 4) -> str:
+    """Fig. 12–13: a few planned TCP paths, raw vs NURBS; returns a status line."""
+    import numpy as np
+
+    import m2acd
+    from m2acd.agents.loop import make_vec_env
+    from m2acd.evaluate import TEST_SEED_BASE
+    from m2acd.export import load_policy
+
+    smooth = getattr(m2acd, "smooth_path", None) or getattr(m2acd, "nurbs_smooth", None)
+    if smooth is None:
+        return "skipped Fig. 12-13: the Python module exposes no NURBS smoothing (m2acd.smooth_path)"
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pol = load_policy(policy_dir)
+    env = make_vec_env(pol.meta["env"]["id"], n_paths, pol.meta["env"]["kwargs"])
+    obs, _ = env.reset(seed=TEST_SEED_BASE)
+    paths = [[o[TCP_SLICE].copy()] for o in obs]
+    done = np.zeros(n_paths, bool)
+    while not done.all():
+        obs, _, te, tr, _ = env.step(pol.act(obs))
+        for i in np.flatnonzero(~done):
+            paths[i].append(obs[i, TCP_SLICE].copy())  # NEXT_STEP: the ending step still returns the final obs
+        done |= te | tr
+    env.close()
+    fig = plt.figure(figsize=(10, 8))
+    for i, p in enumerate(paths):
+        raw = np.asarray(p)
+        sm = np.asarray(smooth(raw))
+        ax = fig.add_subplot(2, 2, i + 1, projection="3d")
+        ax.plot(*raw.T, "o-", ms=2, label="M2ACD raw")
+        ax.plot(*sm.T, "-", label="with NURBS")
+        ax.set_title(f"path {i + 1}")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig12_13_smoothness.png", dpi=110)
+    plt.close(fig)
+    return "wrote fig12_13_smoothness.png"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="m2acd-compare", description=__doc__.split("\n")[0])
+    p.add_argument("--algos", nargs="+", default=["ddpg", "td3", "darc", "m2acd"], choices=sorted(ALGORITHMS))
+    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--rewards", nargs="+", default=["tsr"], choices=["tsr", "dense", "sparse"],
+                   help="rewards for every algorithm")
+    p.add_argument("--dense-for", nargs="*", default=["m2acd"], help="algorithms also run with the dense reward")
+    p.add_argument("--num-envs", type=int, default=4)
+    p.add_argument("--eval-interval", type=int, default=500)
+    p.add_argument("--eval-episodes", type=int, default=200)
+    p.add_argument("--env-id", default=DEFAULT_ENV_ID)
+    p.add_argument("--env-kwargs", type=json.loads, default={}, metavar="JSON")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel worker processes")
+    p.add_argument("--out", default="report")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    jobs = []
+    for algo in args.algos:
+        rewards = list(args.rewards) + (["dense"] if algo in args.dense_for and "dense" not in args.rewards else [])
+        for reward in rewards:
+            for seed in args.seeds:
+                jobs.append(dict(algo=algo, reward=reward, seed=seed, steps=args.steps, num_envs=args.num_envs,
+                                 env_id=args.env_id, env_kwargs=args.env_kwargs, eval_interval=args.eval_interval,
+                                 eval_episodes=args.eval_episodes, out=str(out)))
+    results = []
+    try:
+        if args.jobs > 1:
+            import multiprocessing as mp
+
+            with ProcessPoolExecutor(args.jobs, mp_context=mp.get_context("spawn")) as pool:
+                for r in pool.map(run_one, jobs):
+                    print(f"{r['algo']:>5} {r['reward']:>6} seed {r['seed']}: 95% at {r['steps_to_95']}, final "
+                          f"{r['final_success']:.3f}, {r['train_wall_s']:.1f} s", flush=True)
+                    results.append(r)
+        else:
+            for j in jobs:
+                results.append(run_one(j))
+    except ValueError as e:
+        print(f"m2acd-compare: error: {e}", file=sys.stderr)
+        return 2
+    write_report(results, out, args.eval_interval)
+    m2 = [r for r in results if r["algo"] == "m2acd" and r["reward"] == "tsr"]
+    if m2:
+        print(smoothness_figure(str(Path(m2[0]["run_dir"]) / "policy"), out))
+    print((out / "table4.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
