@@ -40,7 +40,7 @@ fn cholesky_solve(
                 s -= l[i * 6 + k] * l[j * 6 + k];
             }
             if i == j {
-                if !(s > min_pivot) || s <= 0.0 {
+                if s.is_nan() || s <= min_pivot || s <= 0.0 {
                     return None;
                 }
                 l[i * 6 + i] = s.sqrt();

@@ -127,7 +127,7 @@ impl NewtonMp {
                 "step_tolerance_rad must be finite and ≥ 0".into(),
             ));
         }
-        if !pos(self.damping) || !(self.rank_tolerance.is_finite() && self.rank_tolerance >= 0.0) {
+        if !(pos(self.damping) && self.rank_tolerance.is_finite() && self.rank_tolerance >= 0.0) {
             return Err(KinematicsError::InvalidParameter(
                 "damping must be > 0, rank_tolerance ≥ 0".into(),
             ));
