@@ -1,0 +1,163 @@
+"""Type stubs of the native core ``m2acd._native`` (pyo3 bindings of the Rust crates).
+
+Units: metres, radians, seconds. Kinematics is float64; poses are (4, 4) homogeneous transforms
+base -> tip. Every function raises ``ValueError`` naming the argument for a wrong shape or a
+non-finite value.
+"""
+
+from os import PathLike
+from typing import Optional, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+F64 = npt.NDArray[np.float64]
+
+class IkError(ValueError):
+    """IK found no solution within tolerance.
+
+    ``best``: the best attempt (``None`` for a path jump); ``index``: the failing path point
+    (``None`` for a single target); ``joint``: the joint that would jump (path jumps only).
+    """
+
+    best: Optional[IkResult]
+    index: Optional[int]
+    joint: Optional[int]
+
+class IkResult:
+    """One IK solution with its diagnostics."""
+
+    @property
+    def q(self) -> F64:
+        """Joint values (dof,), rad, within the joint limits."""
+    @property
+    def position_error_m(self) -> float:
+        """‖p_target − p(q)‖, m."""
+    @property
+    def rotation_error_rad(self) -> float:
+        """Angle of R_target R(q)ᵀ, rad."""
+    @property
+    def iterations(self) -> int:
+        """Newton iterations over all attempts."""
+    @property
+    def restarts(self) -> int:
+        """Random restarts used (0: solved from the seed)."""
+
+class IkBatchResult:
+    """``Robot.ik_batch`` results, one row per target (unsolved rows hold the best attempt)."""
+
+    @property
+    def q(self) -> F64:
+        """(N, dof) joint values, rad."""
+    @property
+    def success(self) -> npt.NDArray[np.bool_]:
+        """(N,) whether each target was solved within tolerance."""
+    @property
+    def position_error_m(self) -> F64:
+        """(N,) position errors, m."""
+    @property
+    def rotation_error_rad(self) -> F64:
+        """(N,) rotation errors, rad."""
+    @property
+    def iterations(self) -> npt.NDArray[np.uint64]:
+        """(N,) Newton iterations."""
+    @property
+    def restarts(self) -> npt.NDArray[np.uint64]:
+        """(N,) random restarts."""
+    def __len__(self) -> int: ...
+
+class Robot:
+    """A serial chain (base link -> tip link) from URDF: FK, Jacobian, IK (Newton-MP, Eq. 2–5)."""
+
+    @staticmethod
+    def scr3() -> Robot:
+        """The SIASUN SCR3 (7 revolute joints, base ``base_link``, tip ``tcp``)."""
+    @staticmethod
+    def panda() -> Robot:
+        """The Franka Panda (7 revolute joints, base ``panda_link0``, tip ``panda_link8``)."""
+    @staticmethod
+    def from_urdf(path: Union[str, PathLike[str]], base_link: str, tip_link: str) -> Robot:
+        """Reads a URDF file; ``OSError`` if unreadable, ``ValueError`` if invalid."""
+    @staticmethod
+    def from_urdf_string(xml: str, base_link: str, tip_link: str) -> Robot:
+        """Parses URDF text."""
+    @property
+    def name(self) -> str:
+        """The URDF ``<robot name>``."""
+    @property
+    def urdf_xml(self) -> str:
+        """The URDF source text."""
+    @property
+    def dof(self) -> int:
+        """Number of movable joints."""
+    @property
+    def joint_names(self) -> list[str]:
+        """Movable joint names, base first."""
+    @property
+    def link_names(self) -> list[str]:
+        """Links along the chain, base first, tip last."""
+    @property
+    def joint_limits(self) -> tuple[F64, F64]:
+        """(lower, upper) joint limits, (dof,) each, rad."""
+    @property
+    def velocity_limits(self) -> F64:
+        """(dof,) joint velocity limits, rad/s."""
+    def within_limits(self, q: ArrayLike) -> bool:
+        """Whether q (dof,) is within the joint limits (inclusive)."""
+    def fk(self, q: ArrayLike) -> F64:
+        """(4, 4) pose base -> tip at q (dof,)."""
+    def fk_batch(self, qs: ArrayLike) -> F64:
+        """(N, 4, 4) poses of qs (N, dof); releases the GIL."""
+    def jacobian(self, q: ArrayLike) -> F64:
+        """(6, dof) geometric Jacobian at the tip, base frame, rows [v; ω]."""
+    def link_poses(self, q: ArrayLike) -> F64:
+        """(L, 4, 4) poses base -> link of every entry of ``link_names``."""
+    def ik(
+        self,
+        target: ArrayLike,
+        seed: Optional[ArrayLike] = None,
+        *,
+        position_tolerance_m: float = 1e-9,
+        rotation_tolerance_rad: float = 1e-9,
+        max_restarts: Optional[int] = None,
+        max_iterations: Optional[int] = None,
+        solver: str = "newton-mp",
+        position_only: bool = False,
+        restart_seed: int = 0,
+    ) -> IkResult:
+        """IK of target (4, 4) from seed (dof,); ``solver`` is "newton-mp" or "decoupled".
+
+        Raises ``IkError`` (with ``.best``) when unreachable.
+        """
+    def ik_path(
+        self,
+        targets: ArrayLike,
+        seed: Optional[ArrayLike] = None,
+        *,
+        max_joint_step_rad: float = 0.5,
+        position_tolerance_m: float = 1e-9,
+        rotation_tolerance_rad: float = 1e-9,
+        max_restarts: Optional[int] = None,
+        max_iterations: Optional[int] = None,
+        solver: str = "newton-mp",
+        position_only: bool = False,
+        restart_seed: int = 0,
+    ) -> F64:
+        """(N, dof) joints along targets (N, 4, 4); ``IkError`` with ``.index`` on failure."""
+    def ik_batch(
+        self,
+        targets: ArrayLike,
+        seeds: Optional[ArrayLike] = None,
+        *,
+        position_tolerance_m: float = 1e-9,
+        rotation_tolerance_rad: float = 1e-9,
+        max_restarts: Optional[int] = None,
+        max_iterations: Optional[int] = None,
+        solver: str = "newton-mp",
+        position_only: bool = False,
+        restart_seed: int = 0,
+    ) -> IkBatchResult:
+        """Independent IK of targets (N, 4, 4) from seeds ((N, dof), (dof,) or None); no raise."""
