@@ -61,6 +61,37 @@ pub fn basis_funs(span: usize, u: f64, degree: usize, knots: &[f64], out: &mut [
     }
 }
 
+/// The non-zero basis functions and their first derivatives in one Cox–de Boor pass:
+/// `n[r] = N_{span-p+r,p}(u)`, `d[r] = N'_{span-p+r,p}(u)` via NB Eq. 2.7,
+/// `N'_{i,p} = p N_{i,p-1}/(u_{i+p} − u_i) − p N_{i+1,p-1}/(u_{i+p+1} − u_{i+1})`, using the
+/// degree-`p−1` values the triangle holds before its last row.
+pub fn basis_funs_d1(span: usize, u: f64, degree: usize, knots: &[f64], n: &mut [f64; ORDER_BUF], d: &mut [f64; ORDER_BUF]) {
+    let mut left = [0.0; ORDER_BUF];
+    let mut right = [0.0; ORDER_BUF];
+    n[0] = 1.0;
+    *d = [0.0; ORDER_BUF];
+    for j in 1..=degree {
+        left[j] = u - knots[span + 1 - j];
+        right[j] = knots[span + j] - u;
+        let mut saved = 0.0;
+        let mut prev_temp = 0.0;
+        for r in 0..j {
+            let denom = right[r + 1] + left[j - r];
+            let temp = if denom != 0.0 { n[r] / denom } else { 0.0 };
+            if j == degree {
+                d[r] = degree as f64 * (prev_temp - temp);
+                prev_temp = temp;
+            }
+            n[r] = saved + right[r + 1] * temp;
+            saved = left[j - r] * temp;
+        }
+        if j == degree {
+            d[j] = degree as f64 * prev_temp;
+        }
+        n[j] = saved;
+    }
+}
+
 /// Basis functions and their derivatives up to `n_der <= 3`: `ders[k][j]` is the k-th derivative
 /// of `N_{span-p+j, p}` at `u` (NB A2.3, Eq. 2.9–2.10). Rows above `min(n_der, p)` are zero.
 pub fn ders_basis_funs(
@@ -179,6 +210,11 @@ mod tests {
             ders_basis_funs(s, u, p, 3, &knots, &mut d);
             for j in 0..=p {
                 assert!((d[0][j] - n[j]).abs() < 1e-14);
+            }
+            let (mut n1, mut d1) = ([0.0; ORDER_BUF], [0.0; ORDER_BUF]);
+            basis_funs_d1(s, u, p, &knots, &mut n1, &mut d1);
+            for j in 0..=p {
+                assert!((n1[j] - n[j]).abs() < 1e-15 && (d1[j] - d[1][j]).abs() < 1e-12, "u={u} j={j}");
             }
             // Derivatives of a partition of unity sum to zero.
             for row in d.iter().skip(1) {

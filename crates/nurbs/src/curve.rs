@@ -2,7 +2,7 @@
 
 use nalgebra::SVector;
 
-use crate::basis::{basis_funs, ders_basis_funs, find_span, MAX_DEGREE, MAX_DERIV, ORDER_BUF};
+use crate::basis::{basis_funs, basis_funs_d1, ders_basis_funs, find_span, MAX_DEGREE, MAX_DERIV, ORDER_BUF};
 use crate::NurbsError;
 
 /// A clamped NURBS curve `C(u) = Σ N_{i,p}(u) w_i P_i / Σ N_{i,p}(u) w_i` (NB Eq. 4.1) in `D`
@@ -235,6 +235,24 @@ impl<const D: usize> NurbsCurve<D> {
     /// Derivatives with the span known (NB A4.2 on A3.2-style homogeneous derivatives).
     pub(crate) fn derivatives_in_span(&self, span: usize, u: f64, order: usize) -> Derivatives<D> {
         let p = self.degree;
+        if order == 1 {
+            // Fast path (no derivative triangle): C' = (A' − w' C) / w, NB Eq. 4.8 with k = 1.
+            let (mut nb, mut db) = ([0.0; ORDER_BUF], [0.0; ORDER_BUF]);
+            basis_funs_d1(span, u, p, &self.knots, &mut nb, &mut db);
+            let (mut a0, mut a1) = (SVector::<f64, D>::zeros(), SVector::<f64, D>::zeros());
+            let (mut w0, mut w1) = (0.0, 0.0);
+            for j in 0..=p {
+                let idx = span - p + j;
+                a0 += self.weighted[idx] * nb[j];
+                a1 += self.weighted[idx] * db[j];
+                w0 += self.weights[idx] * nb[j];
+                w1 += self.weights[idx] * db[j];
+            }
+            let c0 = a0 / w0;
+            let c1 = (a1 - c0 * w1) / w0;
+            let z = SVector::<f64, D>::zeros();
+            return Derivatives { order, values: [c0, c1, z, z] };
+        }
         let mut nd = [[0.0; ORDER_BUF]; MAX_DERIV + 1];
         ders_basis_funs(span, u, p, order, &self.knots, &mut nd);
         let mut aders = [SVector::<f64, D>::zeros(); 4];

@@ -113,8 +113,16 @@ fn solve_rows<const D: usize>(
     // Bandwidths from the actual row structure.
     let mut spans = Vec::with_capacity(rows.len());
     let (mut kl, mut ku) = (1usize, 1usize);
+    // Rows come with sorted parameters: advance the span instead of searching (O(1) amortised).
+    let last_span = knots.len() - p - 2;
+    let mut s = p;
     for &(u, row) in rows {
-        let s = find_span(p, knots, u);
+        if u < knots[s] || s > last_span {
+            s = find_span(p, knots, u);
+        }
+        while s < last_span && u >= knots[s + 1] {
+            s += 1;
+        }
         spans.push(s);
         kl = kl.max(row.saturating_sub(s - p));
         ku = ku.max(s.saturating_sub(row));
