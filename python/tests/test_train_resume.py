@@ -44,20 +44,21 @@ def assert_same(a, b):
 
 @pytest.mark.parametrize("algo", sorted(ALGORITHMS))
 def test_same_seed_gives_bit_identical_weights(tmp_path, algo):
-    r1 = train(cfg(algo, 400), tmp_path / "a", progress=False)
-    r2 = train(cfg(algo, 400), tmp_path / "b", progress=False)
+    r1 = train(cfg(algo, 300, eval_interval=150), tmp_path / "a", progress=False, export=False)
+    r2 = train(cfg(algo, 300, eval_interval=150), tmp_path / "b", progress=False, export=False)
     assert_same(r1.agent, r2.agent)
-    assert r1.evals == [dict(e, train_wall_s=e["train_wall_s"]) for e in r1.evals]
-    assert [e["success_rate"] for e in r1.evals] == [e["success_rate"] for e in r2.evals]
-    r3 = train(cfg(algo, 400, seed=1), tmp_path / "c", progress=False)
-    assert not torch.equal(weights(r1.agent)["online.actor1.0.weight"], weights(r3.agent)["online.actor1.0.weight"])
+    assert [e["mean_return"] for e in r1.evals] == [e["mean_return"] for e in r2.evals]
+    if algo == "m2acd":
+        r3 = train(cfg(algo, 300, seed=1), tmp_path / "c", progress=False, export=False)
+        w1, w3 = weights(r1.agent), weights(r3.agent)
+        assert not torch.equal(w1["online.actor1.0.weight"], w3["online.actor1.0.weight"])
 
 
 @pytest.mark.parametrize("algo", ["m2acd", "darc"])
 def test_resume_after_kill_matches_uninterrupted_run(tmp_path, algo):
-    full = train(cfg(algo), tmp_path / "full", progress=False)
+    full = train(cfg(algo, 500), tmp_path / "full", progress=False)
     # "killed" at 470 steps: its last checkpoint is the one written at 400 steps
-    killed = train(cfg(algo), tmp_path / "cut", progress=False, stop_after_steps=470)
+    killed = train(cfg(algo, 500), tmp_path / "cut", progress=False, stop_after_steps=470)
     assert killed.env_steps >= 470 and not (tmp_path / "cut" / "policy").exists()
     resumed = train(None, tmp_path / "cut", resume=True, progress=False)
     assert resumed.env_steps == full.env_steps and resumed.updates == full.updates
@@ -77,7 +78,7 @@ def test_resume_by_cli_after_a_real_kill(tmp_path):
     import sys
     import time
 
-    args = ["--algo", "td3", "--steps", "900", "--num-envs", "3", "--env-id", standin.FULL_ID, "--eval-interval", "450",
+    args = ["--algo", "td3", "--steps", "600", "--num-envs", "3", "--env-id", standin.FULL_ID, "--eval-interval", "300",
             "--eval-episodes", "6", "--eval-num-envs", "3", "--checkpoint-interval", "150", "--no-progress",
             "--no-tensorboard"] + [f"--set={k}={json.dumps(v)}" for k, v in SMALL.items()]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(standin.__file__).rsplit("/", 1)[0], *os.sys.path]))

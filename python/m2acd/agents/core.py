@@ -39,7 +39,7 @@ class AgentConfig:
     """Adam learning rate β of the actors (Eq. 17)."""
     critic_lr: float = 1e-3
     """Adam learning rate α of the critics (Eq. 16)."""
-    gamma: float = 0.95
+    gamma: float = 0.9
     """Discount factor γ of the TD target (Eq. 13). Episodes are ≤ 100 steps."""
     tau: float = 0.005
     """Soft target update rate τ (Eq. 18–19): ``θ⁻ ← τ·θ + (1 − τ)·θ⁻``."""
