@@ -184,14 +184,17 @@ def smoothness_figure(policy_dir: str, out: Path, n_paths: int = 4) -> str:
     """Fig. 12–13: a few planned TCP paths, raw vs NURBS; returns a status line."""
     import numpy as np
 
-    import m2acd
     from m2acd.agents.loop import make_vec_env
     from m2acd.evaluate import TEST_SEED_BASE
     from m2acd.export import load_policy
 
-    smooth = getattr(m2acd, "smooth_path", None) or getattr(m2acd, "nurbs_smooth", None)
-    if smooth is None:
-        return "skipped Fig. 12-13: the Python module exposes no NURBS smoothing (m2acd.smooth_path)"
+    try:
+        from m2acd import nurbs
+
+        if not hasattr(nurbs._native, "nurbs_smooth_keypoints"):
+            raise ImportError("m2acd._native lacks the NURBS bindings")
+    except ImportError as e:
+        return f"skipped Fig. 12-13: no NURBS smoothing in the Python module ({e})"
     import matplotlib
 
     matplotlib.use("Agg")
@@ -209,18 +212,28 @@ def smoothness_figure(policy_dir: str, out: Path, n_paths: int = 4) -> str:
         done |= te | tr
     env.close()
     fig = plt.figure(figsize=(10, 8))
+    metrics = []
     for i, p in enumerate(paths):
-        raw = np.asarray(p)
-        sm = np.asarray(smooth(raw))
+        raw = np.asarray(p, np.float64)
+        curve = nurbs.smooth_keypoints(raw, 11)  # the paper's 11 critical points
+        sm = np.asarray(curve.sample_by_arc_length(200))
+        m = nurbs.compare_smoothness(raw, curve)
+        metrics.append(m)
         ax = fig.add_subplot(2, 2, i + 1, projection="3d")
-        ax.plot(*raw.T, "o-", ms=2, label="M2ACD raw")
-        ax.plot(*sm.T, "-", label="with NURBS")
-        ax.set_title(f"path {i + 1}")
+        ax.plot(*raw.T, "o-", ms=2, label="M2ACD without NURBS")
+        ax.plot(*sm.T, "-", label="M2ACD with NURBS")
+        g1 = m.get("g1_improvement_percent")
+        ax.set_title(f"path {i + 1}: G1 {m['g1_raw']:.3f} -> {m['g1_smoothed']:.3f}"
+                     + (f" ({g1:.0f} %)" if g1 is not None else ""), fontsize=8)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "fig12_13_smoothness.png", dpi=110)
     plt.close(fig)
-    return "wrote fig12_13_smoothness.png"
+    (out / "smoothness.json").write_text(json.dumps(metrics, indent=1, default=float))
+    return "wrote fig12_13_smoothness.png and smoothness.json"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,3 +34,11 @@ def test_compare_writes_csv_table_and_plots(tmp_path):
     for f in ("fig8_9_success.png", "fig8_9_return.png", "tsr_vs_dense.png", "table4.md"):
         assert (out / f).stat().st_size > 0
     assert "| m2acd | dense |" in (out / "table4.md").read_text()
+    import m2acd._native as native
+
+    if hasattr(native, "nurbs_smooth_keypoints"):  # Fig. 12-13 needs the NURBS bindings
+        import json
+
+        metrics = json.loads((out / "smoothness.json").read_text())
+        assert len(metrics) == 4 and all("g1_raw" in m for m in metrics)
+        assert (out / "fig12_13_smoothness.png").stat().st_size > 0
