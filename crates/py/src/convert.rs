@@ -74,7 +74,11 @@ pub(crate) fn to_owned<T: Element + Copy>(
             format!("expected an array of real numbers, got dtype {dt}"),
         ));
     }
-    let arr = np.call_method1("ascontiguousarray", (arr, dtype))?;
+    // `asarray(order="C")`, not `ascontiguousarray`, which turns 0-d arrays into 1-d ones.
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("dtype", dtype)?;
+    kwargs.set_item("order", "C")?;
+    let arr = np.call_method("asarray", (arr,), Some(&kwargs))?;
     let arr = arr.cast_into::<PyArrayDyn<T>>().map_err(PyErr::from)?;
     let data = arr
         .to_vec()

@@ -2,6 +2,7 @@
 //! function converts and validates arguments, calls a Rust crate and converts the result back.
 //!
 //! - [`kinematics`]: `Robot`, `IkResult`, `IkBatchResult` (`m2acd-kinematics`).
+//! - [`nurbs`]: `NurbsCurve`, `Resampled` and the `nurbs_*` functions (`m2acd-nurbs`).
 //! - [`errors`]: `IkError` and the mapping of the crates' error enums to Python exceptions.
 //! - [`convert`]: numpy ↔ Rust conversion and validation.
 use pyo3::prelude::*;
@@ -9,6 +10,7 @@ use pyo3::prelude::*;
 pub mod convert;
 pub mod errors;
 pub mod kinematics;
+pub mod nurbs;
 
 /// The native core of the `m2acd` Python package.
 #[pymodule]
@@ -18,6 +20,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<kinematics::PyRobot>()?;
     m.add_class::<kinematics::IkResult>()?;
     m.add_class::<kinematics::IkBatchResult>()?;
+    nurbs::register(m)?;
     m.add("IkError", py.get_type::<errors::IkError>())?;
     Ok(())
 }
