@@ -21,7 +21,8 @@ pub struct IkSolution {
     pub q: Vec<f64>,
     /// `‖p_target − p(q)‖`, m.
     pub position_error_m: f64,
-    /// Angle of `R_target · R(q)ᵀ`, rad (0 for a position-only solve's target is still reported).
+    /// Angle of `R_target · R(q)ᵀ`, rad (reported for position-only solves too, where it is not
+    /// minimised).
     pub rotation_error_rad: f64,
     /// Newton iterations over all attempts.
     pub iterations: usize,
