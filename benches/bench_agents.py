@@ -68,6 +68,30 @@ def sb3_td3(job: dict) -> dict:
             "mutation": mutation(evals), "evals": evals}
 
 
+def update_cost_ms(algo: str, n: int = 300) -> float:
+    """Mean wall-clock of one gradient step of ``algo`` (default config, 1 torch thread), ms."""
+    import numpy as np
+    import torch
+
+    from m2acd.agents import make_agent, make_config
+    from m2acd.agents.buffer import ReplayBuffer
+
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(0)
+    buf = ReplayBuffer(10_000, 26, 3)
+    m = 5000
+    buf.add(rng.normal(size=(m, 26)).astype(np.float32), rng.uniform(-1, 1, (m, 3)).astype(np.float32),
+            rng.normal(size=m).astype(np.float32), rng.normal(size=(m, 26)).astype(np.float32), np.zeros(m, np.float32))
+    agent = make_agent(algo, 26, 3, make_config(algo), 0)
+    sample = lambda k: buf.sample(rng, k)  # noqa: E731
+    for _ in range(30):
+        agent.update(sample)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        agent.update(sample)
+    return (time.perf_counter() - t0) / n * 1e3
+
+
 def _job(job: dict) -> dict:
     if job["algo"] == "sb3-td3":
         return sb3_td3(job)
@@ -98,6 +122,9 @@ def main() -> int:
     if not a.no_sb3:
         jobs += [dict(algo="sb3-td3", reward="tsr", seed=s, steps=a.steps, env_id=a.env_id, env_kwargs=a.env_kwargs,
                       eval_interval=a.eval_interval, eval_episodes=a.eval_episodes) for s in a.seeds]
+    print("| Algorithm | ms per gradient step (default config, 1 thread) |\n|---|---|")
+    for al in a.algos:
+        print(f"| {al} | {update_cost_ms(al):.2f} |", flush=True)
     t0 = time.perf_counter()
     results = []
     import multiprocessing as mp

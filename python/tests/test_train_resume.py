@@ -191,3 +191,14 @@ def test_train_cli_rejects_bad_input(tmp_path, capsys):
     assert tr.main(["--out", str(tmp_path / "x"), "--set", "gamma=2", "--env-id", standin.FULL_ID]) == 2
     assert "gamma" in capsys.readouterr().err
     assert tr.main(["--resume", str(tmp_path / "none")]) == 2
+
+
+def test_training_evaluation_and_test_seeds_are_disjoint():
+    from m2acd.agents.evaluation import EVAL_SEED_BASE
+    from m2acd.agents.loop import train_reset_seed
+    from m2acd.evaluate import TEST_SEED_BASE
+
+    seeds = {train_reset_seed(s, k) for s in range(20) for k in range(50)}
+    assert len(seeds) == 1000  # distinct per (seed, segment)
+    assert max(seeds) + 1024 < EVAL_SEED_BASE  # sub-env i resets with seed + i
+    assert EVAL_SEED_BASE + (1 << 20) <= TEST_SEED_BASE

@@ -134,10 +134,14 @@ def env_metadata(env_id: str, env_kwargs: dict, obs_dim: int) -> dict:
             e = env_cls(**env_kwargs)
             task_config = e.task_config()
             e.close()
+        robot_cls = getattr(m2acd, "Robot", None) or m2acd._native.Robot
+        robot = robot_cls.scr3()
+        urdf = robot.urdf_xml() if callable(robot.urdf_xml) else robot.urdf_xml
+        name = getattr(robot, "name", "scr3")
         return {
             "observation_names": list(envs.OBSERVATION_NAMES),
-            "robot": "scr3",
-            "urdf_sha256": urdf_sha256(m2acd.Robot.scr3().urdf_xml),
+            "robot": (name() if callable(name) else name) or "scr3",
+            "urdf_sha256": urdf_sha256(urdf),
             "task_config": task_config,
         }
     import importlib
