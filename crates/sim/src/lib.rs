@@ -1,1 +1,31 @@
-//! The rapier3d simulation of the reach task (filled in by the simulator issue).
+//! The rapier3d simulation of the paper's reach task (issue 4).
+//!
+//! - [`world`]: the rapier world built from the robot's URDF (multibody revolute joints with
+//!   position motors, fixed base, gravity, table, target marker, box obstacles).
+//! - [`task`]: [`ReachTask`], one RL env (Cartesian action → IK → joint targets → physics).
+//! - [`reward`]: the two-stage reward (TSR, paper Eq. 12, 20–22) and the ablations.
+//! - [`observation`]: the observation layout ([`OBSERVATION_NAMES`]).
+//! - [`vec_env`]: [`VecEnv`], batched envs with gymnasium `NEXT_STEP` autoreset.
+//! - [`record`]: MCAP episode recordings for Foxglove, and a reader.
+//! - [`convert`]: the nalgebra (`f64`) ↔ rapier glam (`f32`) boundary.
+//!
+//! Units: metres, radians, seconds; every pose is in the robot's `base` frame.
+
+pub mod config;
+pub mod convert;
+pub mod error;
+pub mod observation;
+pub mod record;
+pub mod reward;
+pub mod task;
+pub mod vec_env;
+pub mod world;
+
+pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, TaskConfig};
+pub use error::SimError;
+pub use observation::{ACTION_DIM, OBSERVATION_NAMES, OBS_DIM};
+pub use record::{read_recording, McapRecorder, RecordedMessage, StepFrame};
+pub use reward::{RewardBreakdown, RewardConfig, RewardKind, StepEvents};
+pub use task::{ReachTask, SharedIk, StepInfo, StepOutcome};
+pub use vec_env::VecEnv;
+pub use world::{ContactSummary, RobotWorld};

@@ -1,0 +1,336 @@
+//! The task configuration: every option of the reach task with its documented default.
+//!
+//! All lengths are metres in the robot's `base` frame (z up, the table top at `z = 0`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::reward::RewardConfig;
+use crate::SimError;
+
+/// How joint targets become motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlMode {
+    /// Position motors drive the links and rapier integrates the multibody (default).
+    #[default]
+    Dynamic,
+    /// Joints are set to their targets directly; rapier only runs collision detection.
+    Kinematic,
+}
+
+/// An axis-aligned box in the `base` frame, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Aabb {
+    /// Minimum corner `[x, y, z]`, metres.
+    pub min_m: [f64; 3],
+    /// Maximum corner `[x, y, z]`, metres.
+    pub max_m: [f64; 3],
+}
+
+impl Aabb {
+    /// True when `p` lies inside the box (boundary included).
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        (0..3).all(|i| p[i] >= self.min_m[i] && p[i] <= self.max_m[i])
+    }
+
+    fn validate(&self, what: &str) -> Result<(), SimError> {
+        for i in 0..3 {
+            if !self.min_m[i].is_finite()
+                || !self.max_m[i].is_finite()
+                || self.min_m[i] >= self.max_m[i]
+            {
+                return Err(SimError::InvalidConfig(format!(
+                    "{what}: need finite min_m < max_m on every axis, got {self:?}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A fixed box obstacle (a rapier cuboid collider) in the `base` frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoxObstacle {
+    /// Centre `[x, y, z]`, metres.
+    pub center_m: [f64; 3],
+    /// Half extents `[x, y, z]`, metres (all > 0).
+    pub half_extents_m: [f64; 3],
+}
+
+/// Position-motor gains of the `Dynamic` mode (rapier's acceleration-based motor model, so the
+/// gains are independent of link inertia: commanded joint acceleration
+/// `q̈ = stiffness·(q_target − q) + damping·(q̇_target − q̇)`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MotorGains {
+    /// Stiffness, 1/s² (default 2.0e4: ω_n ≈ 141 rad/s).
+    pub stiffness: f64,
+    /// Damping, 1/s (default 2.8e2: ζ ≈ 1, critically damped).
+    pub damping: f64,
+    /// Maximal motor effort (rapier units of the acceleration model; default 1.0e5).
+    pub max_force: f64,
+}
+
+impl Default for MotorGains {
+    fn default() -> Self {
+        Self {
+            stiffness: 2.0e4,
+            damping: 2.8e2,
+            max_force: 1.0e5,
+        }
+    }
+}
+
+/// Every option of the reach task. `Default` gives the paper-like setting; `validate()` is run
+/// by [`crate::ReachTask::new`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TaskConfig {
+    /// Control mode (default `Dynamic`).
+    pub mode: ControlMode,
+    /// Reward function and its coefficients (default TSR, see [`RewardConfig`]).
+    pub reward: RewardConfig,
+    /// Largest Cartesian TCP displacement per step, per axis, for an action of ±1
+    /// (default 0.02 m).
+    pub max_step_m: f64,
+    /// Simulated time per env step (default 0.016 s, the paper's 16 ms).
+    pub control_period_s: f64,
+    /// Largest physics substep (default 0.004 s); the control period is split into
+    /// `ceil(control_period_s / max_substep_s)` equal substeps.
+    pub max_substep_s: f64,
+    /// Joint speed limit applied to the IK targets, rad/s (default 90°/s = π/2, the SCR3's
+    /// maximal speed).
+    pub max_joint_speed_rad_s: f64,
+    /// Success when the TCP is this close to the target (default 0.01 m).
+    pub success_radius_m: f64,
+    /// Truncation after this many steps (default 100).
+    pub max_steps: u32,
+    /// Sampled targets lie at least this far from the start TCP (default 0.05 m).
+    pub min_target_distance_m: f64,
+    /// Sampled targets lie at most this far from the start TCP (default 0.4 m).
+    pub max_target_distance_m: f64,
+    /// The TCP must stay inside this box; leaving it ends the episode with the workspace
+    /// penalty (default x, y ∈ [−0.9, 0.9] m, z ∈ [0.01, 1.2] m).
+    pub workspace: Aabb,
+    /// Start TCP positions and targets are drawn inside this box (default x ∈ [0.3, 0.7] m,
+    /// y ∈ [−0.35, 0.35] m, z ∈ [0.04, 0.55] m: in front of the robot, above the table; it
+    /// contains the paper's Fig. 10 start and target).
+    pub sampling_region: Aabb,
+    /// Fixed box obstacles (default none).
+    pub obstacles: Vec<BoxObstacle>,
+    /// Radius of the target marker sphere (a sensor collider), metres (default 0.01 m).
+    pub target_marker_radius_m: f64,
+    /// Gravity along −z, m/s² (default 9.81).
+    pub gravity_m_s2: f64,
+    /// Motor gains of the `Dynamic` mode.
+    pub motor: MotorGains,
+    /// End the episode on a collision (default false: penalty only).
+    pub terminate_on_collision: bool,
+    /// Candidate episodes tried per reset before giving up (default 200).
+    pub max_sampling_attempts: u32,
+}
+
+impl Default for TaskConfig {
+    fn default() -> Self {
+        Self {
+            mode: ControlMode::Dynamic,
+            reward: RewardConfig::default(),
+            max_step_m: 0.02,
+            control_period_s: 0.016,
+            max_substep_s: 0.004,
+            max_joint_speed_rad_s: std::f64::consts::FRAC_PI_2,
+            success_radius_m: 0.01,
+            max_steps: 100,
+            min_target_distance_m: 0.05,
+            max_target_distance_m: 0.4,
+            workspace: Aabb {
+                min_m: [-0.9, -0.9, 0.01],
+                max_m: [0.9, 0.9, 1.2],
+            },
+            sampling_region: Aabb {
+                min_m: [0.3, -0.35, 0.04],
+                max_m: [0.7, 0.35, 0.55],
+            },
+            obstacles: Vec::new(),
+            target_marker_radius_m: 0.01,
+            gravity_m_s2: 9.81,
+            motor: MotorGains::default(),
+            terminate_on_collision: false,
+            max_sampling_attempts: 200,
+        }
+    }
+}
+
+impl TaskConfig {
+    /// A `Kinematic`-mode copy of the defaults (fast training).
+    pub fn kinematic() -> Self {
+        Self {
+            mode: ControlMode::Kinematic,
+            ..Self::default()
+        }
+    }
+
+    /// Number of physics substeps per env step.
+    pub fn substeps(&self) -> u32 {
+        (self.control_period_s / self.max_substep_s - 1e-9)
+            .ceil()
+            .max(1.0) as u32
+    }
+
+    /// Checks every field's range; called at construction.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |m: String| Err(SimError::InvalidConfig(m));
+        self.reward.validate()?;
+        let pos = [
+            ("max_step_m", self.max_step_m),
+            ("control_period_s", self.control_period_s),
+            ("max_substep_s", self.max_substep_s),
+            ("max_joint_speed_rad_s", self.max_joint_speed_rad_s),
+            ("success_radius_m", self.success_radius_m),
+            ("max_target_distance_m", self.max_target_distance_m),
+            ("target_marker_radius_m", self.target_marker_radius_m),
+            ("motor.stiffness", self.motor.stiffness),
+            ("motor.max_force", self.motor.max_force),
+        ];
+        for (name, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} must be finite and > 0, got {v}"));
+            }
+        }
+        let nonneg = [
+            ("min_target_distance_m", self.min_target_distance_m),
+            ("gravity_m_s2", self.gravity_m_s2),
+            ("motor.damping", self.motor.damping),
+        ];
+        for (name, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("{name} must be finite and >= 0, got {v}"));
+            }
+        }
+        if self.min_target_distance_m > self.max_target_distance_m {
+            return bad("min_target_distance_m must be <= max_target_distance_m".into());
+        }
+        if self.min_target_distance_m < self.success_radius_m {
+            return bad(
+                "min_target_distance_m must be >= success_radius_m (else episodes start solved)"
+                    .into(),
+            );
+        }
+        if self.max_substep_s > self.control_period_s {
+            return bad("max_substep_s must be <= control_period_s".into());
+        }
+        if self.substeps() > 1000 {
+            return bad("control_period_s / max_substep_s must be <= 1000".into());
+        }
+        if self.max_steps == 0 {
+            return bad("max_steps must be >= 1".into());
+        }
+        if self.max_sampling_attempts == 0 {
+            return bad("max_sampling_attempts must be >= 1".into());
+        }
+        self.workspace.validate("workspace")?;
+        self.sampling_region.validate("sampling_region")?;
+        for i in 0..3 {
+            if self.sampling_region.min_m[i] < self.workspace.min_m[i]
+                || self.sampling_region.max_m[i] > self.workspace.max_m[i]
+            {
+                return bad("sampling_region must lie inside workspace".into());
+            }
+        }
+        for (k, o) in self.obstacles.iter().enumerate() {
+            if o.center_m.iter().any(|v| !v.is_finite())
+                || o.half_extents_m
+                    .iter()
+                    .any(|v| !(v.is_finite() && *v > 0.0))
+            {
+                return bad(format!(
+                    "obstacle {k}: finite centre and positive half extents needed"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses a JSON config (missing fields take their defaults) and validates it.
+    pub fn from_json(json: &str) -> Result<Self, SimError> {
+        let c: Self = serde_json::from_str(json)
+            .map_err(|e| SimError::InvalidConfig(format!("json: {e}")))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The config as JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("TaskConfig serialises")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_contain_fig10() {
+        let c = TaskConfig::default();
+        c.validate().unwrap();
+        assert_eq!(c.substeps(), 4);
+        let start = [0.544768059, 0.022876087, 0.47057345];
+        let target = [0.646975827, 0.026603052, 0.04075532];
+        assert!(c.workspace.contains(start) && c.workspace.contains(target));
+        assert!(c.sampling_region.contains(start) && c.sampling_region.contains(target));
+    }
+
+    #[test]
+    fn json_round_trip_and_partial() {
+        let c = TaskConfig::kinematic();
+        let back = TaskConfig::from_json(&c.to_json()).unwrap();
+        assert_eq!(c, back);
+        let p =
+            TaskConfig::from_json(r#"{"mode":"kinematic","reward":{"kind":"sparse"}}"#).unwrap();
+        assert_eq!(p.mode, ControlMode::Kinematic);
+        assert_eq!(p.reward.kind, crate::RewardKind::Sparse);
+        assert_eq!(p.max_steps, 100);
+        assert!(TaskConfig::from_json(r#"{"max_step_m": -1}"#).is_err());
+        assert!(TaskConfig::from_json("{nope").is_err());
+    }
+
+    #[test]
+    fn invalid_values_are_rejected() {
+        let ok = TaskConfig::default();
+        let cases = [
+            TaskConfig {
+                max_step_m: f64::NAN,
+                ..ok.clone()
+            },
+            TaskConfig {
+                max_steps: 0,
+                ..ok.clone()
+            },
+            TaskConfig {
+                min_target_distance_m: 0.5,
+                ..ok.clone()
+            },
+            TaskConfig {
+                max_substep_s: 0.1,
+                ..ok.clone()
+            },
+            TaskConfig {
+                workspace: Aabb {
+                    min_m: [0.0; 3],
+                    max_m: [0.0; 3],
+                },
+                ..ok.clone()
+            },
+            TaskConfig {
+                obstacles: vec![BoxObstacle {
+                    center_m: [0.5, 0.0, 0.2],
+                    half_extents_m: [0.0, 0.1, 0.1],
+                }],
+                ..ok.clone()
+            },
+        ];
+        for c in cases {
+            assert!(c.validate().is_err(), "{c:?}");
+        }
+    }
+}

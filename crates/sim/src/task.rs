@@ -1,0 +1,565 @@
+//! One reach-task env: the rapier world, the action → IK → joint-target pipeline, episode
+//! sampling, the reward and the observation.
+//!
+//! # A step
+//! 1. The action `a ∈ [−1, 1]³` (clipped; NaN/∞ is an error and nothing moves) becomes the TCP
+//!    goal `p* = p_tcp + max_step_m · a` (base frame), with the episode's tool orientation held
+//!    (the suction cup pointing down for sampled episodes).
+//! 2. IK (`Scr3Decoupled` by default, seeded by the current joint command) gives `q*`; the
+//!    joint command moves toward it by at most `max_joint_speed_rad_s · control_period_s` per
+//!    joint and stays within the joint limits. If IK fails the command is held
+//!    (`info.ik_failed`).
+//! 3. `Dynamic`: the position motors follow the command as a linear ramp (target position and
+//!    velocity feed-forward per substep) for `control_period_s`, in `substeps()` rapier steps.
+//!    `Kinematic`: the joints are set to the command and rapier only detects collisions.
+//! 4. The TCP is the kinematics' FK of the measured joints. Reward, termination (success,
+//!    leaving the workspace, optional collision) and truncation (`max_steps`) follow.
+
+use std::sync::Arc;
+
+use m2acd_kinematics::{InverseKinematicsSolver, Robot, Scr3Decoupled};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::{ControlMode, TaskConfig};
+use crate::observation::{self, OBS_DIM, OBS_JOINTS};
+use crate::reward::{RewardBreakdown, StepEvents};
+use crate::world::{ContactSummary, RobotWorld};
+use crate::SimError;
+
+/// A shareable IK solver.
+pub type SharedIk = Arc<dyn InverseKinematicsSolver + Send + Sync>;
+
+/// An IK result is accepted when it reaches the goal within this distance, metres.
+const IK_ACCEPT_POSITION_M: f64 = 1e-3;
+/// … and this orientation error, radians.
+const IK_ACCEPT_ROTATION_RAD: f64 = 1e-2;
+
+/// Diagnostics of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepInfo {
+    /// The TCP reached the target (`distance_m <= success_radius_m`).
+    pub success: bool,
+    /// TCP–target distance after the step, metres.
+    pub distance_m: f64,
+    /// Robot contact with the table, an obstacle or itself during the step.
+    pub collided: bool,
+    /// Which contacts.
+    pub contacts: ContactSummary,
+    /// The TCP left the workspace bounds.
+    pub left_workspace: bool,
+    /// IK found no solution for the goal; the joint command was held.
+    pub ik_failed: bool,
+    /// The reward and its parts.
+    pub reward: RewardBreakdown,
+    /// Steps taken in this episode, this one included.
+    pub episode_step: u32,
+}
+
+/// What [`ReachTask::step`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// Observation after the step (layout: [`crate::OBSERVATION_NAMES`]).
+    pub observation: [f32; OBS_DIM],
+    /// Reward (`info.reward.total` as f32).
+    pub reward: f32,
+    /// The episode ended inside the MDP (success, left the workspace, collision if configured).
+    pub terminated: bool,
+    /// The episode was cut at `max_steps`.
+    pub truncated: bool,
+    /// Diagnostics.
+    pub info: StepInfo,
+}
+
+/// One reach-task env; owns its rapier world and its episode RNG.
+pub struct ReachTask {
+    config: TaskConfig,
+    robot: Arc<Robot>,
+    ik: SharedIk,
+    world: RobotWorld,
+    rng: ChaCha8Rng,
+    home_q_rad: Vec<f64>,
+    tool_down: UnitQuaternion<f64>,
+    tool_rotation: UnitQuaternion<f64>,
+    q_rad: Vec<f64>,
+    qd_rad_s: Vec<f64>,
+    q_cmd_rad: Vec<f64>,
+    tcp: Isometry3<f64>,
+    target_m: [f64; 3],
+    prev_action: [f32; 3],
+    distance_m: f64,
+    steps: u32,
+    time_s: f64,
+    obs: [f32; OBS_DIM],
+    done: bool,
+    last_info: StepInfo,
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn vec3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl ReachTask {
+    /// The SCR3 (`Robot::scr3()`) with the `Scr3Decoupled` IK.
+    pub fn new(config: TaskConfig) -> Result<Self, SimError> {
+        Self::with_robot(
+            config,
+            Arc::new(Robot::scr3()),
+            Arc::new(Scr3Decoupled::default()),
+        )
+    }
+
+    /// Any 7-joint robot and IK solver. The episode RNG starts from seed 0 until the first
+    /// [`Self::reset`].
+    pub fn with_robot(
+        config: TaskConfig,
+        robot: Arc<Robot>,
+        ik: SharedIk,
+    ) -> Result<Self, SimError> {
+        config.validate()?;
+        if robot.dof() != OBS_JOINTS {
+            return Err(SimError::InvalidRobot(format!(
+                "the observation layout needs {OBS_JOINTS} joints, the robot has {}",
+                robot.dof()
+            )));
+        }
+        let mut world = RobotWorld::from_urdf(
+            robot.urdf_xml(),
+            config.gravity_m_s2,
+            config.motor,
+            config.target_marker_radius_m,
+            &config.obstacles,
+        )?;
+        if world.joint_names() != robot.joint_names() {
+            return Err(SimError::InvalidRobot(format!(
+                "rapier joints {:?} differ from the kinematic chain {:?}",
+                world.joint_names(),
+                robot.joint_names()
+            )));
+        }
+        world.set_dt(config.control_period_s / config.substeps() as f64);
+        // Home: elbow up, forearm reaching forward, tool pointing down (q2 + q4 + q6 = π).
+        let mut home_q_rad = vec![0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
+        for (i, q) in home_q_rad.iter_mut().enumerate() {
+            *q = q.clamp(robot.lower_limits_rad()[i], robot.upper_limits_rad()[i]);
+        }
+        let home_tcp = robot.fk(&home_q_rad)?;
+        let tool_down = home_tcp.rotation;
+        world.set_joint_positions(&home_q_rad);
+        let mut task = Self {
+            config,
+            robot,
+            ik,
+            world,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            q_rad: home_q_rad.clone(),
+            qd_rad_s: vec![0.0; OBS_JOINTS],
+            q_cmd_rad: home_q_rad.clone(),
+            home_q_rad,
+            tool_down,
+            tool_rotation: tool_down,
+            tcp: home_tcp,
+            target_m: vec3(&home_tcp.translation.vector),
+            prev_action: [0.0; 3],
+            distance_m: 0.0,
+            steps: 0,
+            time_s: 0.0,
+            obs: [0.0; OBS_DIM],
+            done: false,
+            last_info: StepInfo::default(),
+        };
+        task.refresh_observation();
+        Ok(task)
+    }
+
+    /// The config this env runs.
+    pub fn config(&self) -> &TaskConfig {
+        &self.config
+    }
+
+    /// The robot model.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// Seeds the episode RNG and starts a new episode drawn from it.
+    pub fn reset(&mut self, seed: u64) -> Result<&[f32], SimError> {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.reset_next()
+    }
+
+    /// Starts a new episode drawn from the env's RNG stream (used by autoreset, so a run is
+    /// reproducible from its reset seeds).
+    pub fn reset_next(&mut self) -> Result<&[f32], SimError> {
+        let (q, target) = self.sample_episode()?;
+        self.tool_rotation = self.tool_down;
+        self.begin_episode(&q, target)?;
+        Ok(&self.obs)
+    }
+
+    /// Starts an episode from the given joint angles (rad) and target (m, base frame); the tool
+    /// orientation of `start_q_rad` is held during the episode.
+    pub fn reset_to(
+        &mut self,
+        start_q_rad: &[f64],
+        target_m: [f64; 3],
+    ) -> Result<&[f32], SimError> {
+        if start_q_rad.len() != self.robot.dof() {
+            return Err(SimError::InvalidEpisode(format!(
+                "start has {} joints, the robot {}",
+                start_q_rad.len(),
+                self.robot.dof()
+            )));
+        }
+        if start_q_rad.iter().any(|v| !v.is_finite()) || target_m.iter().any(|v| !v.is_finite()) {
+            return Err(SimError::InvalidEpisode(
+                "non-finite start or target".into(),
+            ));
+        }
+        if !self.robot.within_limits(start_q_rad) {
+            return Err(SimError::InvalidEpisode(
+                "start outside the joint limits".into(),
+            ));
+        }
+        if !self.config.workspace.contains(target_m) {
+            return Err(SimError::InvalidEpisode(format!(
+                "target {target_m:?} outside the workspace {:?}",
+                self.config.workspace
+            )));
+        }
+        let tcp = self.robot.fk(start_q_rad)?;
+        if !self
+            .config
+            .workspace
+            .contains(vec3(&tcp.translation.vector))
+        {
+            return Err(SimError::InvalidEpisode(
+                "start TCP outside the workspace".into(),
+            ));
+        }
+        self.tool_rotation = tcp.rotation;
+        self.begin_episode(start_q_rad, target_m)?;
+        Ok(&self.obs)
+    }
+
+    fn begin_episode(&mut self, q: &[f64], target_m: [f64; 3]) -> Result<(), SimError> {
+        self.world.set_joint_positions(q);
+        self.world.set_target(target_m);
+        self.world.detect_collisions();
+        self.q_rad.copy_from_slice(q);
+        self.q_cmd_rad.copy_from_slice(q);
+        self.qd_rad_s.iter_mut().for_each(|v| *v = 0.0);
+        self.tcp = self.robot.fk(q)?;
+        self.target_m = target_m;
+        self.prev_action = [0.0; 3];
+        self.distance_m = dist(vec3(&self.tcp.translation.vector), target_m);
+        self.steps = 0;
+        self.time_s = 0.0;
+        self.done = false;
+        self.last_info = StepInfo {
+            distance_m: self.distance_m,
+            ..StepInfo::default()
+        };
+        self.refresh_observation();
+        Ok(())
+    }
+
+    fn uniform_in(&mut self, lo: [f64; 3], hi: [f64; 3]) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        for i in 0..3 {
+            p[i] = self.rng.random_range(lo[i]..=hi[i]);
+        }
+        p
+    }
+
+    /// Tool-down IK for a position, accepted only within tolerance and collision-free.
+    fn reachable(&mut self, p: [f64; 3], seed: &[f64]) -> Result<Vec<f64>, String> {
+        let goal = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), self.tool_down);
+        let sol = self
+            .ik
+            .solve(&self.robot, &goal, seed)
+            .map_err(|e| e.to_string())?;
+        if sol.position_error_m > IK_ACCEPT_POSITION_M
+            || sol.rotation_error_rad > IK_ACCEPT_ROTATION_RAD
+        {
+            return Err(format!("IK residual {} m", sol.position_error_m));
+        }
+        self.world.set_joint_positions(&sol.q);
+        self.world.detect_collisions();
+        if self.world.contacts().any() {
+            return Err(format!("configuration for {p:?} is in collision"));
+        }
+        Ok(sol.q)
+    }
+
+    /// Draws a start configuration (tool down, TCP uniform in the sampling region) and a target
+    /// at a uniform distance in `[min, max]_target_distance_m` along a uniform direction, inside
+    /// the sampling region, reachable tool-down and collision-free.
+    fn sample_episode(&mut self) -> Result<(Vec<f64>, [f64; 3]), SimError> {
+        let region = self.config.sampling_region;
+        let home = self.home_q_rad.clone();
+        let mut reason = String::from("no attempt");
+        for _ in 0..self.config.max_sampling_attempts {
+            let start_p = self.uniform_in(region.min_m, region.max_m);
+            let q_start = match self.reachable(start_p, &home) {
+                Ok(q) => q,
+                Err(e) => {
+                    reason = format!("start: {e}");
+                    continue;
+                }
+            };
+            // Uniform direction by rejection from the unit ball.
+            let dir = loop {
+                let v = self.uniform_in([-1.0; 3], [1.0; 3]);
+                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                if n > 1e-3 && n <= 1.0 {
+                    break [v[0] / n, v[1] / n, v[2] / n];
+                }
+            };
+            let r = self.rng.random_range(
+                self.config.min_target_distance_m..=self.config.max_target_distance_m,
+            );
+            let target = [
+                start_p[0] + r * dir[0],
+                start_p[1] + r * dir[1],
+                start_p[2] + r * dir[2],
+            ];
+            if !region.contains(target) {
+                reason = "target outside the sampling region".into();
+                continue;
+            }
+            match self.reachable(target, &q_start) {
+                Ok(_) => return Ok((q_start, target)),
+                Err(e) => reason = format!("target: {e}"),
+            }
+        }
+        Err(SimError::SamplingFailed {
+            attempts: self.config.max_sampling_attempts,
+            reason,
+        })
+    }
+
+    /// Advances one control period. Errors (nothing stepped) on a non-finite action; on a
+    /// diverged physics state the env must be reset.
+    pub fn step(&mut self, action: [f32; 3]) -> Result<StepOutcome, SimError> {
+        if let Some((index, &value)) = action.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SimError::NonFiniteAction { index, value });
+        }
+        let a = action.map(|v| v.clamp(-1.0, 1.0));
+        let cfg = &self.config;
+        let period = cfg.control_period_s;
+        let p = self.tcp.translation.vector;
+        let goal_p = Vector3::new(
+            p.x + cfg.max_step_m * a[0] as f64,
+            p.y + cfg.max_step_m * a[1] as f64,
+            p.z + cfg.max_step_m * a[2] as f64,
+        );
+        let goal = Isometry3::from_parts(Translation3::from(goal_p), self.tool_rotation);
+        let mut ik_failed = false;
+        let q_goal = match self.ik.solve(&self.robot, &goal, &self.q_cmd_rad) {
+            Ok(sol)
+                if sol.position_error_m <= IK_ACCEPT_POSITION_M
+                    && sol.rotation_error_rad <= IK_ACCEPT_ROTATION_RAD =>
+            {
+                sol.q
+            }
+            _ => {
+                ik_failed = true;
+                self.q_cmd_rad.clone()
+            }
+        };
+        let max_dq = cfg.max_joint_speed_rad_s * period;
+        let lo = self.robot.lower_limits_rad();
+        let hi = self.robot.upper_limits_rad();
+        let mut dq = [0.0f64; OBS_JOINTS];
+        let mut q_new = [0.0f64; OBS_JOINTS];
+        for i in 0..OBS_JOINTS {
+            let target = (self.q_cmd_rad[i]
+                + (q_goal[i] - self.q_cmd_rad[i]).clamp(-max_dq, max_dq))
+            .clamp(lo[i], hi[i]);
+            dq[i] = target - self.q_cmd_rad[i];
+            q_new[i] = target;
+        }
+        let mut contacts = ContactSummary::default();
+        match cfg.mode {
+            ControlMode::Kinematic => {
+                self.world.set_joint_positions(&q_new);
+                self.world.detect_collisions();
+                contacts = self.world.contacts();
+                self.q_rad.copy_from_slice(&q_new);
+                for i in 0..OBS_JOINTS {
+                    self.qd_rad_s[i] = dq[i] / period;
+                }
+            }
+            ControlMode::Dynamic => {
+                let n = cfg.substeps();
+                let mut qt = [0.0f64; OBS_JOINTS];
+                let mut vt = [0.0f64; OBS_JOINTS];
+                for i in 0..OBS_JOINTS {
+                    vt[i] = dq[i] / period;
+                }
+                for s in 1..=n {
+                    let f = s as f64 / n as f64;
+                    for i in 0..OBS_JOINTS {
+                        qt[i] = self.q_cmd_rad[i] + dq[i] * f;
+                    }
+                    self.world.set_motor_targets(&qt, &vt);
+                    self.world.step_dynamics();
+                    let c = self.world.contacts();
+                    contacts.table |= c.table;
+                    contacts.obstacle |= c.obstacle;
+                    contacts.self_collision |= c.self_collision;
+                }
+                if !self.world.is_finite() {
+                    self.done = true;
+                    return Err(SimError::PhysicsDiverged(
+                        "a link pose became non-finite".into(),
+                    ));
+                }
+                self.world.joint_positions_rad(&mut self.q_rad);
+                self.world.joint_velocities_rad_s(&mut self.qd_rad_s);
+            }
+        }
+        self.q_cmd_rad.copy_from_slice(&q_new);
+        self.tcp = self.robot.fk(&self.q_rad)?;
+        self.steps += 1;
+        self.time_s = self.steps as f64 * period;
+        let tcp_m = vec3(&self.tcp.translation.vector);
+        let prev = self.distance_m;
+        self.distance_m = dist(tcp_m, self.target_m);
+        let cfg = &self.config;
+        let success = self.distance_m <= cfg.success_radius_m;
+        let left_workspace = !cfg.workspace.contains(tcp_m);
+        let collided = contacts.any();
+        let timed_out = self.steps >= cfg.max_steps;
+        let reward = cfg.reward.evaluate(&StepEvents {
+            prev_distance_m: prev,
+            distance_m: self.distance_m,
+            success,
+            left_workspace,
+            timed_out,
+            collided,
+        });
+        let terminated = success || left_workspace || (collided && cfg.terminate_on_collision);
+        let truncated = timed_out && !terminated;
+        self.prev_action = a;
+        self.done = terminated || truncated;
+        self.refresh_observation();
+        let info = StepInfo {
+            success,
+            distance_m: self.distance_m,
+            collided,
+            contacts,
+            left_workspace,
+            ik_failed,
+            reward,
+            episode_step: self.steps,
+        };
+        self.last_info = info;
+        Ok(StepOutcome {
+            observation: self.obs,
+            reward: reward.total as f32,
+            terminated,
+            truncated,
+            info,
+        })
+    }
+
+    fn refresh_observation(&mut self) {
+        observation::fill(
+            &mut self.obs,
+            &self.q_rad,
+            &self.qd_rad_s,
+            vec3(&self.tcp.translation.vector),
+            self.target_m,
+            self.prev_action,
+        );
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// TCP position, metres, base frame.
+    pub fn tcp_position_m(&self) -> [f64; 3] {
+        vec3(&self.tcp.translation.vector)
+    }
+
+    /// TCP pose, base frame.
+    pub fn tcp_pose(&self) -> Isometry3<f64> {
+        self.tcp
+    }
+
+    /// Target position, metres, base frame.
+    pub fn target_m(&self) -> [f64; 3] {
+        self.target_m
+    }
+
+    /// Measured joint angles, rad.
+    pub fn joint_positions_rad(&self) -> &[f64] {
+        &self.q_rad
+    }
+
+    /// Measured joint velocities, rad/s.
+    pub fn joint_velocities_rad_s(&self) -> &[f64] {
+        &self.qd_rad_s
+    }
+
+    /// The joint command (IK target after speed and limit clamping), rad.
+    pub fn joint_command_rad(&self) -> &[f64] {
+        &self.q_cmd_rad
+    }
+
+    /// Pose of every link of `robot().link_names()` (base frame) at the measured joints.
+    pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
+        self.robot
+            .link_poses(&self.q_rad)
+            .unwrap_or_else(|_| vec![Isometry3::identity(); self.robot.link_names().len()])
+    }
+
+    /// Poses of rapier's bodies (as simulated), names in [`Self::body_names`] order.
+    pub fn body_poses(&self) -> Vec<Isometry3<f64>> {
+        self.world.body_poses()
+    }
+
+    /// Names of rapier's bodies.
+    pub fn body_names(&self) -> Vec<&str> {
+        self.world.link_names()
+    }
+
+    /// Steps taken in the current episode.
+    pub fn episode_step(&self) -> u32 {
+        self.steps
+    }
+
+    /// Simulated time of the current episode, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// TCP–target distance, metres.
+    pub fn distance_m(&self) -> f64 {
+        self.distance_m
+    }
+
+    /// The last step ended the episode (terminated or truncated).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// Diagnostics of the last step (or of the reset).
+    pub fn last_info(&self) -> &StepInfo {
+        &self.last_info
+    }
+
+    /// Current contacts (after the last step / reset).
+    pub fn contacts(&self) -> ContactSummary {
+        self.world.contacts()
+    }
+}

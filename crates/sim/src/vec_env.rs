@@ -1,0 +1,155 @@
+//! `N` reach tasks stepped together on rayon's thread pool, with gymnasium 1.x `NEXT_STEP`
+//! autoreset, writing into caller-provided buffers.
+//!
+//! Autoreset: the step that ends an episode returns its terminal observation and flags as
+//! usual; the *next* `step` call resets that env from its own RNG stream (seeded by
+//! [`VecEnv::reset`]), ignores its action and returns the reset observation with reward 0 and
+//! both flags false. A run is therefore reproducible from its reset seeds and actions.
+//! Parallelism: `step` uses the current rayon pool (wrap the call in `ThreadPool::install` to
+//! choose the thread count); results do not depend on the number of threads.
+
+use rayon::prelude::*;
+
+use crate::config::TaskConfig;
+use crate::observation::{ACTION_DIM, OBS_DIM};
+use crate::task::{ReachTask, StepInfo};
+use crate::SimError;
+
+/// A batch of [`ReachTask`]s.
+pub struct VecEnv {
+    envs: Vec<ReachTask>,
+    needs_reset: Vec<bool>,
+    infos: Vec<StepInfo>,
+    autoreset: Vec<bool>,
+}
+
+fn check_len(name: &'static str, expected: usize, actual: usize) -> Result<(), SimError> {
+    if expected == actual {
+        Ok(())
+    } else {
+        Err(SimError::BufferLength {
+            name,
+            expected,
+            actual,
+        })
+    }
+}
+
+impl VecEnv {
+    /// `num_envs ≥ 1` copies of the task (SCR3).
+    pub fn new(config: TaskConfig, num_envs: usize) -> Result<Self, SimError> {
+        if num_envs == 0 {
+            return Err(SimError::InvalidConfig("num_envs must be >= 1".into()));
+        }
+        let envs = (0..num_envs)
+            .map(|_| ReachTask::new(config.clone()))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self::from_tasks(envs))
+    }
+
+    /// Wraps existing tasks (e.g. built with [`ReachTask::with_robot`]).
+    pub fn from_tasks(envs: Vec<ReachTask>) -> Self {
+        let n = envs.len();
+        Self {
+            envs,
+            needs_reset: vec![false; n],
+            infos: vec![StepInfo::default(); n],
+            autoreset: vec![false; n],
+        }
+    }
+
+    /// Number of envs.
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// The envs (read-only).
+    pub fn envs(&self) -> &[ReachTask] {
+        &self.envs
+    }
+
+    /// Diagnostics of the last `step` per env (default for envs that were just reset).
+    pub fn infos(&self) -> &[StepInfo] {
+        &self.infos
+    }
+
+    /// Which envs were auto-reset (action ignored) by the last `step`.
+    pub fn autoreset_mask(&self) -> &[bool] {
+        &self.autoreset
+    }
+
+    /// Resets env `i` with `seeds[i]`; `obs_out` is `num_envs × OBS_DIM`, row-major.
+    pub fn reset(&mut self, seeds: &[u64], obs_out: &mut [f32]) -> Result<(), SimError> {
+        let n = self.envs.len();
+        check_len("seeds", n, seeds.len())?;
+        check_len("obs_out", n * OBS_DIM, obs_out.len())?;
+        self.envs
+            .par_iter_mut()
+            .zip(obs_out.par_chunks_mut(OBS_DIM))
+            .zip(seeds.par_iter())
+            .try_for_each(|((env, out), &seed)| -> Result<(), SimError> {
+                out.copy_from_slice(env.reset(seed)?);
+                Ok(())
+            })?;
+        self.needs_reset.iter_mut().for_each(|v| *v = false);
+        self.autoreset.iter_mut().for_each(|v| *v = false);
+        self.infos.iter_mut().for_each(|v| *v = StepInfo::default());
+        Ok(())
+    }
+
+    /// Steps every env. `actions` is `num_envs × 3`; outputs are `num_envs × OBS_DIM` and
+    /// `num_envs`. A non-finite action anywhere is an error and no env is stepped.
+    pub fn step(
+        &mut self,
+        actions: &[f32],
+        obs_out: &mut [f32],
+        reward_out: &mut [f32],
+        terminated_out: &mut [bool],
+        truncated_out: &mut [bool],
+    ) -> Result<(), SimError> {
+        let n = self.envs.len();
+        check_len("actions", n * ACTION_DIM, actions.len())?;
+        check_len("obs_out", n * OBS_DIM, obs_out.len())?;
+        check_len("reward_out", n, reward_out.len())?;
+        check_len("terminated_out", n, terminated_out.len())?;
+        check_len("truncated_out", n, truncated_out.len())?;
+        for (k, &v) in actions.iter().enumerate() {
+            // Actions of envs about to auto-reset are ignored, but must still be finite
+            // so that a NaN from the policy is never silently swallowed.
+            if !v.is_finite() {
+                return Err(SimError::NonFiniteAction { index: k, value: v });
+            }
+        }
+        let results: Vec<Result<(f32, bool, bool), SimError>> = self
+            .envs
+            .par_iter_mut()
+            .zip(obs_out.par_chunks_mut(OBS_DIM))
+            .zip(actions.par_chunks(ACTION_DIM))
+            .zip(self.needs_reset.par_iter_mut())
+            .zip(self.infos.par_iter_mut())
+            .zip(self.autoreset.par_iter_mut())
+            .map(|(((((env, out), a), reset), info), auto)| {
+                if *reset {
+                    out.copy_from_slice(env.reset_next()?);
+                    *reset = false;
+                    *auto = true;
+                    *info = StepInfo::default();
+                    return Ok((0.0, false, false));
+                }
+                *auto = false;
+                let o = env.step([a[0], a[1], a[2]])?;
+                out.copy_from_slice(&o.observation);
+                *reset = o.terminated || o.truncated;
+                *info = o.info;
+                Ok((o.reward, o.terminated, o.truncated))
+            })
+            .collect();
+        for (i, r) in results.into_iter().enumerate() {
+            let (rew, term, trunc) = r?;
+            reward_out[i] = rew;
+            terminated_out[i] = term;
+            truncated_out[i] = trunc;
+        }
+        Ok(())
+    }
+}

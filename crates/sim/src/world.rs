@@ -1,0 +1,393 @@
+//! The rapier3d world of the reach task: the robot from its URDF as a fixed-base multibody with
+//! position-motored revolute joints, a table plane, the target marker and box obstacles.
+//!
+//! Frames: the world frame *is* the robot's `base` frame (the URDF root sits at the origin, the
+//! table top is the plane `z = 0`). Angles are radians in the URDF joint convention (rapier-urdf
+//! maps each URDF axis to the joint's local `AngX`, so the multibody coordinate equals the URDF
+//! joint angle).
+//!
+//! Contacts: adjacent links never collide (rapier-urdf builds joints with contacts disabled);
+//! self-contacts between non-adjacent links stay enabled so they can be detected and penalised.
+//! The first two robot bodies (the base and the first link, which stand on the table) are
+//! excluded from table contacts.
+
+use nalgebra::Isometry3;
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+use crate::config::{BoxObstacle, MotorGains};
+use crate::convert::{iso_from_pose, vec_from_array};
+use crate::SimError;
+
+/// Contacts closer than this (metres; negative is penetration) count as touching.
+const CONTACT_TOLERANCE_M: f32 = 1e-4;
+
+const GROUP_ROBOT: Group = Group::GROUP_1;
+const GROUP_ROBOT_BASE: Group = Group::GROUP_2;
+const GROUP_TABLE: Group = Group::GROUP_3;
+const GROUP_OBSTACLE: Group = Group::GROUP_4;
+const GROUP_TARGET: Group = Group::GROUP_5;
+
+/// Which contacts touched the robot during the last physics update.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ContactSummary {
+    /// Robot–table contact.
+    pub table: bool,
+    /// Robot–obstacle contact.
+    pub obstacle: bool,
+    /// Contact between two non-adjacent links of the robot.
+    pub self_collision: bool,
+}
+
+impl ContactSummary {
+    /// Any contact at all.
+    pub fn any(&self) -> bool {
+        self.table || self.obstacle || self.self_collision
+    }
+}
+
+/// The physics world of one env.
+pub struct RobotWorld {
+    world: PhysicsWorld,
+    /// A handle of one multibody joint, used to reach the robot's multibody.
+    mb_handle: MultibodyJointHandle,
+    /// Multibody link id of each actuated joint, in the URDF's actuated-joint order.
+    joint_links: Vec<usize>,
+    /// Names of the actuated joints (URDF order).
+    joint_names: Vec<String>,
+    /// `(URDF link name, body)` for every rapier body of the robot.
+    link_bodies: Vec<(String, RigidBodyHandle)>,
+    target_body: RigidBodyHandle,
+    gains: MotorGains,
+}
+
+impl RobotWorld {
+    /// Builds the world from URDF text.
+    ///
+    /// `limits_rad[i]` is the `[lower, upper]` of actuated joint `i`; the joints start at zero.
+    pub fn from_urdf(
+        urdf_xml: &str,
+        gravity_m_s2: f64,
+        gains: MotorGains,
+        target_radius_m: f64,
+        obstacles: &[BoxObstacle],
+    ) -> Result<Self, SimError> {
+        let options = UrdfLoaderOptions {
+            make_roots_fixed: true,
+            enable_joint_collisions: false,
+            ..UrdfLoaderOptions::default()
+        };
+        let (robot, urdf) = UrdfRobot::from_str(urdf_xml, options, std::path::Path::new("."))
+            .map_err(|e| SimError::InvalidRobot(format!("urdf: {e}")))?;
+        let link_names: Vec<String> = robot
+            .links
+            .iter()
+            .map(|l| urdf.links[l.urdf_link_index].name.clone())
+            .collect();
+        let joint_meta: Vec<(String, bool)> = robot
+            .joints
+            .iter()
+            .map(|j| {
+                let src = &urdf.joints[j.source_urdf_joint_index()];
+                let actuated = matches!(
+                    src.joint_type,
+                    rapier3d_urdf::urdf_rs::JointType::Revolute
+                        | rapier3d_urdf::urdf_rs::JointType::Continuous
+                );
+                (src.name.clone(), actuated)
+            })
+            .collect();
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -(gravity_m_s2 as f32));
+        let handles = robot.insert_using_multibody_joints(
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.multibody_joints,
+            UrdfMultibodyOptions::empty(),
+        );
+
+        let link_bodies: Vec<(String, RigidBodyHandle)> = link_names
+            .into_iter()
+            .zip(handles.links.iter().map(|l| l.body))
+            .collect();
+        // Collision groups: the first two bodies (base, link 1) do not test against the table.
+        for (k, l) in handles.links.iter().enumerate() {
+            let member = if k < 2 { GROUP_ROBOT_BASE } else { GROUP_ROBOT };
+            let filter = if k < 2 {
+                GROUP_ROBOT | GROUP_ROBOT_BASE | GROUP_OBSTACLE
+            } else {
+                GROUP_ROBOT | GROUP_ROBOT_BASE | GROUP_TABLE | GROUP_OBSTACLE
+            };
+            for c in &l.colliders {
+                if let Some(co) = world.colliders.get_mut(c.handle) {
+                    co.set_collision_groups(InteractionGroups::new(
+                        member,
+                        filter,
+                        InteractionTestMode::And,
+                    ));
+                }
+            }
+        }
+
+        let mut mb_handle = None;
+        let mut joint_links = Vec::new();
+        let mut joint_names = Vec::new();
+        for (jh, (name, actuated)) in handles.joints.iter().zip(joint_meta) {
+            let h = jh.joint.ok_or_else(|| {
+                SimError::InvalidRobot(format!("joint `{name}` closes a kinematic loop"))
+            })?;
+            mb_handle.get_or_insert(h);
+            if actuated {
+                let (mb, link_id) = world
+                    .multibody_joints
+                    .get_mut(h)
+                    .ok_or_else(|| SimError::InvalidRobot("multibody joint vanished".into()))?;
+                let link = mb
+                    .link_mut(link_id)
+                    .ok_or_else(|| SimError::InvalidRobot("multibody link vanished".into()))?;
+                link.joint
+                    .data
+                    .set_motor_position(
+                        JointAxis::AngX,
+                        0.0,
+                        gains.stiffness as f32,
+                        gains.damping as f32,
+                    )
+                    .set_motor_max_force(JointAxis::AngX, gains.max_force as f32);
+                joint_links.push(link_id);
+                joint_names.push(name);
+            }
+        }
+        let mb_handle =
+            mb_handle.ok_or_else(|| SimError::InvalidRobot("the URDF has no joints".into()))?;
+        if let Some((mb, _)) = world.multibody_joints.get_mut(mb_handle) {
+            mb.set_self_contacts_enabled(true);
+        }
+
+        // Table: a thick slab whose top face is z = 0.
+        let table_groups =
+            InteractionGroups::new(GROUP_TABLE, GROUP_ROBOT, InteractionTestMode::And);
+        let table_body =
+            world.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
+        world.insert_collider(
+            ColliderBuilder::cuboid(2.0, 2.0, 0.05).collision_groups(table_groups),
+            Some(table_body),
+        );
+        let obstacle_groups = InteractionGroups::new(
+            GROUP_OBSTACLE,
+            GROUP_ROBOT | GROUP_ROBOT_BASE,
+            InteractionTestMode::And,
+        );
+        for o in obstacles {
+            let b = world
+                .insert_body(RigidBodyBuilder::fixed().translation(vec_from_array(o.center_m)));
+            world.insert_collider(
+                ColliderBuilder::cuboid(
+                    o.half_extents_m[0] as f32,
+                    o.half_extents_m[1] as f32,
+                    o.half_extents_m[2] as f32,
+                )
+                .collision_groups(obstacle_groups),
+                Some(b),
+            );
+        }
+        // Target marker: a kinematic sensor ball that touches nothing physically.
+        let target_body = world.insert_body(RigidBodyBuilder::kinematic_position_based());
+        world.insert_collider(
+            ColliderBuilder::ball(target_radius_m as f32)
+                .sensor(true)
+                .collision_groups(InteractionGroups::new(
+                    GROUP_TARGET,
+                    Group::NONE,
+                    InteractionTestMode::And,
+                )),
+            Some(target_body),
+        );
+
+        Ok(Self {
+            world,
+            mb_handle,
+            joint_links,
+            joint_names,
+            link_bodies,
+            target_body,
+            gains,
+        })
+    }
+
+    /// Names of the actuated joints in URDF order.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// Number of actuated joints.
+    pub fn dof(&self) -> usize {
+        self.joint_links.len()
+    }
+
+    /// `(link name, body)` for every robot body (fixed links squeezed into their parent by
+    /// rapier-urdf have no body of their own).
+    pub fn link_names(&self) -> Vec<&str> {
+        self.link_bodies.iter().map(|(n, _)| n.as_str()).collect()
+    }
+
+    /// Sets the physics time step, seconds.
+    pub fn set_dt(&mut self, dt_s: f64) {
+        self.world.integration_parameters.dt = dt_s as f32;
+    }
+
+    fn multibody(&self) -> &Multibody {
+        // The handle was checked at construction and is never removed.
+        &self
+            .world
+            .multibody_joints
+            .get(self.mb_handle)
+            .expect("robot multibody")
+            .0
+    }
+
+    fn multibody_mut(&mut self) -> &mut Multibody {
+        self.world
+            .multibody_joints
+            .get_mut(self.mb_handle)
+            .expect("robot multibody")
+            .0
+    }
+
+    /// Teleports the joints to `q_rad` with zero velocity and aims the motors there.
+    pub fn set_joint_positions(&mut self, q_rad: &[f64]) {
+        let gains = self.gains;
+        let ids = self.joint_links.clone();
+        let mb = self.multibody_mut();
+        for (&id, &q) in ids.iter().zip(q_rad) {
+            if let Some(link) = mb.link_mut(id) {
+                let cur = link.joint.coords()[3];
+                link.joint.apply_displacement(&[q as f32 - cur]);
+                link.joint.data.set_motor(
+                    JointAxis::AngX,
+                    q as f32,
+                    0.0,
+                    gains.stiffness as f32,
+                    gains.damping as f32,
+                );
+            }
+        }
+        mb.generalized_velocity_mut().fill(0.0);
+        let world = &mut self.world;
+        let (mb, _) = world
+            .multibody_joints
+            .get_mut(self.mb_handle)
+            .expect("robot multibody");
+        mb.forward_kinematics(&world.bodies, false);
+        mb.update_rigid_bodies(&mut world.bodies, true);
+    }
+
+    /// Aims joint `i`'s position motor at `q_rad[i]` with velocity feed-forward `qd_rad_s[i]`.
+    pub fn set_motor_targets(&mut self, q_rad: &[f64], qd_rad_s: &[f64]) {
+        let gains = self.gains;
+        let ids = self.joint_links.clone();
+        let mb = self.multibody_mut();
+        for ((&id, &q), &qd) in ids.iter().zip(q_rad).zip(qd_rad_s) {
+            if let Some(link) = mb.link_mut(id) {
+                link.joint.data.set_motor(
+                    JointAxis::AngX,
+                    q as f32,
+                    qd as f32,
+                    gains.stiffness as f32,
+                    gains.damping as f32,
+                );
+            }
+        }
+    }
+
+    /// Advances the dynamics by one physics step of the current `dt`.
+    pub fn step_dynamics(&mut self) {
+        self.world.step();
+    }
+
+    /// Refreshes broad and narrow phase for the current poses without integrating
+    /// (the `Kinematic` mode's only use of rapier).
+    pub fn detect_collisions(&mut self) {
+        self.world.detect_collisions(&(), &());
+    }
+
+    /// Joint angles, radians, URDF order.
+    pub fn joint_positions_rad(&self, out: &mut [f64]) {
+        let mb = self.multibody();
+        for (o, &id) in out.iter_mut().zip(&self.joint_links) {
+            *o = mb.link(id).map_or(0.0, |l| l.joint.coords()[3] as f64);
+        }
+    }
+
+    /// Joint velocities, rad/s, URDF order.
+    pub fn joint_velocities_rad_s(&self, out: &mut [f64]) {
+        let mb = self.multibody();
+        let v = mb.generalized_velocity();
+        for (o, &id) in out.iter_mut().zip(&self.joint_links) {
+            *o = mb
+                .link(id)
+                .and_then(|l| v.get(l.assembly_id()).copied())
+                .map_or(0.0, |x| x as f64);
+        }
+    }
+
+    /// Poses (base frame) of the robot's bodies, in [`Self::link_names`] order.
+    pub fn body_poses(&self) -> Vec<Isometry3<f64>> {
+        self.link_bodies
+            .iter()
+            .map(|(_, h)| iso_from_pose(self.world.bodies[*h].position()))
+            .collect()
+    }
+
+    /// Moves the target marker.
+    pub fn set_target(&mut self, target_m: [f64; 3]) {
+        if let Some(b) = self.world.bodies.get_mut(self.target_body) {
+            b.set_position(Pose::from_translation(vec_from_array(target_m)), true);
+        }
+    }
+
+    /// True when every body pose is finite.
+    pub fn is_finite(&self) -> bool {
+        self.link_bodies
+            .iter()
+            .all(|(_, h)| self.world.bodies[*h].position().is_finite())
+    }
+
+    /// Classifies the robot's active contacts after the last step / collision detection.
+    pub fn contacts(&self) -> ContactSummary {
+        let mut s = ContactSummary::default();
+        for pair in self.world.narrow_phase.contact_pairs() {
+            // Touching or penetrating (not merely within the prediction distance).
+            let touching = pair.has_any_active_contact()
+                && pair
+                    .find_deepest_contact()
+                    .is_some_and(|(_, c)| c.dist <= CONTACT_TOLERANCE_M);
+            if !touching {
+                continue;
+            }
+            let (Some(c1), Some(c2)) = (
+                self.world.colliders.get(pair.collider1),
+                self.world.colliders.get(pair.collider2),
+            ) else {
+                continue;
+            };
+            let m1 = c1.collision_groups().memberships;
+            let m2 = c2.collision_groups().memberships;
+            let robot = GROUP_ROBOT | GROUP_ROBOT_BASE;
+            let r1 = m1.intersects(robot);
+            let r2 = m2.intersects(robot);
+            if r1 && r2 {
+                s.self_collision = true;
+            } else if r1 || r2 {
+                let other = if r1 { m2 } else { m1 };
+                if other.intersects(GROUP_TABLE) {
+                    s.table = true;
+                } else if other.intersects(GROUP_OBSTACLE) {
+                    s.obstacle = true;
+                }
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,259 @@
+//! Reach-task behaviour: sampling, stepping, termination, bad input, determinism.
+
+use m2acd_sim::{
+    observation::{DELTA_OFFSET, PREV_ACTION_OFFSET},
+    ControlMode, ReachTask, SimError, TaskConfig, OBS_DIM,
+};
+
+/// A straight-line "oracle" policy: full steps along target − TCP, scaled down near the target.
+fn oracle(task: &ReachTask) -> [f32; 3] {
+    let o = task.observation();
+    let d = [o[DELTA_OFFSET], o[DELTA_OFFSET + 1], o[DELTA_OFFSET + 2]];
+    let step = task.config().max_step_m as f32;
+    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
+    let s = (n / step).min(1.0) / n * 1.0;
+    d.map(|v| v * s)
+}
+
+fn fnv1a(bytes: impl IntoIterator<Item = u8>, mut h: u64) -> u64 {
+    for b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+fn run_hash(mode: ControlMode, seed: u64, steps: usize) -> u64 {
+    let mut task = ReachTask::new(TaskConfig {
+        mode,
+        ..TaskConfig::default()
+    })
+    .unwrap();
+    let mut h = 0xcbf29ce484222325;
+    let obs = task.reset(seed).unwrap().to_vec();
+    h = fnv1a(obs.iter().flat_map(|v| v.to_le_bytes()), h);
+    let mut rng = 0x9e3779b97f4a7c15u64;
+    for _ in 0..steps {
+        let mut a = [0f32; 3];
+        for v in &mut a {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            *v = (rng >> 40) as f32 / (1u64 << 23) as f32 - 1.0;
+        }
+        let out = task.step(a).unwrap();
+        h = fnv1a(out.observation.iter().flat_map(|v| v.to_le_bytes()), h);
+        h = fnv1a(out.reward.to_le_bytes(), h);
+        if out.terminated || out.truncated {
+            let obs = task.reset_next().unwrap().to_vec();
+            h = fnv1a(obs.iter().flat_map(|v| v.to_le_bytes()), h);
+        }
+    }
+    h
+}
+
+#[test]
+fn sampled_episodes_are_valid() {
+    let cfg = TaskConfig::kinematic();
+    let mut task = ReachTask::new(cfg.clone()).unwrap();
+    for seed in 0..30 {
+        task.reset(seed).unwrap();
+        let tcp = task.tcp_position_m();
+        let target = task.target_m();
+        assert!(
+            cfg.sampling_region.contains(tcp),
+            "seed {seed}: start {tcp:?}"
+        );
+        assert!(
+            cfg.sampling_region.contains(target),
+            "seed {seed}: target {target:?}"
+        );
+        assert!(target[2] > 0.0);
+        let d = task.distance_m();
+        assert!(
+            d >= cfg.min_target_distance_m - 1e-9 && d <= cfg.max_target_distance_m + 1e-9,
+            "seed {seed}: distance {d}"
+        );
+        // tool pointing down: tcp z axis along −z of the base
+        let z = task.tcp_pose().rotation * nalgebra::Vector3::z();
+        assert!(z.z < -0.999, "seed {seed}: tool axis {z:?}");
+        assert!(!task.contacts().any());
+        assert_eq!(task.observation().len(), OBS_DIM);
+    }
+}
+
+#[test]
+fn oracle_reaches_sampled_targets_in_both_modes() {
+    for mode in [ControlMode::Kinematic, ControlMode::Dynamic] {
+        let mut task = ReachTask::new(TaskConfig {
+            mode,
+            ..TaskConfig::default()
+        })
+        .unwrap();
+        let mut successes = 0;
+        let episodes = if mode == ControlMode::Kinematic {
+            20
+        } else {
+            8
+        };
+        for seed in 0..episodes {
+            task.reset(100 + seed).unwrap();
+            let mut ret = 0.0;
+            loop {
+                let out = task.step(oracle(&task)).unwrap();
+                ret += out.reward;
+                assert!(out.observation.iter().all(|v| v.is_finite()));
+                if out.terminated || out.truncated {
+                    if out.info.success {
+                        successes += 1;
+                        assert!(out.terminated && !out.truncated);
+                        assert!(ret > 1.0, "return {ret}");
+                    }
+                    break;
+                }
+            }
+        }
+        assert!(
+            successes >= episodes * 9 / 10,
+            "{mode:?}: {successes}/{episodes}"
+        );
+    }
+}
+
+#[test]
+fn idle_policy_times_out_with_penalty() {
+    let mut task = ReachTask::new(TaskConfig::kinematic()).unwrap();
+    task.reset(7).unwrap();
+    for k in 1..=100 {
+        let out = task.step([0.0; 3]).unwrap();
+        if k < 100 {
+            assert!(!out.truncated && !out.terminated);
+            assert_eq!(out.reward, 0.0);
+        } else {
+            assert!(out.truncated && !out.terminated);
+            assert_eq!(out.reward, -0.5);
+        }
+    }
+}
+
+#[test]
+fn leaving_the_workspace_terminates_with_max_penalty() {
+    let mut cfg = TaskConfig::kinematic();
+    cfg.workspace.max_m[2] = 0.6;
+    let mut task = ReachTask::new(cfg).unwrap();
+    task.reset(3).unwrap();
+    let mut ended = None;
+    for _ in 0..100 {
+        let out = task.step([0.0, 0.0, 1.0]).unwrap();
+        if out.terminated {
+            ended = Some(out);
+            break;
+        }
+    }
+    let out = ended.expect("climbing must leave the workspace");
+    assert!(out.info.left_workspace);
+    assert!(
+        out.reward <= -1.0 + 1.0 + 1e-6 && out.reward < 0.5,
+        "{}",
+        out.reward
+    );
+    assert!(out.info.reward.terminal == -1.0);
+}
+
+#[test]
+fn bad_input_is_an_error_and_clipping_is_applied() {
+    let mut task = ReachTask::new(TaskConfig::kinematic()).unwrap();
+    let before = task.reset(1).unwrap().to_vec();
+    let e = task.step([f32::NAN, 0.0, 0.0]).unwrap_err();
+    assert!(matches!(e, SimError::NonFiniteAction { index: 0, .. }));
+    assert!(matches!(
+        task.step([0.0, f32::INFINITY, 0.0]),
+        Err(SimError::NonFiniteAction { index: 1, .. })
+    ));
+    assert_eq!(task.observation(), &before[..], "nothing stepped");
+    let out = task.step([5.0, -5.0, 0.0]).unwrap();
+    assert_eq!(
+        &out.observation[PREV_ACTION_OFFSET..PREV_ACTION_OFFSET + 3],
+        &[1.0, -1.0, 0.0]
+    );
+    // invalid configs and reset_to inputs
+    assert!(ReachTask::new(TaskConfig {
+        max_steps: 0,
+        ..TaskConfig::default()
+    })
+    .is_err());
+    assert!(task.reset_to(&[0.0; 6], [0.5, 0.0, 0.2]).is_err());
+    assert!(task
+        .reset_to(&[0.0, 0.5, 0.0, 1.6, 0.0, 1.0, 0.0], [f64::NAN, 0.0, 0.2])
+        .is_err());
+    assert!(task
+        .reset_to(&[0.0, 0.5, 0.0, 1.6, 0.0, 1.0, 0.0], [5.0, 0.0, 0.2])
+        .is_err());
+    assert!(task
+        .reset_to(&[9.0, 0.5, 0.0, 1.6, 0.0, 1.0, 0.0], [0.5, 0.0, 0.2])
+        .is_err());
+}
+
+#[test]
+fn fig10_task_via_reset_to() {
+    use m2acd_kinematics::InverseKinematicsSolver;
+    let robot = m2acd_kinematics::Robot::scr3();
+    let home = [0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
+    let down = robot.fk(&home).unwrap().rotation;
+    let start = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(0.544768059, 0.022876087, 0.47057345),
+        down,
+    );
+    let q = m2acd_kinematics::Scr3Decoupled::default()
+        .solve(&robot, &start, &home)
+        .unwrap()
+        .q;
+    let mut task = ReachTask::new(TaskConfig::kinematic()).unwrap();
+    task.reset_to(&q, [0.646975827, 0.026603052, 0.04075532])
+        .unwrap();
+    assert!(
+        (task.distance_m() - 0.442).abs() < 0.01,
+        "{}",
+        task.distance_m()
+    );
+    let mut success = false;
+    for _ in 0..100 {
+        let out = task.step(oracle(&task)).unwrap();
+        if out.terminated {
+            success = out.info.success;
+            break;
+        }
+    }
+    assert!(
+        success,
+        "Fig. 10 target not reached, distance {}",
+        task.distance_m()
+    );
+}
+
+#[test]
+fn same_seed_same_actions_bit_identical() {
+    for mode in [ControlMode::Kinematic, ControlMode::Dynamic] {
+        let a = run_hash(mode, 42, 150);
+        let b = run_hash(mode, 42, 150);
+        assert_eq!(a, b, "{mode:?}");
+        assert_ne!(a, run_hash(mode, 43, 150), "{mode:?}: seeds must matter");
+    }
+}
+
+/// Golden hashes pin the trajectories across runs and processes (enhanced-determinism).
+/// Regenerate with `GOLDEN_PRINT=1 cargo test -p m2acd-sim golden -- --nocapture` after an
+/// intended change of the simulation.
+#[test]
+fn golden_hashes() {
+    let k = run_hash(ControlMode::Kinematic, 2024, 200);
+    let d = run_hash(ControlMode::Dynamic, 2024, 120);
+    if std::env::var_os("GOLDEN_PRINT").is_some() {
+        println!("kinematic {k:#018x} dynamic {d:#018x}");
+    }
+    assert_eq!(k, GOLDEN_KINEMATIC, "kinematic {k:#018x}");
+    assert_eq!(d, GOLDEN_DYNAMIC, "dynamic {d:#018x}");
+}
+
+const GOLDEN_KINEMATIC: u64 = 0;
+const GOLDEN_DYNAMIC: u64 = 0;
