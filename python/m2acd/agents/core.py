@@ -186,6 +186,7 @@ class Agent:
         self.online: dict[str, nn.Module] = {}
         self.targets: dict[str, nn.Module] = {}
         self.optimizers: dict[str, torch.optim.Optimizer] = {}
+        self._pairs: dict[str, tuple[list[torch.Tensor], list[torch.Tensor]]] = {}
         self.updates = 0
         """Gradient steps taken so far."""
 
@@ -198,7 +199,14 @@ class Agent:
             for p in t.parameters():
                 p.requires_grad_(False)
             self.targets[name] = t
+            self._pairs[name] = (list(t.parameters()), list(net.parameters()))
         return net
+
+    def soft_update_target(self, name: str) -> None:
+        """Eq. 18–19 for one network: ``θ⁻ ← τ·θ + (1 − τ)·θ⁻`` (cached parameter lists)."""
+        tp, op = self._pairs[name]
+        with torch.no_grad():
+            torch._foreach_lerp_(tp, op, self.config.tau)
 
     def _add_optimizer(self, name: str, nets: list[str], lr: float) -> torch.optim.Optimizer:
         """One Adam over the parameters of ``nets`` (the fused implementation: one kernel per step)."""
@@ -261,7 +269,7 @@ class Agent:
         if self.updates % self.config.target_update_interval != 0:
             return False
         for n in names if names is not None else list(self.targets):
-            soft_update(self.targets[n], self.online[n], self.config.tau)
+            self.soft_update_target(n)
         return True
 
     def q(self, net: str, obs_n: torch.Tensor, act: torch.Tensor, target: bool = False) -> torch.Tensor:

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import torch
 
 from m2acd.agents import networks
-from m2acd.agents.core import Agent, AgentConfig, Sampler, TorchBatch, seeded, soft_update
+from m2acd.agents.core import Agent, AgentConfig, Sampler, TorchBatch, seeded
 
 
 @dataclass
@@ -114,8 +114,8 @@ class DARC(Agent):
             actor_loss = -self.q(f"critic{i}", b.obs, self.online[f"actor{i}"](b.obs)).mean()
             self.step(f"actor{i}", actor_loss)
             if (self.updates + 1) % c.target_update_interval == 0:
-                soft_update(self.targets[f"critic{i}"], self.online[f"critic{i}"], c.tau)
-                soft_update(self.targets[f"actor{i}"], self.online[f"actor{i}"], c.tau)
+                self.soft_update_target(f"critic{i}")
+                self.soft_update_target(f"actor{i}")
             out[f"critic{i}_loss"], out[f"actor{i}_loss"] = loss.detach(), actor_loss.detach()
             out[f"q{i}"] = qi.detach().mean()
         self.updates += 1

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import torch
 
 from m2acd.agents import networks
-from m2acd.agents.core import Agent, AgentConfig, Sampler, TorchBatch, seeded, soft_update
+from m2acd.agents.core import Agent, AgentConfig, Sampler, TorchBatch, seeded
 
 
 @dataclass
@@ -93,5 +93,5 @@ class TD3(Agent):
             self._last_actor_loss = actor_loss.detach()
             if (self.updates // c.policy_delay) % c.target_update_interval == 0:
                 for n in self.targets:
-                    soft_update(self.targets[n], self.online[n], c.tau)
+                    self.soft_update_target(n)
         return {"critic_loss": critic_loss.detach(), "actor_loss": self._last_actor_loss, "q": q1.detach().mean()}
