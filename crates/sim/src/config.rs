@@ -63,20 +63,24 @@ pub struct BoxObstacle {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct MotorGains {
-    /// Stiffness, 1/s² (default 2.0e4: ω_n ≈ 141 rad/s).
+    /// Stiffness, 1/s² (default 1.0e6: ω_n = 1000 rad/s).
+    ///
+    /// Tuned with a gain sweep (4 ms substeps, the SCR3 at its home pose, every joint on a
+    /// 90°/s ramp with velocity feed-forward): 2e4 left 11 mm of TCP error at steady state,
+    /// 1e5 2.8 mm, 1e6 ≤ 0.4 mm (`tests/physics.rs` pins < 1 mm).
     pub stiffness: f64,
-    /// Damping, 1/s (default 2.8e2: ζ ≈ 1, critically damped).
+    /// Damping, 1/s (default 2.0e3: ζ = 1, critically damped).
     pub damping: f64,
-    /// Maximal motor effort (rapier units of the acceleration model; default 1.0e5).
+    /// Maximal motor effort (rapier units of the acceleration model; default 1.0e7).
     pub max_force: f64,
 }
 
 impl Default for MotorGains {
     fn default() -> Self {
         Self {
-            stiffness: 2.0e4,
-            damping: 2.8e2,
-            max_force: 1.0e5,
+            stiffness: 1.0e6,
+            damping: 2.0e3,
+            max_force: 1.0e7,
         }
     }
 }

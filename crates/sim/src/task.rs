@@ -9,8 +9,9 @@
 //!    joint command moves toward it by at most `max_joint_speed_rad_s · control_period_s` per
 //!    joint and stays within the joint limits. If IK fails the command is held
 //!    (`info.ik_failed`).
-//! 3. `Dynamic`: the position motors follow the command as a linear ramp (target position and
-//!    velocity feed-forward per substep) for `control_period_s`, in `substeps()` rapier steps.
+//! 3. `Dynamic`: the position motors follow the command as a linear ramp for
+//!    `control_period_s`, in `substeps()` rapier steps; each substep's motor target is the
+//!    ramp at the substep's midpoint, with the ramp velocity as feed-forward.
 //!    `Kinematic`: the joints are set to the command and rapier only detects collisions.
 //! 4. The TCP is the kinematics' FK of the measured joints. Reward, termination (success,
 //!    leaving the workspace, optional collision) and truncation (`max_steps`) follow.
@@ -35,6 +36,10 @@ pub type SharedIk = Arc<dyn InverseKinematicsSolver + Send + Sync>;
 const IK_ACCEPT_POSITION_M: f64 = 1e-3;
 /// … and this orientation error, radians.
 const IK_ACCEPT_ROTATION_RAD: f64 = 1e-2;
+
+/// A step's IK solution farther than this from the current command (any joint, rad) is a
+/// branch jump (a random restart) and is rejected like a failure.
+const IK_MAX_JUMP_RAD: f64 = 0.5;
 
 /// Diagnostics of one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -105,7 +110,8 @@ fn vec3(v: &Vector3<f64>) -> [f64; 3] {
 }
 
 impl ReachTask {
-    /// The SCR3 (`Robot::scr3()`) with the `Scr3Decoupled` IK.
+    /// The SCR3 (`Robot::scr3()`) with the `Scr3Decoupled` IK (at most 4 random restarts, so
+    /// that rejected sampling candidates stay cheap).
     pub fn new(config: TaskConfig) -> Result<Self, SimError> {
         Self::with_robot(
             config,
@@ -364,7 +370,12 @@ impl ReachTask {
         let q_goal = match self.ik.solve(&self.robot, &goal, &self.q_cmd_rad) {
             Ok(sol)
                 if sol.position_error_m <= IK_ACCEPT_POSITION_M
-                    && sol.rotation_error_rad <= IK_ACCEPT_ROTATION_RAD =>
+                    && sol.rotation_error_rad <= IK_ACCEPT_ROTATION_RAD
+                    && sol
+                        .q
+                        .iter()
+                        .zip(&self.q_cmd_rad)
+                        .all(|(a, b)| (a - b).abs() <= IK_MAX_JUMP_RAD) =>
             {
                 sol.q
             }
@@ -404,7 +415,10 @@ impl ReachTask {
                     vt[i] = dq[i] / period;
                 }
                 for s in 1..=n {
-                    let f = s as f64 / n as f64;
+                    // Position target at the substep's midpoint: rapier's motor is a
+                    // velocity-level constraint, and the midpoint target (with the ramp's
+                    // velocity as feed-forward) tracks a ramp without lead or lag.
+                    let f = (s as f64 - 0.5) / n as f64;
                     for i in 0..OBS_JOINTS {
                         qt[i] = self.q_cmd_rad[i] + dq[i] * f;
                     }

@@ -22,11 +22,13 @@ use crate::SimError;
 /// Contacts closer than this (metres; negative is penetration) count as touching.
 const CONTACT_TOLERANCE_M: f32 = 1e-4;
 
-const GROUP_ROBOT: Group = Group::GROUP_1;
-const GROUP_ROBOT_BASE: Group = Group::GROUP_2;
-const GROUP_TABLE: Group = Group::GROUP_3;
-const GROUP_OBSTACLE: Group = Group::GROUP_4;
-const GROUP_TARGET: Group = Group::GROUP_5;
+/// Robot body `k` is collision-group bit `k` (at most [`MAX_ROBOT_BODIES`] bodies); the
+/// environment uses the top bits.
+const MAX_ROBOT_BODIES: usize = 24;
+const GROUP_ROBOT_ALL: Group = Group::from_bits_truncate((1u32 << MAX_ROBOT_BODIES) - 1);
+const GROUP_TABLE: Group = Group::GROUP_30;
+const GROUP_OBSTACLE: Group = Group::GROUP_31;
+const GROUP_TARGET: Group = Group::GROUP_32;
 
 /// Which contacts touched the robot during the last physics update.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -84,6 +86,8 @@ impl RobotWorld {
             .iter()
             .map(|l| urdf.links[l.urdf_link_index].name.clone())
             .collect();
+        let robot_joints: Vec<(usize, usize)> =
+            robot.joints.iter().map(|j| (j.link1, j.link2)).collect();
         let joint_meta: Vec<(String, bool)> = robot
             .joints
             .iter()
@@ -111,14 +115,28 @@ impl RobotWorld {
             .into_iter()
             .zip(handles.links.iter().map(|l| l.body))
             .collect();
-        // Collision groups: the first two bodies (base, link 1) do not test against the table.
+        // Collision groups: body k is bit k and filters out itself and the bodies it shares a
+        // joint with (so adjacent links never collide, in the physics step and in the
+        // collision-only pipeline alike, which knows nothing of multibodies); the first two
+        // bodies (base, link 1, standing on the table) do not test against the table.
+        let n_bodies = handles.links.len();
+        if n_bodies > MAX_ROBOT_BODIES {
+            return Err(SimError::InvalidRobot(format!(
+                "{n_bodies} bodies, at most {MAX_ROBOT_BODIES} supported"
+            )));
+        }
+        let bit = |k: usize| Group::from_bits_truncate(1u32 << k);
+        let mut neighbours = vec![Group::NONE; n_bodies];
+        for j in &robot_joints {
+            neighbours[j.0] |= bit(j.1);
+            neighbours[j.1] |= bit(j.0);
+        }
         for (k, l) in handles.links.iter().enumerate() {
-            let member = if k < 2 { GROUP_ROBOT_BASE } else { GROUP_ROBOT };
-            let filter = if k < 2 {
-                GROUP_ROBOT | GROUP_ROBOT_BASE | GROUP_OBSTACLE
-            } else {
-                GROUP_ROBOT | GROUP_ROBOT_BASE | GROUP_TABLE | GROUP_OBSTACLE
-            };
+            let member = bit(k);
+            let mut filter = (GROUP_ROBOT_ALL & !(bit(k) | neighbours[k])) | GROUP_OBSTACLE;
+            if k >= 2 {
+                filter |= GROUP_TABLE;
+            }
             for c in &l.colliders {
                 if let Some(co) = world.colliders.get_mut(c.handle) {
                     co.set_collision_groups(InteractionGroups::new(
@@ -167,7 +185,7 @@ impl RobotWorld {
 
         // Table: a thick slab whose top face is z = 0.
         let table_groups =
-            InteractionGroups::new(GROUP_TABLE, GROUP_ROBOT, InteractionTestMode::And);
+            InteractionGroups::new(GROUP_TABLE, GROUP_ROBOT_ALL, InteractionTestMode::And);
         let table_body =
             world.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)));
         world.insert_collider(
@@ -176,7 +194,7 @@ impl RobotWorld {
         );
         let obstacle_groups = InteractionGroups::new(
             GROUP_OBSTACLE,
-            GROUP_ROBOT | GROUP_ROBOT_BASE,
+            GROUP_ROBOT_ALL,
             InteractionTestMode::And,
         );
         for o in obstacles {
@@ -374,9 +392,8 @@ impl RobotWorld {
             };
             let m1 = c1.collision_groups().memberships;
             let m2 = c2.collision_groups().memberships;
-            let robot = GROUP_ROBOT | GROUP_ROBOT_BASE;
-            let r1 = m1.intersects(robot);
-            let r2 = m2.intersects(robot);
+            let r1 = m1.intersects(GROUP_ROBOT_ALL);
+            let r2 = m2.intersects(GROUP_ROBOT_ALL);
             if r1 && r2 {
                 s.self_collision = true;
             } else if r1 || r2 {

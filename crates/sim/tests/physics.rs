@@ -28,11 +28,14 @@ fn ramp_tracking_within_1mm_at_tcp() {
         let sign = if q0[joint] > 0.0 { -1.0 } else { 1.0 };
         for k in 1..=steps {
             let t = k as f64 * dt;
+            // Motor target at the substep's midpoint, as `ReachTask` does.
+            let mut q_mid = q0.clone();
+            q_mid[joint] += sign * omega * (t - 0.5 * dt);
             let mut q = q0.clone();
             q[joint] += sign * omega * t;
             let mut v = vec![0.0; 7];
             v[joint] = sign * omega;
-            w.set_motor_targets(&q, &v);
+            w.set_motor_targets(&q_mid, &v);
             w.step_dynamics();
             w.joint_positions_rad(&mut q_meas);
             assert!(q_meas.iter().all(|x| x.is_finite()));
