@@ -49,48 +49,50 @@ impl BandMatrix {
         self.data[k] = v;
     }
 
-    #[inline]
-    fn get(&self, i: usize, j: usize) -> f64 {
-        self.data[self.idx(i, j)]
-    }
-
     /// Solves `A x = b` in place (`b` becomes `x`); `A` is overwritten by its LU factors.
+    /// Rows are processed as contiguous slices: row `i` holds `(i, j)` at `j − i + kl`.
     pub(crate) fn solve_in_place<const D: usize>(
         &mut self,
         b: &mut [SVector<f64, D>],
     ) -> Result<(), NurbsError> {
         let n = self.n;
         let (kl, ku) = (self.kl, self.ku);
+        let w = kl + ku + 1;
         let scale = self.data.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let tiny = scale * 1e-14;
         for k in 0..n {
-            let piv = self.get(k, k);
+            let (head, tail) = self.data.split_at_mut((k + 1) * w);
+            let rowk = &head[k * w..];
+            let piv = rowk[kl];
             if !(piv.abs() > tiny) || !piv.is_finite() {
                 return Err(NurbsError::Singular { row: k });
             }
             let i_end = (k + kl).min(n - 1);
-            let j_end = (k + ku).min(n - 1);
+            let span = (k + ku).min(n - 1) - k; // columns k+1..=k+span
+            let urow = &rowk[kl + 1..=kl + span];
+            let bk = b[k];
             for i in k + 1..=i_end {
-                let l = self.get(i, k) / piv;
+                let off = i - k;
+                let rowi = &mut tail[(off - 1) * w..off * w];
+                let l = rowi[kl - off] / piv;
                 if l == 0.0 {
                     continue;
                 }
-                self.set(i, k, l);
-                for j in k + 1..=j_end {
-                    let v = self.get(k, j);
-                    self.add(i, j, -l * v);
+                rowi[kl - off] = l;
+                for (x, &y) in rowi[kl + 1 - off..=kl + span - off].iter_mut().zip(urow) {
+                    *x -= l * y;
                 }
-                let bk = b[k];
                 b[i] -= bk * l;
             }
         }
         for k in (0..n).rev() {
-            let j_end = (k + ku).min(n - 1);
+            let span = (k + ku).min(n - 1) - k;
+            let rowk = &self.data[k * w..(k + 1) * w];
             let mut v = b[k];
-            for j in k + 1..=j_end {
-                v -= b[j] * self.get(k, j);
+            for t in 1..=span {
+                v -= b[k + t] * rowk[kl + t];
             }
-            b[k] = v / self.get(k, k);
+            b[k] = v / rowk[kl];
         }
         Ok(())
     }

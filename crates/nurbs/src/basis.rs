@@ -65,7 +65,14 @@ pub fn basis_funs(span: usize, u: f64, degree: usize, knots: &[f64], out: &mut [
 /// `n[r] = N_{span-p+r,p}(u)`, `d[r] = N'_{span-p+r,p}(u)` via NB Eq. 2.7,
 /// `N'_{i,p} = p N_{i,p-1}/(u_{i+p} − u_i) − p N_{i+1,p-1}/(u_{i+p+1} − u_{i+1})`, using the
 /// degree-`p−1` values the triangle holds before its last row.
-pub fn basis_funs_d1(span: usize, u: f64, degree: usize, knots: &[f64], n: &mut [f64; ORDER_BUF], d: &mut [f64; ORDER_BUF]) {
+pub fn basis_funs_d1(
+    span: usize,
+    u: f64,
+    degree: usize,
+    knots: &[f64],
+    n: &mut [f64; ORDER_BUF],
+    d: &mut [f64; ORDER_BUF],
+) {
     let mut left = [0.0; ORDER_BUF];
     let mut right = [0.0; ORDER_BUF];
     n[0] = 1.0;
@@ -214,7 +221,10 @@ mod tests {
             let (mut n1, mut d1) = ([0.0; ORDER_BUF], [0.0; ORDER_BUF]);
             basis_funs_d1(s, u, p, &knots, &mut n1, &mut d1);
             for j in 0..=p {
-                assert!((n1[j] - n[j]).abs() < 1e-15 && (d1[j] - d[1][j]).abs() < 1e-12, "u={u} j={j}");
+                assert!(
+                    (n1[j] - n[j]).abs() < 1e-15 && (d1[j] - d[1][j]).abs() < 1e-12,
+                    "u={u} j={j}"
+                );
             }
             // Derivatives of a partition of unity sum to zero.
             for row in d.iter().skip(1) {

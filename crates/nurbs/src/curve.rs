@@ -2,7 +2,9 @@
 
 use nalgebra::SVector;
 
-use crate::basis::{basis_funs, basis_funs_d1, ders_basis_funs, find_span, MAX_DEGREE, MAX_DERIV, ORDER_BUF};
+use crate::basis::{
+    basis_funs, basis_funs_d1, ders_basis_funs, find_span, MAX_DEGREE, MAX_DERIV, ORDER_BUF,
+};
 use crate::NurbsError;
 
 /// A clamped NURBS curve `C(u) = Σ N_{i,p}(u) w_i P_i / Σ N_{i,p}(u) w_i` (NB Eq. 4.1) in `D`
@@ -251,7 +253,10 @@ impl<const D: usize> NurbsCurve<D> {
             let c0 = a0 / w0;
             let c1 = (a1 - c0 * w1) / w0;
             let z = SVector::<f64, D>::zeros();
-            return Derivatives { order, values: [c0, c1, z, z] };
+            return Derivatives {
+                order,
+                values: [c0, c1, z, z],
+            };
         }
         let mut nd = [[0.0; ORDER_BUF]; MAX_DERIV + 1];
         ders_basis_funs(span, u, p, order, &self.knots, &mut nd);

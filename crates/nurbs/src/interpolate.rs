@@ -55,8 +55,9 @@ pub(crate) fn averaged_knots(ubar: &[f64], p: usize) -> Vec<f64> {
 ///
 /// Consecutive duplicates are dropped first ([`dedup_points`]); fewer than `degree + 1` distinct
 /// points lower the degree; one distinct point is [`NurbsError::TooFewPoints`]. Collinear points
-/// with chord-length parameters give an exact straight line (B-splines reproduce linear
-/// functions of `u`, NB Eq. 2.x linear precision). The collocation system `N P = Q` (NB Eq. 9.7;
+/// with chord-length parameters give an exact straight line: the data are then an affine
+/// function of `ū`, which clamped B-splines reproduce exactly (linear precision, Greville
+/// abscissae), and the interpolant is unique. The collocation system `N P = Q` (NB Eq. 9.7;
 /// with end tangents, the extra rows of Eq. 9.21 / paper Eq. 25–26) is banded and solved in
 /// O(n p²) time and O(n p) memory.
 pub fn interpolate<const D: usize>(
