@@ -3,7 +3,9 @@
 //! points. `benches/compare_nurbs.py` runs scipy/geomdl on the same data (same generator).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use m2acd_nurbs::{approximate, interpolate, ApproximationOptions, ApproximationTarget, InterpolationOptions};
+use m2acd_nurbs::{
+    approximate, interpolate, ApproximationOptions, ApproximationTarget, InterpolationOptions,
+};
 use nalgebra::Vector3;
 use std::hint::black_box;
 
@@ -14,7 +16,11 @@ fn points(n: usize) -> Vec<Vector3<f64>> {
         .map(|i| {
             let t = i as f64 / (n - 1) as f64 * 3.0 * std::f64::consts::TAU;
             let w = 0.001 * (37.0 * t).sin();
-            Vector3::new((0.1 + w) * t.cos(), (0.1 + w) * t.sin(), 0.05 * t / std::f64::consts::TAU + w)
+            Vector3::new(
+                (0.1 + w) * t.cos(),
+                (0.1 + w) * t.sin(),
+                0.05 * t / std::f64::consts::TAU + w,
+            )
         })
         .collect()
 }
@@ -59,12 +65,22 @@ fn bench_evaluate(c: &mut Criterion) {
 
 fn bench_approximate(c: &mut Criterion) {
     let pts = points(10_000);
-    let opts = ApproximationOptions { target: ApproximationTarget::ControlPoints(1_000), ..Default::default() };
+    let opts = ApproximationOptions {
+        target: ApproximationTarget::ControlPoints(1_000),
+        ..Default::default()
+    };
     let mut g = c.benchmark_group("nurbs_approximate");
     g.throughput(Throughput::Elements(pts.len() as u64));
-    g.bench_function("n10000_ctrl1000", |b| b.iter(|| approximate(black_box(&pts), &opts).unwrap()));
+    g.bench_function("n10000_ctrl1000", |b| {
+        b.iter(|| approximate(black_box(&pts), &opts).unwrap())
+    });
     g.finish();
 }
 
-criterion_group!(benches, bench_interpolate, bench_evaluate, bench_approximate);
+criterion_group!(
+    benches,
+    bench_interpolate,
+    bench_evaluate,
+    bench_approximate
+);
 criterion_main!(benches);
