@@ -1,4 +1,39 @@
-//! `m2acd`: the command-line planner (subcommands are added by the kinematics and plan issues).
-fn main() {
-    println!("m2acd {}", env!("CARGO_PKG_VERSION"));
+//! `m2acd`: the command-line planner. A small clap dispatcher with one module per subcommand in
+//! `src/cli/`. Errors print one line on stderr and exit with code 2.
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Trajectory planning for 7-axis cobots (Newton-MP IK, M2ACD policies, NURBS smoothing).
+#[derive(Debug, Parser)]
+#[command(name = "m2acd", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Forward kinematics: the TCP pose for joint values.
+    Fk(cli::fk::FkArgs),
+    /// Inverse kinematics: joint values for a TCP pose.
+    Ik(cli::ik::IkArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Fk(args) => cli::fk::run(args),
+        Command::Ik(args) => cli::ik::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("m2acd: {}", e.to_string().replace('\n', " "));
+            ExitCode::from(2)
+        }
+    }
 }

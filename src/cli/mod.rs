@@ -1,0 +1,121 @@
+//! Subcommands of the `m2acd` binary, one module each, and what they share.
+
+pub mod fk;
+pub mod ik;
+
+use clap::Args;
+use m2acd_kinematics::{KinematicsError, Robot};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+/// An error of a subcommand: printed as one line, exit code 2.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// From the kinematics crate.
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    /// A malformed argument value.
+    #[error("{0}")]
+    Argument(String),
+}
+
+/// Which robot: `scr3`, `panda`, or a URDF file with `--base`/`--tip`.
+#[derive(Debug, Clone, Args)]
+pub struct RobotArgs {
+    /// `scr3`, `panda`, or the path of a URDF file (then `--base` and `--tip` are required).
+    #[arg(long, default_value = "scr3")]
+    pub robot: String,
+    /// Base link of a URDF file's chain.
+    #[arg(long)]
+    pub base: Option<String>,
+    /// Tip link of a URDF file's chain.
+    #[arg(long)]
+    pub tip: Option<String>,
+}
+
+impl RobotArgs {
+    /// Loads the robot.
+    pub fn load(&self) -> Result<Robot, CliError> {
+        match self.robot.as_str() {
+            "scr3" => Ok(Robot::scr3()),
+            "panda" => Ok(Robot::panda()),
+            path => {
+                let (Some(base), Some(tip)) = (&self.base, &self.tip) else {
+                    return Err(CliError::Argument(format!(
+                        "--robot {path}: a URDF file needs --base and --tip"
+                    )));
+                };
+                Ok(Robot::from_urdf_file(path, base, tip)?)
+            }
+        }
+    }
+}
+
+/// Parses a comma-separated list of numbers (`what` names it in errors).
+pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>, CliError> {
+    text.split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| CliError::Argument(format!("{what}: `{}` is not a number", s.trim())))
+        })
+        .collect()
+}
+
+/// Parses a list of exactly `n` numbers.
+pub fn parse_fixed(text: &str, what: &str, n: usize) -> Result<Vec<f64>, CliError> {
+    let v = parse_list(text, what)?;
+    if v.len() != n {
+        return Err(CliError::Argument(format!(
+            "{what}: expected {n} values, got {}",
+            v.len()
+        )));
+    }
+    Ok(v)
+}
+
+/// A pose as JSON: `position_m`, `quaternion_xyzw`, `rpy_rad` (URDF roll-pitch-yaw).
+pub fn pose_json(t: &Isometry3<f64>) -> serde_json::Value {
+    let p = t.translation.vector;
+    let q = t.rotation.coords; // (x, y, z, w)
+    let (r, pi, y) = t.rotation.euler_angles();
+    serde_json::json!({
+        "position_m": [p.x, p.y, p.z],
+        "quaternion_xyzw": [q.x, q.y, q.z, q.w],
+        "rpy_rad": [r, pi, y],
+    })
+}
+
+/// Builds a pose from a position (m) and either roll-pitch-yaw (rad) or a quaternion `x,y,z,w`.
+pub fn pose_from(
+    position: &str,
+    rpy: Option<&str>,
+    quaternion: Option<&str>,
+) -> Result<Isometry3<f64>, CliError> {
+    let p = parse_fixed(position, "--position", 3)?;
+    let rotation = match (rpy, quaternion) {
+        (Some(_), Some(_)) => {
+            return Err(CliError::Argument(
+                "give either --rpy or --quaternion, not both".into(),
+            ))
+        }
+        (Some(rpy), None) => {
+            let r = parse_fixed(rpy, "--rpy", 3)?;
+            UnitQuaternion::from_euler_angles(r[0], r[1], r[2])
+        }
+        (None, Some(quat)) => {
+            let q = parse_fixed(quat, "--quaternion", 4)?;
+            let raw = nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
+            if !(raw.norm() > 1e-9) {
+                return Err(CliError::Argument(
+                    "--quaternion: zero or non-finite".into(),
+                ));
+            }
+            UnitQuaternion::from_quaternion(raw)
+        }
+        (None, None) => UnitQuaternion::identity(),
+    };
+    Ok(Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        rotation,
+    ))
+}
