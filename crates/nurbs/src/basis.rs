@@ -14,6 +14,7 @@ pub(crate) const MAX_DERIV: usize = 3;
 /// `n` is the index of the last control point (`knots.len() - degree - 2`). At the end of the
 /// domain (`u >= knots[n + 1]`) the last non-empty span `n` is returned; below the domain, `degree`.
 /// A NaN `u` is treated as the start of the domain.
+#[inline]
 pub fn find_span(degree: usize, knots: &[f64], u: f64) -> usize {
     let n = knots.len() - degree - 2;
     if u >= knots[n + 1] {
@@ -43,7 +44,49 @@ pub fn find_span(degree: usize, knots: &[f64], u: f64) -> usize {
 
 /// The `degree + 1` non-zero basis functions `N_{span-p..=span, p}(u)` into `out[0..=p]`
 /// (NB A2.2, Cox–de Boor triangle, Eq. 2.5).
+#[inline]
 pub fn basis_funs(span: usize, u: f64, degree: usize, knots: &[f64], out: &mut [f64; ORDER_BUF]) {
+    // The cubic (the default everywhere) gets a copy with the degree known at compile time,
+    // so the triangle is fully unrolled; results are bit-identical to the general loop.
+    match degree {
+        2 => basis_funs_fixed::<2>(span, u, knots, out),
+        3 => basis_funs_fixed::<3>(span, u, knots, out),
+        _ => basis_funs_general(span, u, degree, knots, out),
+    }
+}
+
+#[inline(always)]
+fn basis_funs_fixed<const P: usize>(
+    span: usize,
+    u: f64,
+    knots: &[f64],
+    out: &mut [f64; ORDER_BUF],
+) {
+    let k = &knots[span + 1 - P..=span + P];
+    let mut left = [0.0; ORDER_BUF];
+    let mut right = [0.0; ORDER_BUF];
+    out[0] = 1.0;
+    for j in 1..=P {
+        left[j] = u - k[P - j];
+        right[j] = k[P - 1 + j] - u;
+        let mut saved = 0.0;
+        for r in 0..j {
+            let denom = right[r + 1] + left[j - r];
+            let temp = if denom != 0.0 { out[r] / denom } else { 0.0 };
+            out[r] = saved + right[r + 1] * temp;
+            saved = left[j - r] * temp;
+        }
+        out[j] = saved;
+    }
+}
+
+fn basis_funs_general(
+    span: usize,
+    u: f64,
+    degree: usize,
+    knots: &[f64],
+    out: &mut [f64; ORDER_BUF],
+) {
     let mut left = [0.0; ORDER_BUF];
     let mut right = [0.0; ORDER_BUF];
     out[0] = 1.0;
@@ -230,6 +273,19 @@ mod tests {
             for row in d.iter().skip(1) {
                 assert!(row[..=p].iter().sum::<f64>().abs() < 1e-9);
             }
+        }
+    }
+
+    #[test]
+    fn fixed_degree_copy_matches_general() {
+        let knots = [0.0, 0.0, 0.0, 0.0, 0.1, 0.4, 0.4, 0.7, 1.0, 1.0, 1.0, 1.0];
+        for i in 0..=97 {
+            let u = i as f64 / 97.0;
+            let s = find_span(3, &knots, u);
+            let (mut a, mut b) = ([0.0; ORDER_BUF], [0.0; ORDER_BUF]);
+            basis_funs(s, u, 3, &knots, &mut a);
+            basis_funs_general(s, u, 3, &knots, &mut b);
+            assert_eq!(a, b);
         }
     }
 
