@@ -23,6 +23,7 @@
 
 // `!(x > 0.0)` is used on purpose: unlike `x <= 0.0` it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
 // Index loops mirror the NURBS Book's algorithms (A2.2, A2.3, A4.2), which index several arrays
 // with the same counter.
 #![allow(clippy::needless_range_loop)]
