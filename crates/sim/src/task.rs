@@ -7,7 +7,8 @@
 //!    (the suction cup pointing down for sampled episodes).
 //! 2. IK (`Scr3Decoupled` by default, seeded by the current joint command) gives `q*`; the
 //!    joint command moves toward it by at most `max_joint_speed_rad_s · control_period_s` per
-//!    joint and stays within the joint limits. If IK fails the command is held
+//!    joint (the whole joint step scaled uniformly, keeping its direction) and stays within the
+//!    joint limits. If IK fails the command is held
 //!    (`info.ik_failed`).
 //! 3. `Dynamic`: the position motors follow the command as a linear ramp for
 //!    `control_period_s`, in `substeps()` rapier steps; each substep's motor target is the
@@ -387,12 +388,18 @@ impl ReachTask {
         let max_dq = cfg.max_joint_speed_rad_s * period;
         let lo = self.robot.lower_limits_rad();
         let hi = self.robot.upper_limits_rad();
+        // Uniform scaling keeps the joint-space direction (so the TCP still heads for the goal
+        // and the tool orientation is kept) when a joint would exceed the speed limit.
+        let mut worst = 0.0f64;
+        for i in 0..OBS_JOINTS {
+            worst = worst.max((q_goal[i] - self.q_cmd_rad[i]).abs());
+        }
+        let scale = if worst > max_dq { max_dq / worst } else { 1.0 };
         let mut dq = [0.0f64; OBS_JOINTS];
         let mut q_new = [0.0f64; OBS_JOINTS];
         for i in 0..OBS_JOINTS {
-            let target = (self.q_cmd_rad[i]
-                + (q_goal[i] - self.q_cmd_rad[i]).clamp(-max_dq, max_dq))
-            .clamp(lo[i], hi[i]);
+            let target =
+                (self.q_cmd_rad[i] + (q_goal[i] - self.q_cmd_rad[i]) * scale).clamp(lo[i], hi[i]);
             dq[i] = target - self.q_cmd_rad[i];
             q_new[i] = target;
         }

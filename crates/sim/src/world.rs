@@ -59,7 +59,7 @@ pub struct RobotWorld {
     joint_names: Vec<String>,
     /// `(URDF link name, body)` for every rapier body of the robot.
     link_bodies: Vec<(String, RigidBodyHandle)>,
-    target_body: RigidBodyHandle,
+    target_collider: ColliderHandle,
     gains: MotorGains,
 }
 
@@ -77,6 +77,8 @@ impl RobotWorld {
         let options = UrdfLoaderOptions {
             make_roots_fixed: true,
             enable_joint_collisions: false,
+            // A sleeping multibody ignores motor targets; the arm must never sleep.
+            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
             ..UrdfLoaderOptions::default()
         };
         let (robot, urdf) = UrdfRobot::from_str(urdf_xml, options, std::path::Path::new("."))
@@ -192,11 +194,8 @@ impl RobotWorld {
             ColliderBuilder::cuboid(2.0, 2.0, 0.05).collision_groups(table_groups),
             Some(table_body),
         );
-        let obstacle_groups = InteractionGroups::new(
-            GROUP_OBSTACLE,
-            GROUP_ROBOT_ALL,
-            InteractionTestMode::And,
-        );
+        let obstacle_groups =
+            InteractionGroups::new(GROUP_OBSTACLE, GROUP_ROBOT_ALL, InteractionTestMode::And);
         for o in obstacles {
             let b = world
                 .insert_body(RigidBodyBuilder::fixed().translation(vec_from_array(o.center_m)));
@@ -210,9 +209,9 @@ impl RobotWorld {
                 Some(b),
             );
         }
-        // Target marker: a kinematic sensor ball that touches nothing physically.
-        let target_body = world.insert_body(RigidBodyBuilder::kinematic_position_based());
-        world.insert_collider(
+        // Target marker: a parentless sensor ball that interacts with nothing (moving it never
+        // touches the island manager).
+        let target_collider = world.colliders.insert(
             ColliderBuilder::ball(target_radius_m as f32)
                 .sensor(true)
                 .collision_groups(InteractionGroups::new(
@@ -220,8 +219,12 @@ impl RobotWorld {
                     Group::NONE,
                     InteractionTestMode::And,
                 )),
-            Some(target_body),
         );
+
+        // One physics step registers the new bodies with the island manager. It must come before
+        // any collision-only update: `CollisionPipeline::step` clears the bodies' change flags,
+        // after which the physics pipeline would never activate them (the arm would stay frozen).
+        world.step();
 
         Ok(Self {
             world,
@@ -229,7 +232,7 @@ impl RobotWorld {
             joint_links,
             joint_names,
             link_bodies,
-            target_body,
+            target_collider,
             gains,
         })
     }
@@ -360,8 +363,8 @@ impl RobotWorld {
 
     /// Moves the target marker.
     pub fn set_target(&mut self, target_m: [f64; 3]) {
-        if let Some(b) = self.world.bodies.get_mut(self.target_body) {
-            b.set_position(Pose::from_translation(vec_from_array(target_m)), true);
+        if let Some(c) = self.world.colliders.get_mut(self.target_collider) {
+            c.set_position(Pose::from_translation(vec_from_array(target_m)));
         }
     }
 

@@ -139,7 +139,8 @@ fn idle_policy_times_out_with_penalty() {
 #[test]
 fn leaving_the_workspace_terminates_with_max_penalty() {
     let mut cfg = TaskConfig::kinematic();
-    cfg.workspace.max_m[2] = 0.6;
+    cfg.workspace.max_m[2] = 0.52;
+    cfg.sampling_region.max_m[2] = 0.45;
     let mut task = ReachTask::new(cfg).unwrap();
     task.reset(3).unwrap();
     let mut ended = None;
@@ -255,5 +256,5 @@ fn golden_hashes() {
     assert_eq!(d, GOLDEN_DYNAMIC, "dynamic {d:#018x}");
 }
 
-const GOLDEN_KINEMATIC: u64 = 0;
-const GOLDEN_DYNAMIC: u64 = 0;
+const GOLDEN_KINEMATIC: u64 = 0xce0f6f54bc1b8ca0;
+const GOLDEN_DYNAMIC: u64 = 0x214f232ac0bd1533;
