@@ -3,6 +3,7 @@
 //!
 //! - [`kinematics`]: `Robot`, `IkResult`, `IkBatchResult` (`m2acd-kinematics`).
 //! - [`nurbs`]: `NurbsCurve`, `Resampled` and the `nurbs_*` functions (`m2acd-nurbs`).
+//! - [`sim`]: `ReachTask`, `VecEnv`, `McapRecorder` and the task-config helpers (`m2acd-sim`).
 //! - [`errors`]: `IkError` and the mapping of the crates' error enums to Python exceptions.
 //! - [`convert`]: numpy ↔ Rust conversion and validation.
 use pyo3::prelude::*;
@@ -11,6 +12,7 @@ pub mod convert;
 pub mod errors;
 pub mod kinematics;
 pub mod nurbs;
+pub mod sim;
 
 /// The native core of the `m2acd` Python package.
 #[pymodule]
@@ -21,6 +23,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<kinematics::IkResult>()?;
     m.add_class::<kinematics::IkBatchResult>()?;
     nurbs::register(m)?;
+    sim::register(m)?;
     m.add("IkError", py.get_type::<errors::IkError>())?;
     Ok(())
 }

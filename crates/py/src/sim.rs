@@ -1,0 +1,572 @@
+//! `m2acd._native.ReachTask`, `VecEnv` and `McapRecorder`: bindings of `m2acd-sim`, used by the
+//! gymnasium envs of `m2acd.envs` (which add the spaces, seeding and rendering).
+//!
+//! Float32 observations/actions/rewards (the env dtype), float64 for poses and joint values.
+//! The task configuration crosses the boundary as the JSON of `m2acd_sim::TaskConfig`.
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use m2acd_kinematics::{NewtonMp, Scr3Decoupled};
+use m2acd_sim::{
+    McapRecorder, ReachTask, SharedIk, SimError, StepFrame, StepInfo, TaskConfig, VecEnv,
+    ACTION_DIM, OBSERVATION_NAMES, OBS_DIM,
+};
+use numpy::PyArrayDyn;
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{array, check_finite, check_shape, poses_array, to_owned, value_error};
+use crate::kinematics::PyRobot;
+
+/// Maps a [`SimError`]: bad input (config, robot, action, episode, buffer, kinematics) is a
+/// `ValueError`; a failed episode sampling, diverged physics or recording failure is a
+/// `RuntimeError`; I/O is an `OSError`.
+pub(crate) fn sim_error(e: SimError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        SimError::InvalidConfig(_)
+        | SimError::InvalidRobot(_)
+        | SimError::NonFiniteAction { .. }
+        | SimError::InvalidEpisode(_)
+        | SimError::BufferLength { .. }
+        | SimError::Kinematics(_) => PyValueError::new_err(msg),
+        SimError::Io(_) => PyOSError::new_err(msg),
+        _ => PyRuntimeError::new_err(msg),
+    }
+}
+
+/// Parses and validates a `TaskConfig` JSON (missing fields take their defaults).
+fn parse_config(config_json: &str) -> PyResult<TaskConfig> {
+    TaskConfig::from_json(config_json).map_err(sim_error)
+}
+
+/// The IK solver of a task by name.
+fn make_ik(ik_solver: &str) -> PyResult<SharedIk> {
+    match ik_solver {
+        "decoupled" => Ok(Arc::new(Scr3Decoupled::default())),
+        "newton-mp" => Ok(Arc::new(NewtonMp::default())),
+        other => Err(value_error(
+            "ik_solver",
+            format!("expected \"decoupled\" or \"newton-mp\", got {other:?}"),
+        )),
+    }
+}
+
+/// A task for `robot` (default: the SCR3 with the decoupled IK).
+fn make_task(config: TaskConfig, robot: Option<&PyRobot>, ik_solver: &str) -> PyResult<ReachTask> {
+    let ik = make_ik(ik_solver)?;
+    let robot = robot.map_or_else(
+        || Arc::new(m2acd_kinematics::Robot::scr3()),
+        |r| r.inner.clone(),
+    );
+    ReachTask::with_robot(config, robot, ik).map_err(sim_error)
+}
+
+/// Locks a mutex, turning poisoning (a panic in another thread) into a `RuntimeError`.
+fn lock<T>(m: &Mutex<T>) -> PyResult<MutexGuard<'_, T>> {
+    m.lock()
+        .map_err(|_| PyRuntimeError::new_err("internal state poisoned by an earlier panic"))
+}
+
+/// One action of shape (3,), any real dtype, as `f32`; finite.
+fn action3(obj: &Bound<'_, PyAny>) -> PyResult<[f32; 3]> {
+    let a = to_owned::<f32>(obj, "action", "float32")?;
+    check_shape("action", &a.shape, &[Some(ACTION_DIM)], "(3,)")?;
+    check_finite("action", &a.data)?;
+    Ok([a.data[0], a.data[1], a.data[2]])
+}
+
+/// A target position of shape (3,), metres, finite.
+fn point3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
+    let a = to_owned::<f64>(obj, name, "float64")?;
+    check_shape(name, &a.shape, &[Some(3)], "(3,)")?;
+    check_finite(name, &a.data)?;
+    Ok([a.data[0], a.data[1], a.data[2]])
+}
+
+/// The step diagnostics as a dict (``is_success``, ``distance_m``, ``collided``,
+/// ``left_workspace``, ``ik_failed``, ``episode_step``, ``contacts``, ``reward_terms``).
+fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("is_success", info.success)?;
+    d.set_item("distance_m", info.distance_m)?;
+    d.set_item("collided", info.collided)?;
+    d.set_item("left_workspace", info.left_workspace)?;
+    d.set_item("ik_failed", info.ik_failed)?;
+    d.set_item("episode_step", info.episode_step)?;
+    let c = PyDict::new(py);
+    c.set_item("table", info.contacts.table)?;
+    c.set_item("obstacle", info.contacts.obstacle)?;
+    c.set_item("self_collision", info.contacts.self_collision)?;
+    d.set_item("contacts", c)?;
+    let r = PyDict::new(py);
+    let b = &info.reward;
+    r.set_item("capture_weight", b.capture_weight)?;
+    r.set_item("approach", b.approach)?;
+    r.set_item("close", b.close)?;
+    r.set_item("shaping", b.shaping)?;
+    r.set_item("terminal", b.terminal)?;
+    r.set_item("collision", b.collision)?;
+    r.set_item("total", b.total)?;
+    d.set_item("reward_terms", r)?;
+    Ok(d)
+}
+
+/// The default task configuration as JSON (every field, with its documented default).
+#[pyfunction]
+pub fn default_task_config_json() -> String {
+    TaskConfig::default().to_json()
+}
+
+/// Validates a task configuration JSON (missing fields take their defaults) and returns the
+/// complete configuration as JSON. Raises ``ValueError`` naming the bad field.
+#[pyfunction]
+pub fn validate_task_config_json(config_json: &str) -> PyResult<String> {
+    Ok(parse_config(config_json)?.to_json())
+}
+
+/// One reach-task env over the rapier simulation (``m2acd_sim::ReachTask``): action
+/// ``a ∈ [−1, 1]³`` → TCP goal ``p + max_step_m · a`` → IK → joint command → physics; the
+/// paper's TSR reward (Eq. 12, 20–22) or an ablation.
+///
+/// ``ReachTask(config_json, robot=None, ik_solver="decoupled")``; ``robot`` defaults to the
+/// SCR3. The observation (26,) float32 is laid out as ``OBSERVATION_NAMES``.
+#[pyclass(module = "m2acd.envs", frozen, name = "ReachTask")]
+pub struct PyReachTask {
+    inner: Mutex<ReachTask>,
+}
+
+#[pymethods]
+impl PyReachTask {
+    #[new]
+    #[pyo3(signature = (config_json, robot=None, ik_solver="decoupled"))]
+    fn new(
+        config_json: &str,
+        robot: Option<PyRef<'_, PyRobot>>,
+        ik_solver: &str,
+    ) -> PyResult<Self> {
+        let cfg = parse_config(config_json)?;
+        Ok(Self {
+            inner: Mutex::new(make_task(cfg, robot.as_deref(), ik_solver)?),
+        })
+    }
+
+    /// The complete task configuration as JSON.
+    #[getter]
+    fn config_json(&self) -> PyResult<String> {
+        Ok(lock(&self.inner)?.config().to_json())
+    }
+
+    /// Seeds the episode RNG with ``seed`` and starts a new episode; returns the observation.
+    fn reset<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let obs = py.detach(|| -> PyResult<Vec<f32>> {
+            Ok(lock(&self.inner)?.reset(seed).map_err(sim_error)?.to_vec())
+        })?;
+        array(py, &[OBS_DIM], obs)
+    }
+
+    /// Starts the next episode from the env's own RNG stream (what autoreset does).
+    fn reset_next<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let obs = py.detach(|| -> PyResult<Vec<f32>> {
+            Ok(lock(&self.inner)?.reset_next().map_err(sim_error)?.to_vec())
+        })?;
+        array(py, &[OBS_DIM], obs)
+    }
+
+    /// Starts an episode from joint angles ``start_q_rad`` (7,) and ``target_m`` (3,) (base
+    /// frame); the tool orientation of the start is held during the episode.
+    fn reset_to<'py>(
+        &self,
+        py: Python<'py>,
+        start_q_rad: &Bound<'py, PyAny>,
+        target_m: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let dof = lock(&self.inner)?.robot().dof();
+        let q = crate::convert::vector_f64(start_q_rad, "start_q_rad", dof)?;
+        let target = point3(target_m, "target_m")?;
+        let obs = py.detach(|| -> PyResult<Vec<f32>> {
+            Ok(lock(&self.inner)?
+                .reset_to(&q, target)
+                .map_err(sim_error)?
+                .to_vec())
+        })?;
+        array(py, &[OBS_DIM], obs)
+    }
+
+    /// Advances one control period with ``action`` (3,); returns ``(observation (26,) float32,
+    /// reward: float, terminated: bool, truncated: bool, info: dict)``. The GIL is released
+    /// while simulating.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArrayDyn<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
+        let a = action3(action)?;
+        let o = py.detach(|| lock(&self.inner)?.step(a).map_err(sim_error))?;
+        Ok((
+            array(py, &[OBS_DIM], o.observation.to_vec())?,
+            f64::from(o.reward),
+            o.terminated,
+            o.truncated,
+            info_dict(py, &o.info)?,
+        ))
+    }
+
+    /// The current observation (26,) float32.
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let obs = lock(&self.inner)?.observation().to_vec();
+        array(py, &[OBS_DIM], obs)
+    }
+
+    /// Diagnostics of the last step (or reset) as a dict, like ``step``'s info.
+    fn last_info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let info = *lock(&self.inner)?.last_info();
+        info_dict(py, &info)
+    }
+
+    /// TCP position (3,), m, base frame.
+    #[getter]
+    fn tcp_position_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let p = lock(&self.inner)?.tcp_position_m();
+        array(py, &[3], p.to_vec())
+    }
+
+    /// Target position (3,), m, base frame.
+    #[getter]
+    fn target_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let p = lock(&self.inner)?.target_m();
+        array(py, &[3], p.to_vec())
+    }
+
+    /// Measured joint angles (7,), rad.
+    #[getter]
+    fn joint_positions_rad<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = lock(&self.inner)?.joint_positions_rad().to_vec();
+        array(py, &[q.len()], q)
+    }
+
+    /// Measured joint velocities (7,), rad/s.
+    #[getter]
+    fn joint_velocities_rad_s<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = lock(&self.inner)?.joint_velocities_rad_s().to_vec();
+        array(py, &[q.len()], q)
+    }
+
+    /// Poses base → link (L, 4, 4) of every entry of ``link_names`` at the measured joints.
+    fn link_poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let p = lock(&self.inner)?.link_poses();
+        poses_array(py, &p)
+    }
+
+    /// The chain's link names, base first.
+    #[getter]
+    fn link_names(&self) -> PyResult<Vec<String>> {
+        Ok(lock(&self.inner)?.robot().link_names().to_vec())
+    }
+
+    /// The movable joints' names.
+    #[getter]
+    fn joint_names(&self) -> PyResult<Vec<String>> {
+        Ok(lock(&self.inner)?.robot().joint_names().to_vec())
+    }
+
+    /// Steps taken in the current episode.
+    #[getter]
+    fn episode_step(&self) -> PyResult<u32> {
+        Ok(lock(&self.inner)?.episode_step())
+    }
+
+    /// Simulated time of the current episode, s.
+    #[getter]
+    fn time_s(&self) -> PyResult<f64> {
+        Ok(lock(&self.inner)?.time_s())
+    }
+
+    /// TCP–target distance, m.
+    #[getter]
+    fn distance_m(&self) -> PyResult<f64> {
+        Ok(lock(&self.inner)?.distance_m())
+    }
+
+    /// Whether the last step ended the episode.
+    #[getter]
+    fn is_done(&self) -> PyResult<bool> {
+        Ok(lock(&self.inner)?.is_done())
+    }
+}
+
+/// ``num_envs`` reach tasks stepped together on a thread pool (``m2acd_sim::VecEnv``) with
+/// gymnasium's NEXT_STEP autoreset: the step after an episode ends resets that env from its
+/// own RNG stream, ignores its action and returns reward 0 and both flags false.
+///
+/// ``VecEnv(config_json, num_envs, robot=None, ik_solver="decoupled")``. ``step`` releases the
+/// GIL and returns fresh arrays every call.
+#[pyclass(module = "m2acd.envs", frozen, name = "VecEnv")]
+pub struct PyVecEnv {
+    inner: Mutex<VecEnv>,
+    num_envs: usize,
+}
+
+#[pymethods]
+impl PyVecEnv {
+    #[new]
+    #[pyo3(signature = (config_json, num_envs, robot=None, ik_solver="decoupled"))]
+    fn new(
+        config_json: &str,
+        num_envs: i64,
+        robot: Option<PyRef<'_, PyRobot>>,
+        ik_solver: &str,
+    ) -> PyResult<Self> {
+        let n = crate::convert::count("num_envs", num_envs)?;
+        if n == 0 {
+            return Err(value_error("num_envs", "expected ≥ 1, got 0"));
+        }
+        let cfg = parse_config(config_json)?;
+        let tasks = (0..n)
+            .map(|_| make_task(cfg.clone(), robot.as_deref(), ik_solver))
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Self {
+            inner: Mutex::new(VecEnv::from_tasks(tasks)),
+            num_envs: n,
+        })
+    }
+
+    /// Number of envs.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.num_envs
+    }
+
+    /// Resets env ``i`` with ``seeds[i]`` (``num_envs`` non-negative ints); returns the
+    /// observations (num_envs, 26) float32.
+    fn reset<'py>(
+        &self,
+        py: Python<'py>,
+        seeds: Vec<u64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        if seeds.len() != self.num_envs {
+            return Err(value_error(
+                "seeds",
+                format!("expected {} seeds, got {}", self.num_envs, seeds.len()),
+            ));
+        }
+        let n = self.num_envs;
+        let obs = py.detach(|| -> PyResult<Vec<f32>> {
+            let mut obs = vec![0.0f32; n * OBS_DIM];
+            lock(&self.inner)?
+                .reset(&seeds, &mut obs)
+                .map_err(sim_error)?;
+            Ok(obs)
+        })?;
+        array(py, &[n, OBS_DIM], obs)
+    }
+
+    /// Steps every env with ``actions`` (num_envs, 3). Returns ``(observations (N, 26) float32,
+    /// rewards (N,) float32, terminated (N,) bool, truncated (N,) bool, info)``, where ``info``
+    /// holds (N,) arrays ``is_success``, ``distance_m``, ``collided``, ``left_workspace``,
+    /// ``ik_failed``, ``episode_step`` and ``autoreset`` (the envs whose action was ignored
+    /// because they were reset). The GIL is released while simulating.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArrayDyn<f32>>,
+        Bound<'py, PyArrayDyn<f32>>,
+        Bound<'py, PyArrayDyn<bool>>,
+        Bound<'py, PyArrayDyn<bool>>,
+        Bound<'py, PyDict>,
+    )> {
+        let n = self.num_envs;
+        let a = to_owned::<f32>(actions, "actions", "float32")?;
+        check_shape(
+            "actions",
+            &a.shape,
+            &[Some(n), Some(ACTION_DIM)],
+            &format!("({n}, {ACTION_DIM})"),
+        )?;
+        check_finite("actions", &a.data)?;
+        type Out = (
+            Vec<f32>,
+            Vec<f32>,
+            Vec<bool>,
+            Vec<bool>,
+            Vec<StepInfo>,
+            Vec<bool>,
+        );
+        let out = py.detach(|| -> PyResult<Out> {
+            let mut v = lock(&self.inner)?;
+            let mut obs = vec![0.0f32; n * OBS_DIM];
+            let mut rew = vec![0.0f32; n];
+            let mut term = vec![false; n];
+            let mut trunc = vec![false; n];
+            v.step(&a.data, &mut obs, &mut rew, &mut term, &mut trunc)
+                .map_err(sim_error)?;
+            Ok((
+                obs,
+                rew,
+                term,
+                trunc,
+                v.infos().to_vec(),
+                v.autoreset_mask().to_vec(),
+            ))
+        });
+        let (obs, rew, term, trunc, infos, auto) = out?;
+        let info = PyDict::new(py);
+        info.set_item(
+            "is_success",
+            array(py, &[n], infos.iter().map(|i| i.success).collect())?,
+        )?;
+        info.set_item(
+            "distance_m",
+            array(py, &[n], infos.iter().map(|i| i.distance_m).collect())?,
+        )?;
+        info.set_item(
+            "collided",
+            array(py, &[n], infos.iter().map(|i| i.collided).collect())?,
+        )?;
+        info.set_item(
+            "left_workspace",
+            array(py, &[n], infos.iter().map(|i| i.left_workspace).collect())?,
+        )?;
+        info.set_item(
+            "ik_failed",
+            array(py, &[n], infos.iter().map(|i| i.ik_failed).collect())?,
+        )?;
+        info.set_item(
+            "episode_step",
+            array(
+                py,
+                &[n],
+                infos.iter().map(|i| i.episode_step as i64).collect(),
+            )?,
+        )?;
+        info.set_item("autoreset", array(py, &[n], auto)?)?;
+        Ok((
+            array(py, &[n, OBS_DIM], obs)?,
+            array(py, &[n], rew)?,
+            array(py, &[n], term)?,
+            array(py, &[n], trunc)?,
+            info,
+        ))
+    }
+
+    /// Link poses (L, 4, 4) of env ``index`` at its measured joints (for rendering).
+    fn link_poses<'py>(
+        &self,
+        py: Python<'py>,
+        index: usize,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let v = lock(&self.inner)?;
+        let env = v.envs().get(index).ok_or_else(|| {
+            value_error(
+                "index",
+                format!("expected 0..{}, got {index}", self.num_envs),
+            )
+        })?;
+        poses_array(py, &env.link_poses())
+    }
+}
+
+/// Writes one episode to an MCAP file that opens in Foxglove (``/tf``, ``/tcp``, ``/target``,
+/// ``/joint_states``, ``/step``; log time = simulation time). The file is written to
+/// ``<path>.tmp`` and renamed onto ``path`` by ``finish()``; an unfinished recording leaves no
+/// file under ``path``.
+#[pyclass(module = "m2acd.envs", frozen, name = "McapRecorder")]
+pub struct PyMcapRecorder {
+    inner: Mutex<Option<McapRecorder>>,
+}
+
+#[pymethods]
+impl PyMcapRecorder {
+    #[new]
+    fn new(path: std::path::PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: Mutex::new(Some(McapRecorder::create(path).map_err(sim_error)?)),
+        })
+    }
+
+    /// Records the current state of ``task`` as one frame; ``reward`` and ``action`` (3,) are
+    /// those of the step that led to it (0 and zeros for the reset frame).
+    #[pyo3(signature = (task, reward=0.0, action=None))]
+    fn record(
+        &self,
+        task: &PyReachTask,
+        reward: f64,
+        action: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let action = match action {
+            Some(a) if !a.is_none() => action3(a)?.map(|v| v.clamp(-1.0, 1.0)),
+            _ => [0.0; 3],
+        };
+        if !reward.is_finite() {
+            return Err(value_error(
+                "reward",
+                format!("expected a finite number, got {reward}"),
+            ));
+        }
+        let t = lock(&task.inner)?;
+        let mut guard = lock(&self.inner)?;
+        let rec = guard
+            .as_mut()
+            .ok_or_else(|| PyRuntimeError::new_err("the recording is already finished"))?;
+        let poses = t.link_poses();
+        let info = t.last_info();
+        let frame = StepFrame {
+            time_s: t.time_s(),
+            step: t.episode_step(),
+            link_names: t.robot().link_names(),
+            link_poses: &poses,
+            tcp: t.tcp_pose(),
+            target_m: t.target_m(),
+            joint_names: t.robot().joint_names(),
+            q_rad: t.joint_positions_rad(),
+            qd_rad_s: t.joint_velocities_rad_s(),
+            reward,
+            action,
+            distance_m: t.distance_m(),
+            success: info.success,
+            collided: info.collided,
+        };
+        rec.record(&frame).map_err(sim_error)
+    }
+
+    /// Completes the file and renames it onto its path; returns the path.
+    fn finish(&self) -> PyResult<std::path::PathBuf> {
+        let rec = lock(&self.inner)?
+            .take()
+            .ok_or_else(|| PyRuntimeError::new_err("the recording is already finished"))?;
+        rec.finish().map_err(sim_error)
+    }
+
+    /// Whether ``finish()`` has not been called yet.
+    #[getter]
+    fn is_open(&self) -> PyResult<bool> {
+        Ok(lock(&self.inner)?.is_some())
+    }
+}
+
+/// Registers the simulation classes, functions and constants on the native module.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyReachTask>()?;
+    m.add_class::<PyVecEnv>()?;
+    m.add_class::<PyMcapRecorder>()?;
+    m.add_function(wrap_pyfunction!(default_task_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_task_config_json, m)?)?;
+    m.add("OBSERVATION_NAMES", OBSERVATION_NAMES.to_vec())?;
+    m.add("OBS_DIM", OBS_DIM)?;
+    m.add("ACTION_DIM", ACTION_DIM)?;
+    Ok(())
+}

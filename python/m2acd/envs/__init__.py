@@ -1,0 +1,54 @@
+"""Gymnasium environments of the paper's reach task, over the Rust simulation (``m2acd-sim``).
+
+- :class:`ReachEnv` (``gymnasium.Env``) and :class:`ReachVectorEnv` (a native
+  ``gymnasium.vector.VectorEnv`` backed by the Rust ``VecEnv``).
+- Registered ids: ``m2acd/SCR3Reach-v0`` (dynamic rapier simulation) and
+  ``m2acd/SCR3ReachKinematic-v0`` (``mode="kinematic"``: joints set directly, collision
+  detection only; fast training). Both have a ``vector_entry_point``, so
+  ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives the
+  native vector env.
+- :data:`OBSERVATION_NAMES`, :func:`make_task_config`, :func:`default_task_config`.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from m2acd.envs.config import (
+    ACTION_DIM,
+    OBS_DIM,
+    OBSERVATION_NAMES,
+    REWARD_KEYS,
+    TASK_KEYS,
+    default_task_config,
+    make_task_config,
+)
+from m2acd.envs.reach import ReachEnv
+from m2acd.envs.vector import ReachVectorEnv
+
+ENV_ID = "m2acd/SCR3Reach-v0"
+KINEMATIC_ENV_ID = "m2acd/SCR3ReachKinematic-v0"
+ROBOT = "scr3"
+
+__all__ = [
+    "ReachEnv",
+    "ReachVectorEnv",
+    "OBSERVATION_NAMES",
+    "OBS_DIM",
+    "ACTION_DIM",
+    "TASK_KEYS",
+    "REWARD_KEYS",
+    "make_task_config",
+    "default_task_config",
+    "ENV_ID",
+    "KINEMATIC_ENV_ID",
+]
+
+for _id, _kwargs in ((ENV_ID, {}), (KINEMATIC_ENV_ID, {"mode": "kinematic"})):
+    if _id not in gym.registry:
+        gym.register(
+            _id,
+            entry_point="m2acd.envs.reach:ReachEnv",
+            vector_entry_point="m2acd.envs.vector:ReachVectorEnv",
+            kwargs=_kwargs,
+        )
