@@ -43,6 +43,8 @@ def test_pip_wheel_installs_into_a_fresh_venv(tmp_path):
     env = dict(os.environ)
     env["MATURIN_PEP517_ARGS"] = "--profile dev"
     env.pop("VIRTUAL_ENV", None)
+    # the build backend runs the `maturin` binary of this interpreter's environment
+    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     wheels = tmp_path / "wheels"
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-build-isolation", "--no-deps", "-q", "-w", str(wheels)],
