@@ -1,9 +1,12 @@
 """Evaluation of a policy on held-out episodes of a (native) vector env.
 
-Episode ``i`` of an evaluation is the episode that sub-env ``j`` starts after
-``reset(seed=EVAL_SEED_BASE + b·M)`` (batch ``b`` of ``M`` sub-envs, ``i = b·M + j``), i.e. it is
-defined by the seed ``EVAL_SEED_BASE + i`` alone. Training only ever resets with seeds below
-``EVAL_SEED_BASE`` (see :func:`m2acd.agents.loop.train_reset_seed`), so the two never overlap.
+The ``M`` sub-envs are reset once with ``seed = seed_base`` (sub-env ``j`` gets
+``seed_base + j``) and each then plays ``ceil(episodes / M)`` consecutive episodes (its NEXT_STEP
+autoresets draw them from its own seeded RNG); episode ``i = k·M + j`` is sub-env ``j``'s
+``k``-th. The set is therefore fixed by ``(seed_base, M, episodes)``. Training only ever
+resets with seeds below ``EVAL_SEED_BASE`` (see :func:`m2acd.agents.loop.train_reset_seed`), so
+training and evaluation episodes come from different seeds. (Consecutive episodes per sub-env,
+rather than one batch per reset, keep the sub-envs that finish early from burning resets.)
 """
 
 from __future__ import annotations
@@ -49,40 +52,42 @@ ActFn = Callable[[np.ndarray], np.ndarray]
 def evaluate(act: ActFn, env, episodes: int, seed_base: int = EVAL_SEED_BASE) -> EvalResult:
     """Run ``episodes`` episodes with the noiseless ``act(obs [M, 26]) -> actions [M, 3]``.
 
-    ``env`` is a vector env with NEXT_STEP autoreset (M = ``env.num_envs``); after a sub-env's
-    episode ends its further steps are ignored until the batch is done.
+    ``env`` is a vector env with NEXT_STEP autoreset (M = ``env.num_envs``); each sub-env plays
+    ``ceil(episodes / M)`` consecutive episodes, the first ``episodes`` (in order ``k·M + j``)
+    are reported.
     """
     if episodes <= 0:
         raise ValueError(f"episodes must be positive, got {episodes}")
     m = env.num_envs
-    n_batches = -(-episodes // m)
-    lens, succ, dist, rets = [], [], [], []
+    quota = -(-episodes // m)
+    lens = np.zeros((quota, m), int)
+    succ = np.zeros((quota, m), bool)
+    dist = np.zeros((quota, m))
+    rets = np.zeros((quota, m))
     t0 = time.perf_counter()
-    for b in range(n_batches):
-        obs, _ = env.reset(seed=seed_base + b * m)
-        done = np.zeros(m, bool)
-        ret = np.zeros(m)
-        steps = np.zeros(m, int)
-        ok = np.zeros(m, bool)
-        final = np.zeros(m)
-        while not done.all():
-            obs, r, term, trunc, info = env.step(act(obs))
-            live = ~done
-            ret[live] += r[live]
-            steps[live] += 1
-            ended = live & (term | trunc)
-            if ended.any():
-                s = np.asarray(info.get("is_success", term), bool)
-                ok[ended] = (s & term)[ended]
-                final[ended] = np.linalg.norm(obs[ended][:, DELTA_SLICE], axis=1)
-                done |= ended
-        lens.append(steps)
-        succ.append(ok)
-        dist.append(final)
-        rets.append(ret)
+    obs, _ = env.reset(seed=seed_base)
+    count = np.zeros(m, int)
+    ret = np.zeros(m)
+    steps = np.zeros(m, int)
+    resetting = np.zeros(m, bool)  # NEXT_STEP: the step after an episode end only resets
+    while (count < quota).any():
+        obs, r, term, trunc, info = env.step(act(obs))
+        counting = ~resetting & (count < quota)
+        ret[counting] += r[counting]
+        steps[counting] += 1
+        ended = counting & (term | trunc)
+        if ended.any():
+            s = np.asarray(info.get("is_success", term), bool) & term
+            j = np.flatnonzero(ended)
+            k = count[j]
+            lens[k, j], succ[k, j], rets[k, j] = steps[j], s[j], ret[j]
+            dist[k, j] = np.linalg.norm(obs[j][:, DELTA_SLICE], axis=1)
+            count[j] += 1
+            ret[j], steps[j] = 0.0, 0
+        resetting = ~resetting & (term | trunc)
     wall = time.perf_counter() - t0
-    lens_a, succ_a = np.concatenate(lens)[:episodes], np.concatenate(succ)[:episodes]
-    dist_a, ret_a = np.concatenate(dist)[:episodes], np.concatenate(rets)[:episodes]
+    lens_a, succ_a = lens.reshape(-1)[:episodes], succ.reshape(-1)[:episodes]
+    dist_a, ret_a = dist.reshape(-1)[:episodes], rets.reshape(-1)[:episodes]
     return EvalResult(
         episodes=episodes,
         success_rate=float(succ_a.mean()),

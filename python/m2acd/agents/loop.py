@@ -121,19 +121,19 @@ def make_vec_env(env_id: str, num_envs: int, env_kwargs: dict):
     return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
 
 
-def env_metadata(env_id: str, env_kwargs: dict, obs_dim: int) -> dict:
-    """Observation names, robot name, URDF hash and task config of the env, for the export."""
+def env_metadata(env_id: str, env_kwargs: dict, obs_dim: int, env=None) -> dict:
+    """Observation names, robot name, URDF hash and task config of the env, for the export.
+
+    ``env`` (the vector env built from ``env_id``/``env_kwargs``), when given, supplies the
+    complete task config (``task_config()``), so defaults and the id's own kwargs are included.
+    """
+    base = getattr(env, "unwrapped", env)
+    task_config = base.task_config() if base is not None and hasattr(base, "task_config") else dict(env_kwargs)
     if env_id.startswith("m2acd/"):
         import m2acd
         import m2acd.envs as envs
         from m2acd.export import urdf_sha256
 
-        task_config: dict = {}
-        env_cls = getattr(envs, "ReachEnv", None)
-        if env_cls is not None and hasattr(env_cls, "task_config"):
-            e = env_cls(**env_kwargs)
-            task_config = e.task_config()
-            e.close()
         robot_cls = getattr(m2acd, "Robot", None) or m2acd._native.Robot
         robot = robot_cls.scr3()
         urdf = robot.urdf_xml() if callable(robot.urdf_xml) else robot.urdf_xml
@@ -155,7 +155,7 @@ def env_metadata(env_id: str, env_kwargs: dict, obs_dim: int) -> dict:
         mod = importlib.import_module(spec.entry_point.split(":")[0])
     names = list(getattr(mod, "OBSERVATION_NAMES", [f"obs{i}" for i in range(obs_dim)]))
     return {"observation_names": names, "robot": str(getattr(mod, "ROBOT", "unknown")), "urdf_sha256": "",
-            "task_config": dict(env_kwargs)}
+            "task_config": task_config}
 
 
 def git_commit() -> str:
@@ -365,7 +365,7 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
         if export:
             from m2acd.export import export_policy
 
-            meta = env_metadata(cfg.env_id, cfg.env_kwargs, obs_dim)
+            meta = env_metadata(cfg.env_id, cfg.env_kwargs, obs_dim, env)
             export_policy(
                 agent, policy_dir, observation_names=meta["observation_names"], robot=meta["robot"],
                 urdf_sha256=meta["urdf_sha256"],
