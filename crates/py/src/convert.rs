@@ -260,3 +260,58 @@ pub(crate) fn poses_array<'py>(
     }
     array(py, &[ts.len(), 4, 4], v)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use m2acd_kinematics::Robot;
+
+    #[test]
+    fn pose_rows_round_trip_matches_the_rust_fk_to_1e_12() {
+        let robot = Robot::scr3();
+        for k in 0..50 {
+            let q: Vec<f64> = (0..7)
+                .map(|i| ((k * 7 + i) as f64 * 0.37).sin() * 1.5)
+                .collect();
+            let t = robot.fk(&q).unwrap();
+            let mut rows = [0.0; 16];
+            isometry_rows_into(&t, &mut rows);
+            let h = t.to_homogeneous();
+            for r in 0..4 {
+                for c in 0..4 {
+                    assert_eq!(rows[4 * r + c], h[(r, c)]);
+                }
+            }
+            let back = isometry_from_rows("target", &rows).unwrap();
+            let d = (back.to_homogeneous() - h).abs().max();
+            assert!(d < 1e-12, "round trip error {d}");
+        }
+    }
+
+    #[test]
+    fn shapes_format_like_numpy() {
+        assert_eq!(fmt_shape(&[3]), "(3,)");
+        assert_eq!(fmt_shape(&[]), "()");
+        assert_eq!(fmt_shape(&[2, 4, 4]), "(2, 4, 4)");
+    }
+
+    #[test]
+    fn rotation_and_bottom_row_are_checked() {
+        let mut m = [0.0; 16];
+        for i in 0..4 {
+            m[5 * i] = 1.0;
+        }
+        assert!(isometry_from_rows("t", &m).is_ok());
+        let mut scaled = m;
+        scaled[0] = 2.0;
+        let mut mirrored = m;
+        mirrored[0] = -1.0;
+        let mut bottom = m;
+        bottom[12] = 0.5;
+        let mut nan = m;
+        nan[3] = f64::NAN;
+        for bad in [scaled, mirrored, bottom, nan] {
+            assert!(isometry_from_rows("t", &bad).is_err());
+        }
+    }
+}
