@@ -11,6 +11,8 @@
 //!
 //! Units: metres, radians, seconds; every pose is in the robot's `base` frame.
 
+#![warn(missing_docs)]
+
 pub mod config;
 pub mod convert;
 pub mod error;

@@ -32,6 +32,13 @@ fn frame_transforms_schema() -> String {
     )
 }
 
+fn poses_in_frame_schema() -> String {
+    format!(
+        r#"{{"title":"foxglove.PosesInFrame","type":"object","properties":{{"timestamp":{TIME_SCHEMA},"frame_id":{{"type":"string"}},"poses":{{"type":"array","items":{}}}}}}}"#,
+        pose_schema()
+    )
+}
+
 fn pose_in_frame_schema() -> String {
     format!(
         r#"{{"title":"foxglove.PoseInFrame","type":"object","properties":{{"timestamp":{TIME_SCHEMA},"frame_id":{{"type":"string"}},"pose":{}}}}}"#,
@@ -88,6 +95,8 @@ pub struct McapRecorder {
     ch_step: u16,
     sequence: u32,
     last_time_ns: u64,
+    /// `foxglove.PosesInFrame` channels opened by [`McapRecorder::record_path`], by topic.
+    path_channels: Vec<(String, u16)>,
 }
 
 fn rec_err(e: mcap::McapError) -> SimError {
@@ -157,6 +166,7 @@ impl McapRecorder {
             ch_step,
             sequence: 0,
             last_time_ns: 0,
+            path_channels: Vec::new(),
         })
     }
 
@@ -225,6 +235,57 @@ impl McapRecorder {
             ns,
             &json!({"timestamp": ts, "step": f.step, "reward": f.reward, "action": f.action,
                     "distance_m": f.distance_m, "success": f.success, "collided": f.collided}),
+        )
+    }
+
+    /// Records a whole path (e.g. a planned TCP path) as one `foxglove.PosesInFrame` message
+    /// on `topic` at `time_s` (not before the last recorded step), positions in metres in the
+    /// `base` frame, identity orientations. The channel is opened on first use.
+    pub fn record_path(
+        &mut self,
+        topic: &str,
+        time_s: f64,
+        points_m: &[[f64; 3]],
+    ) -> Result<(), SimError> {
+        if !(time_s.is_finite() && time_s >= 0.0)
+            || points_m.iter().flatten().any(|v| !v.is_finite())
+        {
+            return Err(SimError::Record(format!("invalid path at time {time_s}")));
+        }
+        let ns = (time_s * 1e9).round() as u64;
+        if ns < self.last_time_ns {
+            return Err(SimError::Record("time went backwards".into()));
+        }
+        let channel = match self.path_channels.iter().find(|(t, _)| t == topic) {
+            Some((_, c)) => *c,
+            None => {
+                let w = self
+                    .writer
+                    .as_mut()
+                    .ok_or_else(|| SimError::Record("recorder already finished".into()))?;
+                let sid = w
+                    .add_schema(
+                        "foxglove.PosesInFrame",
+                        "jsonschema",
+                        poses_in_frame_schema().as_bytes(),
+                    )
+                    .map_err(rec_err)?;
+                let c = w
+                    .add_channel(sid, topic, "json", &BTreeMap::new())
+                    .map_err(rec_err)?;
+                self.path_channels.push((topic.to_string(), c));
+                c
+            }
+        };
+        self.last_time_ns = ns;
+        let poses: Vec<Value> = points_m
+            .iter()
+            .map(|p| pose_json(&Isometry3::translation(p[0], p[1], p[2])))
+            .collect();
+        self.write(
+            channel,
+            ns,
+            &json!({"timestamp": stamp(ns), "frame_id": "base", "poses": poses}),
         )
     }
 

@@ -60,6 +60,8 @@ pub struct RobotWorld {
     /// `(URDF link name, body)` for every rapier body of the robot.
     link_bodies: Vec<(String, RigidBodyHandle)>,
     target_collider: ColliderHandle,
+    /// Every robot collider with its parent body.
+    robot_colliders: Vec<(RigidBodyHandle, ColliderHandle)>,
     gains: MotorGains,
 }
 
@@ -221,6 +223,12 @@ impl RobotWorld {
                 )),
         );
 
+        let robot_colliders: Vec<(RigidBodyHandle, ColliderHandle)> = handles
+            .links
+            .iter()
+            .flat_map(|l| l.colliders.iter().map(move |c| (l.body, c.handle)))
+            .collect();
+
         // One physics step registers the new bodies with the island manager. It must come before
         // any collision-only update: `CollisionPipeline::step` clears the bodies' change flags,
         // after which the physics pipeline would never activate them (the arm would stay frozen).
@@ -233,6 +241,7 @@ impl RobotWorld {
             joint_names,
             link_bodies,
             target_collider,
+            robot_colliders,
             gains,
         })
     }
@@ -302,6 +311,16 @@ impl RobotWorld {
             .expect("robot multibody");
         mb.forward_kinematics(&world.bodies, false);
         mb.update_rigid_bodies(&mut world.bodies, true);
+        // Move the colliders explicitly: after physics steps the pipelines may already have
+        // consumed the bodies' change flags, and a teleport must never leave stale colliders.
+        for &(b, c) in &self.robot_colliders {
+            let body_pose = *world.bodies[b].position();
+            if let Some(co) = world.colliders.get_mut(c) {
+                if let Some(rel) = co.position_wrt_parent().copied() {
+                    co.set_position(body_pose * rel);
+                }
+            }
+        }
     }
 
     /// Aims joint `i`'s position motor at `q_rad[i]` with velocity feed-forward `qd_rad_s[i]`.

@@ -256,5 +256,26 @@ fn golden_hashes() {
     assert_eq!(d, GOLDEN_DYNAMIC, "dynamic {d:#018x}");
 }
 
-const GOLDEN_KINEMATIC: u64 = 0xce0f6f54bc1b8ca0;
+const GOLDEN_KINEMATIC: u64 = 0x0ccc6e6623018223;
 const GOLDEN_DYNAMIC: u64 = 0x214f232ac0bd1533;
+
+/// Regression: after an episode that drives the arm into the table in `Dynamic` mode, new
+/// episodes can still be sampled (teleports must move the colliders too).
+#[test]
+fn resets_after_table_contact_in_dynamic_mode() {
+    let mut task = ReachTask::new(TaskConfig::default()).unwrap();
+    task.reset(9).unwrap();
+    let mut touched = false;
+    for _ in 0..100 {
+        let out = task.step([0.0, 0.0, -1.0]).unwrap();
+        touched |= out.info.collided || out.info.left_workspace;
+        if out.terminated || out.truncated {
+            break;
+        }
+    }
+    assert!(touched);
+    for seed in 0..5 {
+        task.reset(seed).unwrap();
+        assert!(!task.contacts().any());
+    }
+}
