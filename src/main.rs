@@ -21,6 +21,10 @@ enum Command {
     Fk(cli::fk::FkArgs),
     /// Inverse kinematics: joint values for a TCP pose.
     Ik(cli::ik::IkArgs),
+    /// Plan from a start to a target TCP position with a trained policy, smoothed by NURBS.
+    Plan(cli::plan::PlanArgs),
+    /// Replay one training-distribution episode (by seed) with a policy; same outputs as plan.
+    Replay(cli::plan::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +32,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Fk(args) => cli::fk::run(args),
         Command::Ik(args) => cli::ik::run(args),
+        Command::Plan(args) => cli::plan::run_plan(args),
+        Command::Replay(args) => cli::plan::run_replay(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

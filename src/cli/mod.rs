@@ -2,6 +2,7 @@
 
 pub mod fk;
 pub mod ik;
+pub mod plan;
 
 use clap::Args;
 use m2acd_kinematics::{KinematicsError, Robot};
@@ -16,6 +17,15 @@ pub enum CliError {
     /// A malformed argument value.
     #[error("{0}")]
     Argument(String),
+    /// A policy that cannot be loaded or used.
+    #[error(transparent)]
+    Policy(#[from] m2acd::policy::PolicyError),
+    /// A plan that cannot be made.
+    #[error(transparent)]
+    Plan(#[from] m2acd::plan::PlanError),
+    /// Output files that cannot be written.
+    #[error(transparent)]
+    Output(#[from] m2acd::output::OutputError),
 }
 
 /// Which robot: `scr3`, `panda`, or a URDF file with `--base`/`--tip`.

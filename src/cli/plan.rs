@@ -1,0 +1,201 @@
+//! `m2acd plan` and `m2acd replay`: a policy rollout, NURBS smoothing and a timed joint
+//! trajectory, written to files (see `m2acd::output`).
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use m2acd::output::{write_plan, Format};
+use m2acd::plan::{plan, replay, Plan, PlanRequest, Smoothing, TrajectoryLimits};
+use m2acd::policy::Policy;
+
+use super::CliError;
+
+/// Smoothing method of `--smooth`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SmoothArg {
+    /// Interpolate `--keypoints` key points (the paper's method).
+    Keypoints,
+    /// Least-squares approximation within `--tolerance`.
+    Approximate,
+    /// Interpolate every raw point (keeps the jitter).
+    None,
+}
+
+/// File format of `--format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// Comma-separated values.
+    Csv,
+    /// JSON objects of columns.
+    Json,
+}
+
+/// Options shared by `plan` and `replay`.
+#[derive(Debug, Clone, Args)]
+pub struct OutputArgs {
+    /// Policy directory with policy.json + policy.safetensors (default: the embedded policy).
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
+    /// How the raw TCP path is smoothed.
+    #[arg(long, value_enum, default_value = "keypoints")]
+    pub smooth: SmoothArg,
+    /// Number of key points for `--smooth keypoints`.
+    #[arg(long, default_value_t = 11)]
+    pub keypoints: usize,
+    /// Tolerance of `--smooth approximate`, m.
+    #[arg(long, default_value_t = 0.002)]
+    pub tolerance: f64,
+    /// TCP speed limit of the output trajectory, m/s.
+    #[arg(long, default_value_t = 0.25)]
+    pub max_speed: f64,
+    /// TCP acceleration limit of the output trajectory, m/s².
+    #[arg(long, default_value_t = 1.0)]
+    pub max_accel: f64,
+    /// Output directory of the trajectory files.
+    #[arg(long, default_value = "m2acd-out")]
+    pub out: PathBuf,
+    /// Also record the episode and the smoothed path to this MCAP file (opens in Foxglove).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
+    /// Format of the trajectory files.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: FormatArg,
+    /// Print one JSON object instead of the human summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `m2acd plan`.
+#[derive(Debug, Clone, Args)]
+pub struct PlanArgs {
+    /// Start TCP position X Y Z, m, base frame.
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true, required = true)]
+    pub start: Vec<f64>,
+    /// Target TCP position X Y Z, m, base frame.
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true, required = true)]
+    pub target: Vec<f64>,
+    /// Start tool orientation roll pitch yaw, rad (default: suction cup pointing down).
+    #[arg(long, num_args = 3, value_names = ["R", "P", "Y"], allow_hyphen_values = true)]
+    pub start_rpy: Option<Vec<f64>>,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// Arguments of `m2acd replay`.
+#[derive(Debug, Clone, Args)]
+pub struct ReplayArgs {
+    /// Seed of the training-distribution episode.
+    #[arg(long)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+fn three(v: &[f64]) -> [f64; 3] {
+    [v[0], v[1], v[2]]
+}
+
+impl OutputArgs {
+    fn policy(&self) -> Result<Policy, CliError> {
+        Ok(match &self.policy {
+            Some(dir) => Policy::load_dir(dir)?,
+            None => m2acd::default_policy()?,
+        })
+    }
+
+    fn smoothing(&self) -> Smoothing {
+        match self.smooth {
+            SmoothArg::Keypoints => Smoothing::Keypoints(self.keypoints),
+            SmoothArg::Approximate => Smoothing::Approximate {
+                tolerance_m: self.tolerance,
+            },
+            SmoothArg::None => Smoothing::None,
+        }
+    }
+
+    fn limits(&self) -> TrajectoryLimits {
+        TrajectoryLimits {
+            tcp_max_speed_m_s: self.max_speed,
+            tcp_max_accel_m_s2: self.max_accel,
+            ..TrajectoryLimits::default()
+        }
+    }
+
+    fn report(&self, plan: &Plan) -> Result<(), CliError> {
+        let format = match self.format {
+            FormatArg::Csv => Format::Csv,
+            FormatArg::Json => Format::Json,
+        };
+        let files = write_plan(plan, &self.out, format, self.mcap.as_deref())?;
+        let d = &plan.diagnostics;
+        let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+        if self.json {
+            let out = serde_json::json!({
+                "success": d.success,
+                "steps": d.steps,
+                "final_error_m": d.final_error_m,
+                "path_length_m": d.path_length_m,
+                "raw_path_length_m": d.raw_path_length_m,
+                "g1_raw": d.g1_raw,
+                "g1_smoothed": d.g1_smoothed,
+                "max_joint_speed_rad_s": d.max_joint_speed_rad_s,
+                "duration_s": d.duration_s,
+                "slowdowns": d.slowdowns,
+                "planning_time_s": d.planning_time_s,
+                "files": names,
+            });
+            println!("{out}");
+        } else {
+            let verdict = if d.success {
+                "reached"
+            } else {
+                "did NOT reach"
+            };
+            println!(
+                "{verdict} the target in {} policy steps (final error {:.2} mm)",
+                d.steps,
+                d.final_error_m * 1e3
+            );
+            println!(
+                "path {:.3} m (raw {:.3} m), G1 variation raw {:.4} -> smoothed {:.4}",
+                d.path_length_m, d.raw_path_length_m, d.g1_raw, d.g1_smoothed
+            );
+            println!(
+                "trajectory {:.3} s, {} samples, max joint speed {:.3} rad/s; planned in {:.1} ms",
+                d.duration_s,
+                plan.joints.len(),
+                d.max_joint_speed_rad_s,
+                d.planning_time_s * 1e3
+            );
+            for n in &names {
+                println!("wrote {n}");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs `m2acd plan`.
+pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
+    let policy = args.output.policy()?;
+    let request = PlanRequest {
+        start_m: three(&args.start),
+        start_rpy_rad: args.start_rpy.as_deref().map(three),
+        target_m: three(&args.target),
+        smoothing: args.output.smoothing(),
+        limits: args.output.limits(),
+    };
+    let plan = plan(&policy, &request)?;
+    args.output.report(&plan)
+}
+
+/// Runs `m2acd replay`.
+pub fn run_replay(args: &ReplayArgs) -> Result<(), CliError> {
+    let policy = args.output.policy()?;
+    let plan = replay(
+        &policy,
+        args.seed,
+        &args.output.smoothing(),
+        &args.output.limits(),
+    )?;
+    args.output.report(&plan)
+}

@@ -1,0 +1,236 @@
+//! Writing a [`Plan`] to files, all or nothing.
+//!
+//! Files (in the output directory; `FORMAT` is `csv` or `json`):
+//! * `joint_trajectory.FORMAT`: `time_s, q1..q7 (rad), qd1..qd7 (rad/s)`, one row per 16 ms
+//!   sample (the last interval may be shorter);
+//! * `tcp_raw.FORMAT`: the policy's raw TCP path, `step, time_s, x_m, y_m, z_m` (`base`);
+//! * `tcp_smoothed.FORMAT`: the smoothed, timed TCP path, `time_s, x/y/z_m, vx/vy/vz_m_s,
+//!   ax/ay/az_m_s2` (`base`);
+//! * optionally an MCAP recording of the whole episode with the smoothed path (opens in
+//!   Foxglove).
+//!
+//! Every file is written to `NAME.tmp` first and renamed only when all of them were written, so
+//! an error leaves no partial output. Numbers are printed in Rust's shortest round-trip form,
+//! so equal plans give byte-identical files.
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use m2acd_sim::McapRecorder;
+
+use crate::plan::Plan;
+
+/// File format of the trajectory files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated values with a header row.
+    Csv,
+    /// One JSON object per file, columns as arrays.
+    Json,
+}
+
+impl Format {
+    fn extension(self) -> &'static str {
+        match self {
+            Self::Csv => "csv",
+            Self::Json => "json",
+        }
+    }
+}
+
+/// Why output files could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// A file system operation failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The MCAP recorder failed.
+    #[error("cannot record {path}: {message}")]
+    Mcap {
+        /// The path.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+    move |source| OutputError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// A table: column names and rows of numbers.
+struct Table {
+    columns: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    fn render(&self, format: Format) -> String {
+        let mut s = String::new();
+        match format {
+            Format::Csv => {
+                s.push_str(&self.columns.join(","));
+                s.push('\n');
+                for row in &self.rows {
+                    for (i, v) in row.iter().enumerate() {
+                        if i > 0 {
+                            s.push(',');
+                        }
+                        let _ = write!(s, "{v}");
+                    }
+                    s.push('\n');
+                }
+            }
+            Format::Json => {
+                let mut obj = serde_json::Map::new();
+                for (c, name) in self.columns.iter().enumerate() {
+                    let col: Vec<f64> = self.rows.iter().map(|r| r[c]).collect();
+                    obj.insert(name.clone(), serde_json::json!(col));
+                }
+                s = serde_json::to_string(&serde_json::Value::Object(obj))
+                    .expect("finite numbers serialise");
+                s.push('\n');
+            }
+        }
+        s
+    }
+}
+
+fn joint_table(plan: &Plan) -> Table {
+    let n = plan.joint_names.len();
+    let mut columns = vec!["time_s".to_string()];
+    columns.extend((1..=n).map(|i| format!("q{i}_rad")));
+    columns.extend((1..=n).map(|i| format!("qd{i}_rad_s")));
+    let rows = plan
+        .joints
+        .iter()
+        .map(|s| {
+            let mut r = vec![s.time_s];
+            r.extend(&s.q_rad);
+            r.extend(&s.qd_rad_s);
+            r
+        })
+        .collect();
+    Table { columns, rows }
+}
+
+fn raw_table(plan: &Plan) -> Table {
+    let columns = ["step", "time_s", "x_m", "y_m", "z_m"]
+        .map(String::from)
+        .to_vec();
+    let rows = plan
+        .raw_tcp_m
+        .iter()
+        .zip(&plan.rollout)
+        .enumerate()
+        .map(|(i, (p, f))| vec![i as f64, f.time_s, p[0], p[1], p[2]])
+        .collect();
+    Table { columns, rows }
+}
+
+fn smoothed_table(plan: &Plan) -> Table {
+    let columns = [
+        "time_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2",
+        "az_m_s2",
+    ]
+    .map(String::from)
+    .to_vec();
+    let rows = plan
+        .tcp_path
+        .iter()
+        .map(|s| {
+            let mut r = vec![s.time_s];
+            r.extend(s.position_m);
+            r.extend(s.velocity_m_s);
+            r.extend(s.acceleration_m_s2);
+            r
+        })
+        .collect();
+    Table { columns, rows }
+}
+
+fn tmp_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".tmp");
+    PathBuf::from(s)
+}
+
+/// Temporary files written so far; removed on drop unless committed.
+struct Staged {
+    files: Vec<(PathBuf, PathBuf)>,
+    committed: bool,
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.committed {
+            for (tmp, _) in &self.files {
+                let _ = std::fs::remove_file(tmp);
+            }
+        }
+    }
+}
+
+/// Writes the trajectory files into `out_dir` (created if missing) and, if `mcap` is given,
+/// the MCAP recording. Returns the final paths, in the order of the module docs.
+pub fn write_plan(
+    plan: &Plan,
+    out_dir: &Path,
+    format: Format,
+    mcap: Option<&Path>,
+) -> Result<Vec<PathBuf>, OutputError> {
+    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
+    let mut staged = Staged {
+        files: Vec::new(),
+        committed: false,
+    };
+    let ext = format.extension();
+    for (name, table) in [
+        ("joint_trajectory", joint_table(plan)),
+        ("tcp_raw", raw_table(plan)),
+        ("tcp_smoothed", smoothed_table(plan)),
+    ] {
+        let path = out_dir.join(format!("{name}.{ext}"));
+        let tmp = tmp_path(&path);
+        let mut file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+        staged.files.push((tmp.clone(), path));
+        file.write_all(table.render(format).as_bytes())
+            .and_then(|_| file.sync_all())
+            .map_err(io_err(&tmp))?;
+    }
+    if let Some(mcap_path) = mcap {
+        let mcap_err = |e: m2acd_sim::SimError| OutputError::Mcap {
+            path: mcap_path.display().to_string(),
+            message: e.to_string(),
+        };
+        // The recorder writes `NAME.tmp` itself; we rename it with the others.
+        let staging = tmp_path(mcap_path);
+        let mut rec = McapRecorder::create(&staging).map_err(mcap_err)?;
+        for f in plan.frames() {
+            rec.record(&f).map_err(mcap_err)?;
+        }
+        let smoothed: Vec<[f64; 3]> = plan.tcp_path.iter().map(|s| s.position_m).collect();
+        let end_s = plan.rollout.last().map_or(0.0, |f| f.time_s);
+        rec.record_path("/smoothed_path", end_s, &smoothed)
+            .map_err(mcap_err)?;
+        rec.record_path("/raw_path", end_s, &plan.raw_tcp_m)
+            .map_err(mcap_err)?;
+        let written = rec.finish().map_err(mcap_err)?;
+        staged.files.push((written, mcap_path.to_path_buf()));
+    }
+    let mut finals = Vec::with_capacity(staged.files.len());
+    for (tmp, path) in &staged.files {
+        std::fs::rename(tmp, path).map_err(io_err(path))?;
+        finals.push(path.clone());
+    }
+    staged.committed = true;
+    Ok(finals)
+}

@@ -1,0 +1,278 @@
+//! `m2acd plan` / `m2acd replay` end to end, through the binary: the paper's Fig. 10 task,
+//! byte-identical repeats, 200 random tasks with the embedded policy, and every bad input
+//! the issue lists (one-line message, exit code 2, no partial files).
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const BIN: &str = env!("CARGO_BIN_EXE_m2acd");
+const PAPER_START: [&str; 3] = ["0.544768059", "0.022876087", "0.47057345"];
+const PAPER_TARGET: [&str; 3] = ["0.646975827", "0.026603052", "0.04075532"];
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("m2acd-plan-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("binary runs")
+}
+
+fn plan_args<'a>(start: &[&'a str], target: &[&'a str], out: &'a str) -> Vec<&'a str> {
+    let mut v = vec!["plan", "--start"];
+    v.extend(start);
+    v.push("--target");
+    v.extend(target);
+    v.extend(["--out", out, "--json"]);
+    v
+}
+
+fn json_of(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "m2acd failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|r| {
+            r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn paper_fig10_task_succeeds_and_writes_every_file() {
+    let dir = scratch("fig10");
+    let out = dir.join("out");
+    let mcap = dir.join("episode.mcap");
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, out.to_str().unwrap());
+    args.extend(["--mcap", mcap.to_str().unwrap()]);
+    let v = json_of(&run(&args));
+    assert_eq!(v["success"], true, "{v}");
+    for key in [
+        "steps",
+        "final_error_m",
+        "path_length_m",
+        "g1_raw",
+        "g1_smoothed",
+        "max_joint_speed_rad_s",
+        "planning_time_s",
+    ] {
+        assert!(v[key].is_number(), "{key} missing in {v}");
+    }
+    assert!(v["final_error_m"].as_f64().unwrap() <= 0.01);
+    // The joint trajectory respects the SCR3's 90°/s.
+    assert!(v["max_joint_speed_rad_s"].as_f64().unwrap() <= std::f64::consts::FRAC_PI_2 + 1e-9);
+    // The smoothing is real: the smoothed path turns less than the raw one.
+    assert!(v["g1_smoothed"].as_f64().unwrap() < v["g1_raw"].as_f64().unwrap());
+    assert_eq!(
+        files_in(&out),
+        ["joint_trajectory.csv", "tcp_raw.csv", "tcp_smoothed.csv"]
+    );
+    assert!(mcap.exists());
+    let traj = std::fs::read_to_string(out.join("joint_trajectory.csv")).unwrap();
+    let header = traj.lines().next().unwrap();
+    assert!(header.starts_with("time_s,q1_rad,") && header.ends_with(",qd7_rad_s"));
+    // The trajectory ends at the target: FK of the last row.
+    let last: Vec<f64> = traj
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let tcp = m2acd_kinematics::Robot::scr3()
+        .fk(&last[1..8])
+        .unwrap()
+        .translation
+        .vector;
+    let target: Vec<f64> = PAPER_TARGET.iter().map(|s| s.parse().unwrap()).collect();
+    assert!((tcp - nalgebra::Vector3::from_column_slice(&target)).norm() < 1e-6);
+}
+
+#[test]
+fn same_command_twice_gives_byte_identical_files() {
+    let dir = scratch("determinism");
+    let mut listing = Vec::new();
+    for run_id in ["a", "b"] {
+        let out = dir.join(run_id);
+        let mcap = dir.join(format!("{run_id}.mcap"));
+        let mut args = plan_args(&PAPER_START, &PAPER_TARGET, out.to_str().unwrap());
+        args.extend(["--mcap", mcap.to_str().unwrap(), "--format", "json"]);
+        json_of(&run(&args));
+        listing.push(files_in(&out));
+    }
+    assert_eq!(listing[0], listing[1]);
+    for name in &listing[0] {
+        let a = std::fs::read(dir.join("a").join(name)).unwrap();
+        let b = std::fs::read(dir.join("b").join(name)).unwrap();
+        assert!(a == b, "{name} differs between two identical runs");
+    }
+    assert_eq!(
+        std::fs::read(dir.join("a.mcap")).unwrap(),
+        std::fs::read(dir.join("b.mcap")).unwrap()
+    );
+}
+
+#[test]
+fn replay_writes_the_same_output_set() {
+    let dir = scratch("replay");
+    let out = dir.join("out");
+    let v = json_of(&run(&[
+        "replay",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(v["steps"].as_u64().unwrap() >= 1);
+    assert_eq!(
+        files_in(&out),
+        ["joint_trajectory.csv", "tcp_raw.csv", "tcp_smoothed.csv"]
+    );
+}
+
+/// 200 random start/target pairs inside the training region, 5–40 cm apart.
+#[test]
+fn embedded_policy_succeeds_on_random_tasks() {
+    let dir = scratch("random");
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+    let (lo, hi) = ([0.3, -0.35, 0.04], [0.7, 0.35, 0.55]);
+    let mut successes = 0;
+    let mut failures = Vec::new();
+    let n = 200;
+    for i in 0..n {
+        let draw = |rng: &mut ChaCha8Rng| -> [f64; 3] {
+            std::array::from_fn(|k| rng.random_range(lo[k]..hi[k]))
+        };
+        let (start, target) = loop {
+            let (s, t) = (draw(&mut rng), draw(&mut rng));
+            let d = ((s[0] - t[0]).powi(2) + (s[1] - t[1]).powi(2) + (s[2] - t[2]).powi(2)).sqrt();
+            if (0.05..=0.4).contains(&d) {
+                break (s, t);
+            }
+        };
+        let s: Vec<String> = start.iter().map(|v| v.to_string()).collect();
+        let t: Vec<String> = target.iter().map(|v| v.to_string()).collect();
+        let out = dir.join(format!("run{i}"));
+        let args = plan_args(
+            &s.iter().map(String::as_str).collect::<Vec<_>>(),
+            &t.iter().map(String::as_str).collect::<Vec<_>>(),
+            out.to_str().unwrap(),
+        );
+        let o = run(&args);
+        if o.status.success() && json_of(&o)["success"] == true {
+            successes += 1;
+        } else {
+            failures.push((
+                start,
+                target,
+                String::from_utf8_lossy(&o.stderr).into_owned(),
+            ));
+        }
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    let rate = successes as f64 / n as f64;
+    println!(
+        "embedded policy: {successes}/{n} random tasks reached ({:.1}%)",
+        rate * 100.0
+    );
+    assert!(rate >= 0.95, "success rate {rate}; failures: {failures:?}");
+}
+
+fn assert_clean_failure(args: &[&str], out_dir: &Path, needle: &str) {
+    let o = run(args);
+    assert_eq!(o.status.code(), Some(2), "args {args:?}: {o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
+    assert!(err.contains(needle), "{needle:?} not in {err:?}");
+    assert!(
+        files_in(out_dir).is_empty(),
+        "partial output left: {:?}",
+        files_in(out_dir)
+    );
+}
+
+#[test]
+fn bad_input_is_one_line_exit_2_and_no_files() {
+    let dir = scratch("bad");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    // Outside the workspace.
+    assert_clean_failure(
+        &plan_args(&PAPER_START, &["3.0", "0.0", "0.3"], o),
+        &out,
+        "outside the workspace",
+    );
+    // Inside the workspace box but out of the arm's reach.
+    assert_clean_failure(
+        &plan_args(&PAPER_START, &["0.85", "0.85", "0.05"], o),
+        &out,
+        "unreachable",
+    );
+    assert_clean_failure(
+        &plan_args(&["0.85", "-0.85", "0.05"], &PAPER_TARGET, o),
+        &out,
+        "start pose is unreachable",
+    );
+    // Not a number.
+    let bad = run(&[
+        "plan", "--start", "0.5", "abc", "0.4", "--target", "0.6", "0", "0.1",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    // Missing and corrupt policies.
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    let missing = dir.join("no-such-policy");
+    args.extend(["--policy", missing.to_str().unwrap()]);
+    assert_clean_failure(&args, &out, "cannot read policy file");
+    let corrupt = dir.join("corrupt");
+    std::fs::create_dir_all(&corrupt).unwrap();
+    std::fs::write(
+        corrupt.join("policy.json"),
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/default/policy.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    std::fs::write(
+        corrupt.join("policy.safetensors"),
+        b"\x08\0\0\0\0\0\0\0{garbage",
+    )
+    .unwrap();
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    args.extend(["--policy", corrupt.to_str().unwrap()]);
+    assert_clean_failure(&args, &out, "policy.safetensors is invalid");
+    // A policy for another robot.
+    let other = dir.join("other-robot");
+    std::fs::create_dir_all(&other).unwrap();
+    let json = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/default/policy.json"),
+    )
+    .unwrap()
+    .replacen("\"robot\": \"scr3\"", "\"robot\": \"panda\"", 1)
+    .replacen("\"robot\":\"scr3\"", "\"robot\":\"panda\"", 1);
+    std::fs::write(other.join("policy.json"), json).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/default/policy.safetensors"),
+        other.join("policy.safetensors"),
+    )
+    .unwrap();
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    args.extend(["--policy", other.to_str().unwrap()]);
+    assert_clean_failure(&args, &out, "trained for robot");
+}
