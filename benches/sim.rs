@@ -27,7 +27,11 @@ fn single(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_single_env");
     g.throughput(Throughput::Elements(1));
     for mode in [ControlMode::Kinematic, ControlMode::Dynamic] {
-        let mut task = ReachTask::new(TaskConfig { mode, ..TaskConfig::default() }).unwrap();
+        let mut task = ReachTask::new(TaskConfig {
+            mode,
+            ..TaskConfig::default()
+        })
+        .unwrap();
         task.reset(1).unwrap();
         let mut k = 0usize;
         g.bench_function(format!("{mode:?}"), |b| {
@@ -47,7 +51,10 @@ fn single(c: &mut Criterion) {
 fn vec_env(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_vec_env_kinematic");
     for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         for n in [1usize, 16, 64] {
             g.throughput(Throughput::Elements(n as u64));
             let mut v = VecEnv::new(TaskConfig::kinematic(), n).unwrap();
@@ -62,7 +69,13 @@ fn vec_env(c: &mut Criterion) {
                     let off = (k % 64) * n * 3;
                     k += 1;
                     pool.install(|| {
-                        v.step(&acts[off..off + n * 3], &mut obs, &mut rew, &mut term, &mut trunc)
+                        v.step(
+                            &acts[off..off + n * 3],
+                            &mut obs,
+                            &mut rew,
+                            &mut term,
+                            &mut trunc,
+                        )
                     })
                     .unwrap();
                     rew[0]

@@ -351,6 +351,8 @@ impl ReachTask {
         })
     }
 
+    // Parallel per-joint arrays read clearer with one index than with zipped iterators.
+    #[allow(clippy::needless_range_loop)]
     /// Advances one control period. Errors (nothing stepped) on a non-finite action; on a
     /// diverged physics state the env must be reset.
     pub fn step(&mut self, action: [f32; 3]) -> Result<StepOutcome, SimError> {

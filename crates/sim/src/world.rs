@@ -269,8 +269,7 @@ impl RobotWorld {
 
     fn multibody(&self) -> &Multibody {
         // The handle was checked at construction and is never removed.
-        &self
-            .world
+        self.world
             .multibody_joints
             .get(self.mb_handle)
             .expect("robot multibody")

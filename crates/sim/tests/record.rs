@@ -37,7 +37,7 @@ fn record_episode(path: &std::path::Path, seed: u64) -> usize {
         write(&task, out.reward as f64, a, k);
         frames += 1;
     }
-    drop(write);
+
     let p = rec.finish().unwrap();
     assert_eq!(p, path);
     frames

@@ -153,11 +153,8 @@ fn leaving_the_workspace_terminates_with_max_penalty() {
     }
     let out = ended.expect("climbing must leave the workspace");
     assert!(out.info.left_workspace);
-    assert!(
-        out.reward <= -1.0 + 1.0 + 1e-6 && out.reward < 0.5,
-        "{}",
-        out.reward
-    );
+    // shaping ≤ 1 plus the −1 workspace penalty
+    assert!(out.reward <= 1e-6, "{}", out.reward);
     assert!(out.info.reward.terminal == -1.0);
 }
 
