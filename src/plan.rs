@@ -303,9 +303,18 @@ fn validate(request: &PlanRequest) -> Result<(), PlanError> {
     }
 }
 
-/// Plans from `request.start_m` to `request.target_m` with `policy`.
-pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
-    let clock = Instant::now();
+/// A simulator reset at a request's start pose, ready for the rollout.
+pub struct Episode {
+    /// The task, reset at the start joints and the target.
+    pub task: ReachTask,
+    /// The tool orientation held along the path (`base` frame).
+    pub rotation: UnitQuaternion<f64>,
+}
+
+/// Checks a request and resets the policy's simulator at its start pose: the start solved to
+/// joints by IK from the task's home configuration, the target checked reachable with the
+/// same tool orientation. Every refusal is a [`PlanError`] naming the problem.
+pub fn start_episode(policy: &Policy, request: &PlanRequest) -> Result<Episode, PlanError> {
     validate(request)?;
     let mut task = task_for(policy)?;
     let ws = task.config().workspace;
@@ -349,6 +358,13 @@ pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
         position_error_m: best.0,
     })?;
     task.reset_to(&start_q, request.target_m)?;
+    Ok(Episode { task, rotation })
+}
+
+/// Plans from `request.start_m` to `request.target_m` with `policy`.
+pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
+    let clock = Instant::now();
+    let Episode { mut task, rotation } = start_episode(policy, request)?;
     finish(
         policy,
         &mut task,

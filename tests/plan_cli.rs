@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use m2acd::plan::{start_episode, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -144,24 +145,41 @@ fn replay_writes_the_same_output_set() {
     );
 }
 
-/// 200 random start/target pairs inside the training region, 5–40 cm apart.
+/// 200 random start/target pairs inside the training region, 5–40 cm apart, both reachable
+/// with the suction cup pointing down (pairs the planner refuses as unreachable are redrawn;
+/// the refusals are counted and reported).
 #[test]
 fn embedded_policy_succeeds_on_random_tasks() {
     let dir = scratch("random");
+    let policy = m2acd::default_policy().unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
     let (lo, hi) = ([0.3, -0.35, 0.04], [0.7, 0.35, 0.55]);
-    let mut successes = 0;
+    let (mut successes, mut refused) = (0, 0);
     let mut failures = Vec::new();
     let n = 200;
+    let draw = |rng: &mut ChaCha8Rng| -> [f64; 3] {
+        std::array::from_fn(|k| rng.random_range(lo[k]..hi[k]))
+    };
     for i in 0..n {
-        let draw = |rng: &mut ChaCha8Rng| -> [f64; 3] {
-            std::array::from_fn(|k| rng.random_range(lo[k]..hi[k]))
-        };
         let (start, target) = loop {
             let (s, t) = (draw(&mut rng), draw(&mut rng));
             let d = ((s[0] - t[0]).powi(2) + (s[1] - t[1]).powi(2) + (s[2] - t[2]).powi(2)).sqrt();
-            if (0.05..=0.4).contains(&d) {
-                break (s, t);
+            if !(0.05..=0.4).contains(&d) {
+                continue;
+            }
+            let request = PlanRequest {
+                start_m: s,
+                start_rpy_rad: None,
+                target_m: t,
+                smoothing: Smoothing::default(),
+                limits: TrajectoryLimits::default(),
+            };
+            match start_episode(&policy, &request) {
+                Ok(_) => break (s, t),
+                Err(PlanError::StartUnreachable { .. } | PlanError::TargetUnreachable { .. }) => {
+                    refused += 1
+                }
+                Err(e) => panic!("unexpected refusal of {s:?} -> {t:?}: {e}"),
             }
         };
         let s: Vec<String> = start.iter().map(|v| v.to_string()).collect();
@@ -186,7 +204,7 @@ fn embedded_policy_succeeds_on_random_tasks() {
     }
     let rate = successes as f64 / n as f64;
     println!(
-        "embedded policy: {successes}/{n} random tasks reached ({:.1}%)",
+        "embedded policy: {successes}/{n} random tasks reached ({:.1}%); {refused} drawn pairs refused as unreachable",
         rate * 100.0
     );
     assert!(rate >= 0.95, "success rate {rate}; failures: {failures:?}");
