@@ -133,6 +133,10 @@ def test_vector_env_returns_fresh_arrays_and_validates():
     np.testing.assert_array_equal(a, b)
     with pytest.raises(ValueError, match="num_envs"):
         ReachVectorEnv(0)
+    assert vec.link_poses(2).shape == (len(m2acd.Robot.scr3().link_names), 4, 4)
+    for bad in (3, -1):
+        with pytest.raises(ValueError, match="index"):
+            vec.link_poses(bad)
 
 
 def test_straight_line_policy_reaches_and_reports_success():

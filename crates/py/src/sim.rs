@@ -467,8 +467,9 @@ impl PyVecEnv {
     fn link_poses<'py>(
         &self,
         py: Python<'py>,
-        index: usize,
+        index: i64,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let index = crate::convert::count("index", index)?;
         let v = lock(&self.inner)?;
         let env = v.envs().get(index).ok_or_else(|| {
             value_error(
