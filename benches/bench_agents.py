@@ -104,6 +104,8 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--algos", nargs="+", default=["m2acd", "td3", "darc", "ddpg"])
     p.add_argument("--rewards", nargs="+", default=["tsr", "dense"])
+    p.add_argument("--dense-for", nargs="+", default=None,
+                   help="run the dense reward only for these algorithms (default: all)")
     p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     p.add_argument("--steps", type=int, default=5000)
     p.add_argument("--num-envs", type=int, default=4)
@@ -113,15 +115,18 @@ def main() -> int:
     p.add_argument("--env-kwargs", type=json.loads, default={})
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--no-sb3", action="store_true")
+    p.add_argument("--sb3-seeds", nargs="+", type=int, default=None, help="seeds of the SB3 runs (default: --seeds)")
     p.add_argument("--out", default="target/bench_agents")
     a = p.parse_args()
     out = Path(a.out)
     jobs = [dict(algo=al, reward=r, seed=s, steps=a.steps, num_envs=a.num_envs, env_id=a.env_id, env_kwargs=a.env_kwargs,
                  eval_interval=a.eval_interval, eval_episodes=a.eval_episodes, out=str(out))
-            for al in a.algos for r in a.rewards for s in a.seeds]
+            for al in a.algos for r in a.rewards for s in a.seeds
+            if r != "dense" or a.dense_for is None or al in a.dense_for]
     if not a.no_sb3:
         jobs += [dict(algo="sb3-td3", reward="tsr", seed=s, steps=a.steps, env_id=a.env_id, env_kwargs=a.env_kwargs,
-                      eval_interval=a.eval_interval, eval_episodes=a.eval_episodes) for s in a.seeds]
+                      eval_interval=a.eval_interval, eval_episodes=a.eval_episodes)
+                 for s in (a.sb3_seeds if a.sb3_seeds is not None else a.seeds)]
     print("| Algorithm | ms per gradient step (default config, 1 thread) |\n|---|---|")
     for al in a.algos:
         print(f"| {al} | {update_cost_ms(al):.2f} |", flush=True)

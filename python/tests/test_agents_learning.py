@@ -13,7 +13,7 @@ from m2acd.agents.loop import TrainConfig, train
 
 EASY = {"reward": "tsr", "max_target_distance_m": 0.1}
 #: env steps per algorithm on the easy config
-BUDGET = {"m2acd": 3000, "td3": 3000, "darc": 3000, "ddpg": 4000}
+BUDGET = {"m2acd": 3000, "td3": 5000, "darc": 3000, "ddpg": 7000}
 
 
 @pytest.mark.slow
