@@ -561,8 +561,8 @@ fn finish(
         }
         if i > 0 {
             let dt = samples[i].time_s - samples[i - 1].time_s;
-            for j in 0..dof {
-                max_joint_speed = max_joint_speed.max((q_path[i][j] - q_path[i - 1][j]).abs() / dt);
+            for (a, b) in q_path[i].iter().zip(&q_path[i - 1]) {
+                max_joint_speed = max_joint_speed.max((a - b).abs() / dt);
             }
         }
         joints.push(JointSample {

@@ -434,25 +434,28 @@ impl Policy {
         };
         check("actor1", &actor1, obs_dim, act_dim)?;
         if rule != ActingRule::Actor {
-            for (name, n) in [("actor2", &actor2)] {
+            for (name, n, inputs, outputs) in [
+                ("actor2", &actor2, obs_dim, act_dim),
+                ("critic1", &critic1, obs_dim + act_dim, 1),
+                ("critic2", &critic2, obs_dim + act_dim, 1),
+            ] {
                 let n = n.as_ref().ok_or_else(|| {
                     PolicyError::Structure(format!("acting rule {:?} needs {name}", meta.acting))
                 })?;
-                check(name, n, obs_dim, act_dim)?;
-            }
-            for (name, n) in [("critic1", &critic1), ("critic2", &critic2)] {
-                let n = n.as_ref().ok_or_else(|| {
-                    PolicyError::Structure(format!("acting rule {:?} needs {name}", meta.acting))
-                })?;
-                check(name, n, obs_dim + act_dim, 1)?;
+                check(name, n, inputs, outputs)?;
             }
         }
-        let width = [&Some(actor1.clone()), &actor2, &critic1, &critic2]
-            .iter()
-            .filter_map(|n| n.as_ref().map(Mlp::max_width))
-            .max()
-            .unwrap_or(0)
-            .max(obs_dim + act_dim);
+        let width = [
+            Some(&actor1),
+            actor2.as_ref(),
+            critic1.as_ref(),
+            critic2.as_ref(),
+        ]
+        .iter()
+        .filter_map(|n| n.map(Mlp::max_width))
+        .max()
+        .unwrap_or(0)
+        .max(obs_dim + act_dim);
         let scratch = Scratch {
             obs: vec![0.0; obs_dim],
             critic_in: vec![0.0; obs_dim + act_dim],

@@ -115,7 +115,7 @@ pub fn pose_from(
         (None, Some(quat)) => {
             let q = parse_fixed(quat, "--quaternion", 4)?;
             let raw = nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]);
-            if !(raw.norm() > 1e-9) {
+            if raw.norm().is_nan() || raw.norm() <= 1e-9 {
                 return Err(CliError::Argument(
                     "--quaternion: zero or non-finite".into(),
                 ));
