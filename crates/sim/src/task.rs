@@ -38,6 +38,15 @@ const IK_ACCEPT_POSITION_M: f64 = 1e-3;
 /// … and this orientation error, radians.
 const IK_ACCEPT_ROTATION_RAD: f64 = 1e-2;
 
+/// Tolerance of the per-step IK solve (position m, rotation rad) built by [`ReachTask::new`]:
+/// far below [`IK_ACCEPT_POSITION_M`] and the success radius, yet Newton stops an iteration or
+/// two earlier than at the solver's default `1e-9`.
+const STEP_IK_TOLERANCE: f64 = 1e-7;
+
+/// Random restarts of the sampling IK built by [`ReachTask::new`]: a candidate that needs more
+/// is redrawn, which is far cheaper than the solver's default 200 restarts per rejected candidate.
+const SAMPLE_IK_MAX_RESTARTS: usize = 4;
+
 /// A step's IK solution farther than this from the current command (any joint, rad) is a
 /// branch jump (a random restart) and is rejected like a failure.
 const IK_MAX_JUMP_RAD: f64 = 0.5;
@@ -82,7 +91,10 @@ pub struct StepOutcome {
 pub struct ReachTask {
     config: TaskConfig,
     robot: Arc<Robot>,
+    /// IK for episode sampling (start and target configurations, seeded from home).
     ik: SharedIk,
+    /// IK for the per-step solve, warm-started from the joint command.
+    step_ik: SharedIk,
     world: RobotWorld,
     rng: ChaCha8Rng,
     home_q_rad: Vec<f64>,
@@ -111,13 +123,21 @@ fn vec3(v: &Vector3<f64>) -> [f64; 3] {
 }
 
 impl ReachTask {
-    /// The SCR3 (`Robot::scr3()`) with the `Scr3Decoupled` IK (at most 4 random restarts, so
-    /// that rejected sampling candidates stay cheap).
+    /// The SCR3 (`Robot::scr3()`) with the `Scr3Decoupled` IK: for episode sampling the
+    /// solver's defaults but at most 4 random restarts (so that rejected candidates stay
+    /// cheap), and for the per-step solve a tolerance of `1e-7` (m, rad) with no
+    /// random restarts. A restart starts from a random configuration, so its solution is a
+    /// branch jump that the step rejects anyway (`IK_MAX_JUMP_RAD`); without restarts a goal
+    /// the warm-started Newton cannot reach costs one attempt instead of 201.
     pub fn new(config: TaskConfig) -> Result<Self, SimError> {
-        Self::with_robot(
+        let step_ik = Scr3Decoupled::default()
+            .with_tolerances(STEP_IK_TOLERANCE, STEP_IK_TOLERANCE)
+            .with_max_restarts(0);
+        Self::with_solvers(
             config,
             Arc::new(Robot::scr3()),
-            Arc::new(Scr3Decoupled::default()),
+            Arc::new(Scr3Decoupled::default().with_max_restarts(SAMPLE_IK_MAX_RESTARTS)),
+            Arc::new(step_ik),
         )
     }
 
@@ -128,6 +148,21 @@ impl ReachTask {
         robot: Arc<Robot>,
         ik: SharedIk,
     ) -> Result<Self, SimError> {
+        let step_ik = Arc::clone(&ik);
+        Self::with_solvers(config, robot, ik, step_ik)
+    }
+
+    /// Any 7-joint robot, with one IK solver for episode sampling (`sample_ik`, seeded from the
+    /// home configuration) and one for the per-step solve (`step_ik`, warm-started from the
+    /// joint command; its result is accepted within 1 mm / 0.01 rad and a 0.5 rad joint jump).
+    /// The episode RNG starts from seed 0 until the first [`Self::reset`].
+    pub fn with_solvers(
+        config: TaskConfig,
+        robot: Arc<Robot>,
+        sample_ik: SharedIk,
+        step_ik: SharedIk,
+    ) -> Result<Self, SimError> {
+        let ik = sample_ik;
         config.validate()?;
         if robot.dof() != OBS_JOINTS {
             return Err(SimError::InvalidRobot(format!(
@@ -162,6 +197,7 @@ impl ReachTask {
             config,
             robot,
             ik,
+            step_ik,
             world,
             rng: ChaCha8Rng::seed_from_u64(0),
             q_rad: home_q_rad.clone(),
@@ -370,7 +406,7 @@ impl ReachTask {
         );
         let goal = Isometry3::from_parts(Translation3::from(goal_p), self.tool_rotation);
         let mut ik_failed = false;
-        let q_goal = match self.ik.solve(&self.robot, &goal, &self.q_cmd_rad) {
+        let q_goal = match self.step_ik.solve(&self.robot, &goal, &self.q_cmd_rad) {
             Ok(sol)
                 if sol.position_error_m <= IK_ACCEPT_POSITION_M
                     && sol.rotation_error_rad <= IK_ACCEPT_ROTATION_RAD

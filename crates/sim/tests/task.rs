@@ -253,8 +253,8 @@ fn golden_hashes() {
     assert_eq!(d, GOLDEN_DYNAMIC, "dynamic {d:#018x}");
 }
 
-const GOLDEN_KINEMATIC: u64 = 0x0ccc6e6623018223;
-const GOLDEN_DYNAMIC: u64 = 0x214f232ac0bd1533;
+const GOLDEN_KINEMATIC: u64 = 0xcf7b14c093ab1ab1;
+const GOLDEN_DYNAMIC: u64 = 0x3f1d631893920ee8;
 
 /// Regression: after an episode that drives the arm into the table in `Dynamic` mode, new
 /// episodes can still be sampled (teleports must move the colliders too).
