@@ -22,6 +22,9 @@ use crate::SimError;
 /// Contacts closer than this (metres; negative is penetration) count as touching.
 const CONTACT_TOLERANCE_M: f32 = 1e-4;
 
+/// Rapier solver iterations (TGS substeps) per physics step.
+const SOLVER_ITERATIONS: usize = 2;
+
 /// Robot body `k` is collision-group bit `k` (at most [`MAX_ROBOT_BODIES`] bodies); the
 /// environment uses the top bits.
 const MAX_ROBOT_BODIES: usize = 24;
@@ -108,6 +111,10 @@ impl RobotWorld {
 
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -(gravity_m_s2 as f32));
+        // Two solver iterations (rapier's TGS substeps) per physics step instead of the default 4:
+        // every iteration rebuilds the multibody mass matrix (most of a `Dynamic` step's time),
+        // and the task already takes `TaskConfig::substeps()` physics steps per control period.
+        world.integration_parameters.num_solver_iterations = SOLVER_ITERATIONS;
         let handles = robot.insert_using_multibody_joints(
             &mut world.bodies,
             &mut world.colliders,

@@ -254,7 +254,7 @@ fn golden_hashes() {
 }
 
 const GOLDEN_KINEMATIC: u64 = 0xcf7b14c093ab1ab1;
-const GOLDEN_DYNAMIC: u64 = 0x3f1d631893920ee8;
+const GOLDEN_DYNAMIC: u64 = 0xa704e5a9479099ff;
 
 /// Regression: after an episode that drives the arm into the table in `Dynamic` mode, new
 /// episodes can still be sampled (teleports must move the colliders too).
