@@ -6,7 +6,7 @@
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use m2acd_kinematics::{NewtonMp, Scr3Decoupled};
+use m2acd_kinematics::NewtonMp;
 use m2acd_sim::{
     McapRecorder, ReachTask, SharedIk, SimError, StepFrame, StepInfo, TaskConfig, VecEnv,
     ACTION_DIM, OBSERVATION_NAMES, OBS_DIM,
@@ -41,26 +41,31 @@ fn parse_config(config_json: &str) -> PyResult<TaskConfig> {
     TaskConfig::from_json(config_json).map_err(sim_error)
 }
 
-/// The IK solver of a task by name.
-fn make_ik(ik_solver: &str) -> PyResult<SharedIk> {
-    match ik_solver {
-        "decoupled" => Ok(Arc::new(Scr3Decoupled::default())),
-        "newton-mp" => Ok(Arc::new(NewtonMp::default())),
-        other => Err(value_error(
-            "ik_solver",
-            format!("expected \"decoupled\" or \"newton-mp\", got {other:?}"),
-        )),
-    }
-}
-
-/// A task for `robot` (default: the SCR3 with the decoupled IK).
+/// A task for `robot` (default: the SCR3) with the IK solver named `ik_solver`:
+/// `"decoupled"` is the simulator's own pair of `Scr3Decoupled` solvers (the same task as
+/// `ReachTask::new` and the Rust planner), `"newton-mp"` one `NewtonMp` for both uses.
 fn make_task(config: TaskConfig, robot: Option<&PyRobot>, ik_solver: &str) -> PyResult<ReachTask> {
-    let ik = make_ik(ik_solver)?;
     let robot = robot.map_or_else(
         || Arc::new(m2acd_kinematics::Robot::scr3()),
         |r| r.inner.clone(),
     );
-    ReachTask::with_robot(config, robot, ik).map_err(sim_error)
+    match ik_solver {
+        "decoupled" => {
+            let (sample_ik, step_ik) = ReachTask::decoupled_solvers();
+            ReachTask::with_solvers(config, robot, sample_ik, step_ik)
+        }
+        "newton-mp" => {
+            let ik: SharedIk = Arc::new(NewtonMp::default());
+            ReachTask::with_robot(config, robot, ik)
+        }
+        other => {
+            return Err(value_error(
+                "ik_solver",
+                format!("expected \"decoupled\" or \"newton-mp\", got {other:?}"),
+            ))
+        }
+    }
+    .map_err(sim_error)
 }
 
 /// Locks a mutex, turning poisoning (a panic in another thread) into a `RuntimeError`.

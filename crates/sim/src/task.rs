@@ -130,12 +130,20 @@ impl ReachTask {
     /// branch jump that the step rejects anyway (`IK_MAX_JUMP_RAD`); without restarts a goal
     /// the warm-started Newton cannot reach costs one attempt instead of 201.
     pub fn new(config: TaskConfig) -> Result<Self, SimError> {
+        let (sample_ik, step_ik) = Self::decoupled_solvers();
+        Self::with_solvers(config, Arc::new(Robot::scr3()), sample_ik, step_ik)
+    }
+
+    /// The `Scr3Decoupled` pair [`Self::new`] uses, `(sample_ik, step_ik)`: episode sampling
+    /// with at most `SAMPLE_IK_MAX_RESTARTS` restarts (a candidate needing more is redrawn),
+    /// and the per-step solve at `STEP_IK_TOLERANCE` without restarts (a restart's solution
+    /// would be a joint jump the step refuses anyway). Bindings use it so that every front
+    /// end simulates the same task.
+    pub fn decoupled_solvers() -> (SharedIk, SharedIk) {
         let step_ik = Scr3Decoupled::default()
             .with_tolerances(STEP_IK_TOLERANCE, STEP_IK_TOLERANCE)
             .with_max_restarts(0);
-        Self::with_solvers(
-            config,
-            Arc::new(Robot::scr3()),
+        (
             Arc::new(Scr3Decoupled::default().with_max_restarts(SAMPLE_IK_MAX_RESTARTS)),
             Arc::new(step_ik),
         )
