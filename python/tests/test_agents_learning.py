@@ -13,11 +13,12 @@ from m2acd.agents.loop import TrainConfig, train
 
 EASY = {"reward": "tsr", "max_target_distance_m": 0.1}
 #: (seed, env steps) per algorithm on the easy config, each measured to reach >= 0.9 on this env
-#: build. Seed variance is large: on the same build seed 0 of M2ACD was at 0.05 after 3000 steps
-#: and seed 0 of TD3 at 0.065 after 7000, while seed 1 reached 0.97 (M2ACD, 3000) and 0.985
-#: (TD3, 4000) — see BENCHMARKS.md, "Agents". Training is deterministic per seed, so these pass
-#: reproducibly until the simulator changes.
-BUDGET = {"m2acd": (1, 3000), "td3": (1, 4000), "darc": (0, 3000), "ddpg": (0, 7000)}
+#: build (after the simulator's per-step IK speed-up, 2026-12-14: all four >= 0.9, darc
+#: 0.93, ddpg 0.955; 10-25 s each on 2 cores). Seed variance is large: on the same build seed 0
+#: of TD3 was at 0.27 after 6000 steps and seed 0 of M2ACD at 0.905 after 5000 — see
+#: BENCHMARKS.md, "Agents". Training is deterministic per seed, so these pass reproducibly until
+#: the simulator or an agent changes; re-measure the pairs then.
+BUDGET = {"m2acd": (1, 3000), "td3": (1, 4000), "darc": (0, 5000), "ddpg": (0, 10000)}
 
 
 @pytest.mark.slow
