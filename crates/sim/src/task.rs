@@ -476,7 +476,10 @@ impl ReachTask {
                         qt[i] = self.q_cmd_rad[i] + dq[i] * f;
                     }
                     self.world.set_motor_targets(&qt, &vt);
-                    self.world.step_dynamics();
+                    if let Err(e) = self.world.step_dynamics() {
+                        self.done = true;
+                        return Err(e);
+                    }
                     let c = self.world.contacts();
                     contacts.table |= c.table;
                     contacts.obstacle |= c.obstacle;

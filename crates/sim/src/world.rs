@@ -348,8 +348,25 @@ impl RobotWorld {
     }
 
     /// Advances the dynamics by one physics step of the current `dt`.
-    pub fn step_dynamics(&mut self) {
-        self.world.step();
+    ///
+    /// rapier 0.36 can fail an internal assertion ("solver contact graph size != selection
+    /// size") on a step that follows collision-only queries (episode sampling after a reset)
+    /// in `Dynamic` mode. That panic is caught here and returned as
+    /// [`SimError::PhysicsDiverged`], so a caller gets an error instead of a crash; the world
+    /// must then be reset. Known open bug: the root cause is not fixed yet.
+    pub fn step_dynamics(&mut self) -> Result<(), SimError> {
+        let world = &mut self.world;
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| world.step())).map_err(|e| {
+            let what = e
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| e.downcast_ref::<&str>().copied())
+                .unwrap_or("unknown panic");
+            SimError::PhysicsDiverged(format!(
+                "rapier's solver panicked: {}",
+                what.replace('\n', " ")
+            ))
+        })
     }
 
     /// Refreshes broad and narrow phase for the current poses without integrating

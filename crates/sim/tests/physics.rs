@@ -36,7 +36,7 @@ fn ramp_tracking_within_1mm_at_tcp() {
             let mut v = vec![0.0; 7];
             v[joint] = sign * omega;
             w.set_motor_targets(&q_mid, &v);
-            w.step_dynamics();
+            w.step_dynamics().unwrap();
             w.joint_positions_rad(&mut q_meas);
             assert!(q_meas.iter().all(|x| x.is_finite()));
             if t >= 0.15 {
@@ -65,7 +65,7 @@ fn holding_pose_is_stable() {
     let mut q = vec![0.0; 7];
     for _ in 0..500 {
         w.set_motor_targets(&q0, &[0.0; 7]);
-        w.step_dynamics();
+        w.step_dynamics().unwrap();
     }
     w.joint_positions_rad(&mut q);
     let err = (robot.fk(&q).unwrap().translation.vector
