@@ -7,12 +7,15 @@
 //! - [`observation`]: the observation layout ([`OBSERVATION_NAMES`]).
 //! - [`vec_env`]: [`VecEnv`], batched envs with gymnasium `NEXT_STEP` autoreset.
 //! - [`record`]: MCAP episode recordings for Foxglove, and a reader.
+//! - [`collision`]: stateless collision checks on copies of the world's shapes (episode
+//!   sampling, the `Kinematic` mode).
 //! - [`convert`]: the nalgebra (`f64`) ↔ rapier glam (`f32`) boundary.
 //!
 //! Units: metres, radians, seconds; every pose is in the robot's `base` frame.
 
 #![warn(missing_docs)]
 
+pub mod collision;
 pub mod config;
 pub mod convert;
 pub mod error;
@@ -23,6 +26,7 @@ pub mod task;
 pub mod vec_env;
 pub mod world;
 
+pub use collision::CollisionModel;
 pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, TaskConfig};
 pub use error::SimError;
 pub use observation::{ACTION_DIM, OBSERVATION_NAMES, OBS_DIM};

@@ -96,6 +96,12 @@ pub struct ReachTask {
     /// IK for the per-step solve, warm-started from the joint command.
     step_ik: SharedIk,
     world: RobotWorld,
+    /// Index in `robot.link_names()` of each rapier body (`world.link_names()` order).
+    body_links: Vec<usize>,
+    /// Scratch: body poses handed to the collision model.
+    body_poses_buf: Vec<Isometry3<f64>>,
+    /// Contacts after the last step or reset.
+    contacts: ContactSummary,
     rng: ChaCha8Rng,
     home_q_rad: Vec<f64>,
     tool_down: UnitQuaternion<f64>,
@@ -192,6 +198,20 @@ impl ReachTask {
                 robot.joint_names()
             )));
         }
+        let body_links = world
+            .link_names()
+            .iter()
+            .map(|name| {
+                robot
+                    .link_names()
+                    .iter()
+                    .position(|l| l == name)
+                    .ok_or_else(|| {
+                        SimError::InvalidRobot(format!("rapier body `{name}` is no chain link"))
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let body_poses_buf = vec![Isometry3::identity(); body_links.len()];
         world.set_dt(config.control_period_s / config.substeps() as f64);
         // Home: elbow up, forearm reaching forward, tool pointing down (q2 + q4 + q6 = π).
         let mut home_q_rad = vec![0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
@@ -207,6 +227,9 @@ impl ReachTask {
             ik,
             step_ik,
             world,
+            body_links,
+            body_poses_buf,
+            contacts: ContactSummary::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
             q_rad: home_q_rad.clone(),
             qd_rad_s: vec![0.0; OBS_JOINTS],
@@ -298,10 +321,24 @@ impl ReachTask {
         Ok(&self.obs)
     }
 
+    /// Contacts of the robot at joints `q` from the collision shapes alone (no rapier pipeline
+    /// runs, see [`crate::collision`]).
+    fn contacts_at(&mut self, q: &[f64]) -> Result<ContactSummary, SimError> {
+        let poses = self.robot.link_poses(q)?;
+        for (b, &l) in self.body_poses_buf.iter_mut().zip(&self.body_links) {
+            *b = poses[l];
+        }
+        Ok(self.world.contacts_at(&self.body_poses_buf))
+    }
+
     fn begin_episode(&mut self, q: &[f64], target_m: [f64; 3]) -> Result<(), SimError> {
-        self.world.set_joint_positions(q);
-        self.world.set_target(target_m);
-        self.world.detect_collisions();
+        // Only the `Dynamic` mode simulates the rapier world; it is teleported here and never
+        // gets a collision-only update (the contacts of the start come from the shapes).
+        if self.config.mode == ControlMode::Dynamic {
+            self.world.set_joint_positions(q);
+            self.world.set_target(target_m);
+        }
+        self.contacts = self.contacts_at(q)?;
         self.q_rad.copy_from_slice(q);
         self.q_cmd_rad.copy_from_slice(q);
         self.qd_rad_s.iter_mut().for_each(|v| *v = 0.0);
@@ -328,7 +365,8 @@ impl ReachTask {
         p
     }
 
-    /// Tool-down IK for a position, accepted only within tolerance and collision-free.
+    /// Tool-down IK for a position, accepted only within tolerance and collision-free (checked
+    /// on the collision shapes at the FK link poses; the rapier world is not touched).
     fn reachable(&mut self, p: [f64; 3], seed: &[f64]) -> Result<Vec<f64>, String> {
         let goal = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), self.tool_down);
         let sol = self
@@ -340,9 +378,7 @@ impl ReachTask {
         {
             return Err(format!("IK residual {} m", sol.position_error_m));
         }
-        self.world.set_joint_positions(&sol.q);
-        self.world.detect_collisions();
-        if self.world.contacts().any() {
+        if self.contacts_at(&sol.q).map_err(|e| e.to_string())?.any() {
             return Err(format!("configuration for {p:?} is in collision"));
         }
         Ok(sol.q)
@@ -452,9 +488,9 @@ impl ReachTask {
         let mut contacts = ContactSummary::default();
         match cfg.mode {
             ControlMode::Kinematic => {
-                self.world.set_joint_positions(&q_new);
-                self.world.detect_collisions();
-                contacts = self.world.contacts();
+                // No rapier pipeline: collisions from the shapes at the FK link poses.
+                contacts = self.contacts_at(&q_new)?;
+                self.contacts = contacts;
                 self.q_rad.copy_from_slice(&q_new);
                 for i in 0..OBS_JOINTS {
                     self.qd_rad_s[i] = dq[i] / period;
@@ -481,6 +517,7 @@ impl ReachTask {
                         return Err(e);
                     }
                     let c = self.world.contacts();
+                    self.contacts = c;
                     contacts.table |= c.table;
                     contacts.obstacle |= c.obstacle;
                     contacts.self_collision |= c.self_collision;
@@ -593,9 +630,17 @@ impl ReachTask {
             .unwrap_or_else(|_| vec![Isometry3::identity(); self.robot.link_names().len()])
     }
 
-    /// Poses of rapier's bodies (as simulated), names in [`Self::body_names`] order.
+    /// Poses of rapier's bodies (as simulated), names in [`Self::body_names`] order. In the
+    /// `Kinematic` mode the rapier world is not moved, and these are the FK poses of the same
+    /// bodies at the measured joints.
     pub fn body_poses(&self) -> Vec<Isometry3<f64>> {
-        self.world.body_poses()
+        match self.config.mode {
+            ControlMode::Dynamic => self.world.body_poses(),
+            ControlMode::Kinematic => {
+                let poses = self.link_poses();
+                self.body_links.iter().map(|&l| poses[l]).collect()
+            }
+        }
     }
 
     /// Names of rapier's bodies.
@@ -628,8 +673,9 @@ impl ReachTask {
         &self.last_info
     }
 
-    /// Current contacts (after the last step / reset).
+    /// Current contacts: after a reset or a `Kinematic` step those of the collision shapes at
+    /// the joints, after a `Dynamic` step those of its last physics substep.
     pub fn contacts(&self) -> ContactSummary {
-        self.world.contacts()
+        self.contacts
     }
 }

@@ -15,6 +15,7 @@ use nalgebra::Isometry3;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
+use crate::collision::{CollisionModel, RobotPart, StaticKind, StaticPart};
 use crate::config::{BoxObstacle, MotorGains};
 use crate::convert::{iso_from_pose, vec_from_array};
 use crate::SimError;
@@ -66,6 +67,8 @@ pub struct RobotWorld {
     /// Every robot collider with its parent body.
     robot_colliders: Vec<(RigidBodyHandle, ColliderHandle)>,
     gains: MotorGains,
+    /// Query-only copies of the collision shapes (see [`crate::collision`]).
+    collision: CollisionModel,
 }
 
 impl RobotWorld {
@@ -236,10 +239,53 @@ impl RobotWorld {
             .flat_map(|l| l.colliders.iter().map(move |c| (l.body, c.handle)))
             .collect();
 
-        // One physics step registers the new bodies with the island manager. It must come before
-        // any collision-only update: `CollisionPipeline::step` clears the bodies' change flags,
-        // after which the physics pipeline would never activate them (the arm would stay frozen).
+        // One physics step registers the new bodies with the island manager (and places the
+        // fixed colliders). The world is only ever advanced by physics steps: no collision-only
+        // update may run on it (see `crate::collision` for why).
         world.step();
+
+        let collision = {
+            let body_index = |h: RigidBodyHandle| link_bodies.iter().position(|(_, b)| *b == h);
+            let mut robot_parts = Vec::new();
+            for &(b, c) in &robot_colliders {
+                let (Some(co), Some(k)) = (world.colliders.get(c), body_index(b)) else {
+                    continue;
+                };
+                robot_parts.push(RobotPart {
+                    body: k,
+                    local: iso_from_pose(co.position_wrt_parent().unwrap_or(&Pose::IDENTITY)),
+                    shape: co.shared_shape().clone(),
+                    groups: co.collision_groups(),
+                    fixed: world.bodies.get(b).is_some_and(|rb| rb.is_fixed()),
+                });
+            }
+            let statics = world
+                .colliders
+                .iter()
+                .filter_map(|(_, co)| {
+                    let g = co.collision_groups();
+                    let kind = if g.memberships.intersects(GROUP_TABLE) {
+                        StaticKind::Table
+                    } else if g.memberships.intersects(GROUP_OBSTACLE) {
+                        StaticKind::Obstacle
+                    } else {
+                        return None;
+                    };
+                    Some(StaticPart {
+                        pose: *co.position(),
+                        shape: co.shared_shape().clone(),
+                        groups: g,
+                        kind,
+                    })
+                })
+                .collect();
+            CollisionModel::new(
+                robot_parts,
+                statics,
+                CONTACT_TOLERANCE_M,
+                world.integration_parameters.prediction_distance(),
+            )
+        };
 
         Ok(Self {
             world,
@@ -250,6 +296,7 @@ impl RobotWorld {
             target_collider,
             robot_colliders,
             gains,
+            collision,
         })
     }
 
@@ -349,11 +396,12 @@ impl RobotWorld {
 
     /// Advances the dynamics by one physics step of the current `dt`.
     ///
-    /// rapier 0.36 can fail an internal assertion ("solver contact graph size != selection
-    /// size") on a step that follows collision-only queries (episode sampling after a reset)
-    /// in `Dynamic` mode. That panic is caught here and returned as
-    /// [`SimError::PhysicsDiverged`], so a caller gets an error instead of a crash; the world
-    /// must then be reset. Known open bug: the root cause is not fixed yet.
+    /// rapier 0.36 failed an internal assertion ("solver contact graph size != selection
+    /// size", debug builds) on a physics step that followed collision-only narrow-phase updates
+    /// of the same world (episode sampling used to run them): see [`crate::collision`]. This
+    /// world no longer runs any, which fixed it; a panic inside rapier's step is still caught
+    /// here as a safety net and returned as [`SimError::PhysicsDiverged`] (the world must then
+    /// be reset).
     pub fn step_dynamics(&mut self) -> Result<(), SimError> {
         let world = &mut self.world;
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| world.step())).map_err(|e| {
@@ -369,10 +417,17 @@ impl RobotWorld {
         })
     }
 
-    /// Refreshes broad and narrow phase for the current poses without integrating
-    /// (the `Kinematic` mode's only use of rapier).
-    pub fn detect_collisions(&mut self) {
-        self.world.detect_collisions(&(), &());
+    /// Contacts the robot would have with its bodies at `body_poses` (base frame, in
+    /// [`Self::link_names`] order), from the collision shapes alone: nothing in the rapier world
+    /// is read or changed (see [`crate::collision`]). Episode sampling and the `Kinematic` mode
+    /// use this; [`Self::contacts`] reports the contacts of the last physics step.
+    pub fn contacts_at(&mut self, body_poses: &[Isometry3<f64>]) -> ContactSummary {
+        self.collision.contacts(body_poses)
+    }
+
+    /// The query-only collision model behind [`Self::contacts_at`].
+    pub fn collision_model(&self) -> &CollisionModel {
+        &self.collision
     }
 
     /// Joint angles, radians, URDF order.
@@ -451,5 +506,66 @@ impl RobotWorld {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use m2acd_kinematics::Robot;
+    use rand::{Rng, SeedableRng};
+
+    /// The query-only collision model agrees with rapier's own narrow phase (the collision-only
+    /// pipeline on a world that is never stepped again, the one setting where that is sound),
+    /// pose for pose and pair class for pair class, over random joint configurations.
+    #[test]
+    fn collision_model_matches_rapier_narrow_phase() {
+        let robot = Robot::scr3();
+        let obstacles = [BoxObstacle {
+            center_m: [0.45, 0.0, 0.15],
+            half_extents_m: [0.05, 0.2, 0.15],
+        }];
+        let mut w = RobotWorld::from_urdf(
+            robot.urdf_xml(),
+            9.81,
+            MotorGains::default(),
+            0.01,
+            &obstacles,
+        )
+        .unwrap();
+        let index: Vec<usize> = w
+            .link_names()
+            .iter()
+            .map(|n| robot.link_names().iter().position(|l| l == n).unwrap())
+            .collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+        let mut counts = [0usize; 3];
+        let n = 3000;
+        for k in 0..n {
+            let q: Vec<f64> = (0..7)
+                .map(|i| rng.random_range(lo[i].max(-3.0)..=hi[i].min(3.0)))
+                .collect();
+            w.set_joint_positions(&q);
+            w.world.detect_collisions(&(), &());
+            let rapier = w.contacts();
+            let links = robot.link_poses(&q).unwrap();
+            let bodies: Vec<Isometry3<f64>> = index.iter().map(|&l| links[l]).collect();
+            let model = w.contacts_at(&bodies);
+            // Same collider poses as rapier's multibody FK (f32 round-off only).
+            for (p, &(_, c)) in w.collision.collider_poses().iter().zip(&w.robot_colliders) {
+                let r = w.world.colliders[c].position();
+                assert!(
+                    (p.translation - r.translation).length() < 1e-5,
+                    "config {k}"
+                );
+            }
+            assert_eq!(model, rapier, "config {k}: q {q:?}");
+            counts[0] += rapier.table as usize;
+            counts[1] += rapier.obstacle as usize;
+            counts[2] += rapier.self_collision as usize;
+        }
+        // The sweep must exercise every contact class, and not only contacts.
+        assert!(counts.iter().all(|&c| c > 50 && c < n - 50), "{counts:?}");
     }
 }

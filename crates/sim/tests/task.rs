@@ -253,8 +253,8 @@ fn golden_hashes() {
     assert_eq!(d, GOLDEN_DYNAMIC, "dynamic {d:#018x}");
 }
 
-const GOLDEN_KINEMATIC: u64 = 0xcf7b14c093ab1ab1;
-const GOLDEN_DYNAMIC: u64 = 0xa704e5a9479099ff;
+const GOLDEN_KINEMATIC: u64 = 0xee8eadd16244493f;
+const GOLDEN_DYNAMIC: u64 = 0x2f72166a0b9ced70;
 
 /// Regression: after an episode that drives the arm into the table in `Dynamic` mode, new
 /// episodes can still be sampled (teleports must move the colliders too).

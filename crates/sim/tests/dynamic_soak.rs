@@ -1,0 +1,62 @@
+//! Regression for rapier 0.36's solver-contact-graph assertion in `Dynamic` mode ("solver
+//! contact graph size 1 != selection size 0"): random actions, episodes reset from the env's
+//! RNG stream, no step may fail. Before the fix (episode sampling ran collision-only narrow-phase
+//! updates on the stepped world, see `m2acd_sim::collision`) seeds 0–3 of this loop failed after
+//! 9114, 31639, 6518 and 4426 steps.
+//!
+//! rapier checks its graph with `debug_assert!`s: these tests detect the corruption in builds
+//! with debug assertions (the workspace's dev/test profile has them), a release build would
+//! corrupt silently. `cargo run -p m2acd-sim --example dynamic_soak -- SEED STEPS SEEDS` is the
+//! same loop as a program.
+
+use m2acd_sim::{ReachTask, SimError, TaskConfig};
+
+/// Steps seeded random `Dynamic` episodes; `Ok(resets)` or `Err((step, message))` at the first
+/// `PhysicsDiverged`.
+fn soak(seed: u64, steps: u64) -> Result<u64, (u64, String)> {
+    let mut task = ReachTask::new(TaskConfig::default()).unwrap();
+    task.reset(seed).unwrap();
+    let mut rng = seed.wrapping_mul(0x9e3779b97f4a7c15) | 1;
+    let mut resets = 0;
+    for k in 0..steps {
+        let mut a = [0f32; 3];
+        for v in &mut a {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            *v = (rng >> 40) as f32 / (1u64 << 23) as f32 - 1.0;
+        }
+        match task.step(a) {
+            Ok(out) => {
+                if out.terminated || out.truncated {
+                    task.reset_next().unwrap();
+                    assert!(
+                        !task.contacts().any(),
+                        "seed {seed}: sampled start in contact"
+                    );
+                    resets += 1;
+                }
+            }
+            Err(SimError::PhysicsDiverged(m)) => return Err((k + 1, m)),
+            Err(e) => panic!("seed {seed} step {k}: {e}"),
+        }
+    }
+    Ok(resets)
+}
+
+/// Seed 3 failed after 4426 steps before the fix.
+#[test]
+fn dynamic_seed_that_used_to_fail_runs_clean() {
+    let resets = soak(3, 8_000).unwrap_or_else(|(k, m)| panic!("step {k}: {m}"));
+    assert!(resets >= 70, "{resets} resets");
+}
+
+/// 4 × 80,000 steps (≈ 10× the mean failure interval before the fix, ~13k steps); about two
+/// minutes with the test profile. `cargo test -p m2acd-sim --test dynamic_soak -- --ignored`.
+#[test]
+#[ignore]
+fn dynamic_320k_steps_across_resets_run_clean() {
+    for seed in 0..4 {
+        soak(seed, 80_000).unwrap_or_else(|(k, m)| panic!("seed {seed} step {k}: {m}"));
+    }
+}
