@@ -51,6 +51,94 @@ const SAMPLE_IK_MAX_RESTARTS: usize = 4;
 /// branch jump (a random restart) and is rejected like a failure.
 const IK_MAX_JUMP_RAD: f64 = 0.5;
 
+/// A provable bound on where a tool pose can be reached, used to skip sampling IK solves that
+/// cannot succeed (a failing solve runs every restart: most of a reset's time).
+///
+/// `anchor` is a link origin that no joint moves (SCR3: the shoulder), `wrist_in_tcp` a link
+/// origin that is fixed in the TCP frame (SCR3: the wrist centre, 0.18 m behind the TCP) and
+/// `reach` the length of the chain between them (every link offset is rigid, so by the triangle
+/// inequality `|wrist(q) − anchor| ≤ reach` for every `q`). A solution `q` of a goal `(p, R)` has
+/// `|p − p(q)| ≥ |w_goal − anchor| − reach − |wrist_in_tcp| · angle(R, R(q))` with
+/// `w_goal = p + R · wrist_in_tcp`, so a goal with
+/// `|w_goal − anchor| > reach + IK_ACCEPT_POSITION_M + |wrist_in_tcp| · IK_ACCEPT_ROTATION_RAD`
+/// can only get a solution that the acceptance test rejects: skipping its solve leaves the
+/// sampled episodes (and the RNG stream) exactly as they were.
+#[derive(Debug, Clone, Copy)]
+struct ReachBound {
+    anchor: Vector3<f64>,
+    wrist_in_tcp: Vector3<f64>,
+    reach: f64,
+}
+
+impl ReachBound {
+    /// Finds the anchor, the wrist and the reach from the chain's FK at random configurations;
+    /// `None` when the chain has no such structure (e.g. a prismatic joint between them).
+    fn new(robot: &Robot) -> Option<Self> {
+        const EPS: f64 = 1e-9;
+        let mut rng = ChaCha8Rng::seed_from_u64(0x0072_6561_6368);
+        let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+        let mut samples = Vec::new();
+        for _ in 0..16 {
+            let q: Vec<f64> = (0..robot.dof())
+                .map(|i| {
+                    let (a, b) = (
+                        lo[i].max(-std::f64::consts::PI),
+                        hi[i].min(std::f64::consts::PI),
+                    );
+                    if a < b {
+                        rng.random_range(a..=b)
+                    } else {
+                        a
+                    }
+                })
+                .collect();
+            let links = robot.link_poses(&q).ok()?;
+            let tcp = robot.fk(&q).ok()?;
+            samples.push((links, tcp));
+        }
+        let n = samples[0].0.len();
+        let origin =
+            |s: &(Vec<Isometry3<f64>>, Isometry3<f64>), i: usize| s.0[i].translation.vector;
+        let in_tcp = |s: &(Vec<Isometry3<f64>>, Isometry3<f64>), i: usize| {
+            s.1.inverse_transform_point(&s.0[i].translation.vector.into())
+                .coords
+        };
+        let anchor_i = (0..n).rev().find(|&i| {
+            samples
+                .iter()
+                .all(|s| (origin(s, i) - origin(&samples[0], i)).norm() < EPS)
+        })?;
+        let wrist_i = (anchor_i..n).find(|&i| {
+            samples
+                .iter()
+                .all(|s| (in_tcp(s, i) - in_tcp(&samples[0], i)).norm() < EPS)
+        })?;
+        let mut reach = 0.0;
+        for i in anchor_i..wrist_i {
+            let len = |s: &(Vec<Isometry3<f64>>, Isometry3<f64>)| {
+                (origin(s, i + 1) - origin(s, i)).norm()
+            };
+            let l0 = len(&samples[0]);
+            if samples.iter().any(|s| (len(s) - l0).abs() > EPS) {
+                return None;
+            }
+            reach += l0;
+        }
+        Some(Self {
+            anchor: origin(&samples[0], anchor_i),
+            wrist_in_tcp: in_tcp(&samples[0], wrist_i),
+            reach,
+        })
+    }
+
+    /// No solution of `goal` can pass the sampling IK's acceptance test.
+    fn certainly_unreachable(&self, goal: &Isometry3<f64>) -> bool {
+        let w = goal * nalgebra::Point3::from(self.wrist_in_tcp);
+        let slack = IK_ACCEPT_POSITION_M + self.wrist_in_tcp.norm() * IK_ACCEPT_ROTATION_RAD + 1e-6;
+        (w.coords - self.anchor).norm() > self.reach + slack
+    }
+}
+
 /// Diagnostics of one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepInfo {
@@ -98,6 +186,8 @@ pub struct ReachTask {
     world: RobotWorld,
     /// Index in `robot.link_names()` of each rapier body (`world.link_names()` order).
     body_links: Vec<usize>,
+    /// Skips sampling IK solves that cannot succeed.
+    reach_bound: Option<ReachBound>,
     /// Scratch: body poses handed to the collision model.
     body_poses_buf: Vec<Isometry3<f64>>,
     /// Contacts after the last step or reset.
@@ -212,6 +302,7 @@ impl ReachTask {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let body_poses_buf = vec![Isometry3::identity(); body_links.len()];
+        let reach_bound = ReachBound::new(&robot);
         world.set_dt(config.control_period_s / config.substeps() as f64);
         // Home: elbow up, forearm reaching forward, tool pointing down (q2 + q4 + q6 = π).
         let mut home_q_rad = vec![0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
@@ -228,6 +319,7 @@ impl ReachTask {
             step_ik,
             world,
             body_links,
+            reach_bound,
             body_poses_buf,
             contacts: ContactSummary::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
@@ -369,6 +461,12 @@ impl ReachTask {
     /// on the collision shapes at the FK link poses; the rapier world is not touched).
     fn reachable(&mut self, p: [f64; 3], seed: &[f64]) -> Result<Vec<f64>, String> {
         let goal = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), self.tool_down);
+        if self
+            .reach_bound
+            .is_some_and(|b| b.certainly_unreachable(&goal))
+        {
+            return Err(format!("{p:?} is beyond the arm's reach"));
+        }
         let sol = self
             .ik
             .solve(&self.robot, &goal, seed)
@@ -677,5 +775,59 @@ impl ReachTask {
     /// the joints, after a `Dynamic` step those of its last physics substep.
     pub fn contacts(&self) -> ContactSummary {
         self.contacts
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The SCR3's bound is its shoulder, its wrist centre and the 0.72 m between them, and it
+    /// never rejects a pose the arm actually reaches.
+    #[test]
+    fn reach_bound_is_the_scr3_shoulder_to_wrist_and_sound() {
+        let robot = Robot::scr3();
+        let b = ReachBound::new(&robot).expect("SCR3 has a reach bound");
+        assert!(
+            (b.anchor - Vector3::new(0.0, 0.0, 0.3)).norm() < 1e-9,
+            "{b:?}"
+        );
+        assert!(
+            (b.wrist_in_tcp - Vector3::new(0.0, 0.0, -0.18)).norm() < 1e-9,
+            "{b:?}"
+        );
+        assert!((b.reach - 0.72).abs() < 1e-9, "{b:?}");
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+        for _ in 0..20_000 {
+            let q: Vec<f64> = (0..7)
+                .map(|i| rng.random_range(lo[i].max(-3.2)..=hi[i].min(3.2)))
+                .collect();
+            assert!(!b.certainly_unreachable(&robot.fk(&q).unwrap()), "{q:?}");
+        }
+        // A goal 0.9 m from the shoulder is out of reach.
+        let far =
+            Isometry3::from_parts(Translation3::new(0.9, 0.0, 0.3), UnitQuaternion::identity());
+        assert!(b.certainly_unreachable(&far));
+    }
+
+    /// Skipping the solves the bound rules out changes no sampled episode.
+    #[test]
+    fn reach_bound_leaves_sampled_episodes_unchanged() {
+        let mut with = ReachTask::new(TaskConfig::kinematic()).unwrap();
+        let mut without = ReachTask::new(TaskConfig::kinematic()).unwrap();
+        assert!(with.reach_bound.is_some());
+        without.reach_bound = None;
+        for seed in 0..300 {
+            with.rng = ChaCha8Rng::seed_from_u64(seed);
+            without.rng = ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..3 {
+                assert_eq!(
+                    with.sample_episode().unwrap(),
+                    without.sample_episode().unwrap(),
+                    "seed {seed}"
+                );
+            }
+        }
     }
 }
