@@ -15,10 +15,25 @@ use crate::observation::{ACTION_DIM, OBS_DIM};
 use crate::task::{ReachTask, StepInfo};
 use crate::SimError;
 
+/// What one env's part of a parallel `step` produced, on its own cache line(s) so that the two
+/// threads writing neighbouring envs never share one.
+#[repr(align(64))]
+#[derive(Default)]
+struct Slot {
+    needs_reset: bool,
+    autoreset: bool,
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+    info: StepInfo,
+    error: Option<SimError>,
+}
+
 /// A batch of [`ReachTask`]s.
 pub struct VecEnv {
     envs: Vec<ReachTask>,
-    needs_reset: Vec<bool>,
+    /// Per-env scratch of `step` (and the pending-reset flag).
+    slots: Vec<Slot>,
     infos: Vec<StepInfo>,
     autoreset: Vec<bool>,
 }
@@ -52,7 +67,7 @@ impl VecEnv {
         let n = envs.len();
         Self {
             envs,
-            needs_reset: vec![false; n],
+            slots: (0..n).map(|_| Slot::default()).collect(),
             infos: vec![StepInfo::default(); n],
             autoreset: vec![false; n],
         }
@@ -91,7 +106,7 @@ impl VecEnv {
                 out.copy_from_slice(env.reset(seed)?);
                 Ok(())
             })?;
-        self.needs_reset.iter_mut().for_each(|v| *v = false);
+        self.slots.iter_mut().for_each(|s| s.needs_reset = false);
         self.autoreset.iter_mut().for_each(|v| *v = false);
         self.infos.iter_mut().for_each(|v| *v = StepInfo::default());
         Ok(())
@@ -120,35 +135,56 @@ impl VecEnv {
                 return Err(SimError::NonFiniteAction { index: k, value: v });
             }
         }
-        let results: Vec<Result<(f32, bool, bool), SimError>> = self
-            .envs
+        // One zip over the env and its slot (one job per env, no per-call allocation); the
+        // results are scattered into the caller's buffers afterwards, in env order.
+        self.envs
             .par_iter_mut()
+            .zip(self.slots.par_iter_mut())
             .zip(obs_out.par_chunks_mut(OBS_DIM))
             .zip(actions.par_chunks(ACTION_DIM))
-            .zip(self.needs_reset.par_iter_mut())
-            .zip(self.infos.par_iter_mut())
-            .zip(self.autoreset.par_iter_mut())
-            .map(|(((((env, out), a), reset), info), auto)| {
-                if *reset {
-                    out.copy_from_slice(env.reset_next()?);
-                    *reset = false;
-                    *auto = true;
-                    *info = StepInfo::default();
-                    return Ok((0.0, false, false));
+            .for_each(|(((env, slot), out), a)| {
+                slot.error = None;
+                if slot.needs_reset {
+                    match env.reset_next() {
+                        Ok(o) => out.copy_from_slice(o),
+                        Err(e) => {
+                            // The reset is retried by the next `step`.
+                            slot.error = Some(e);
+                            return;
+                        }
+                    }
+                    slot.needs_reset = false;
+                    slot.autoreset = true;
+                    slot.info = StepInfo::default();
+                    (slot.reward, slot.terminated, slot.truncated) = (0.0, false, false);
+                    return;
                 }
-                *auto = false;
-                let o = env.step([a[0], a[1], a[2]])?;
-                out.copy_from_slice(&o.observation);
-                *reset = o.terminated || o.truncated;
-                *info = o.info;
-                Ok((o.reward, o.terminated, o.truncated))
-            })
-            .collect();
-        for (i, r) in results.into_iter().enumerate() {
-            let (rew, term, trunc) = r?;
-            reward_out[i] = rew;
-            terminated_out[i] = term;
-            truncated_out[i] = trunc;
+                slot.autoreset = false;
+                match env.step([a[0], a[1], a[2]]) {
+                    Ok(o) => {
+                        out.copy_from_slice(&o.observation);
+                        slot.needs_reset = o.terminated || o.truncated;
+                        slot.info = o.info;
+                        (slot.reward, slot.terminated, slot.truncated) =
+                            (o.reward, o.terminated, o.truncated);
+                    }
+                    Err(e) => slot.error = Some(e),
+                }
+            });
+        for (i, slot) in self.slots.iter().enumerate() {
+            self.autoreset[i] = slot.autoreset;
+            if slot.error.is_none() {
+                self.infos[i] = slot.info;
+            }
+        }
+        // Outputs up to the first failed env (in env order), whose error is returned.
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            if let Some(e) = slot.error.take() {
+                return Err(e);
+            }
+            reward_out[i] = slot.reward;
+            terminated_out[i] = slot.terminated;
+            truncated_out[i] = slot.truncated;
         }
         Ok(())
     }
