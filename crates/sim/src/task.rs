@@ -13,7 +13,8 @@
 //! 3. `Dynamic`: the position motors follow the command as a linear ramp for
 //!    `control_period_s`, in `substeps()` rapier steps; each substep's motor target is the
 //!    ramp at the substep's midpoint, with the ramp velocity as feed-forward.
-//!    `Kinematic`: the joints are set to the command and rapier only detects collisions.
+//!    `Kinematic`: the joints are set to the command; collisions are parry queries on the
+//!    collider shapes at the FK link poses ([`crate::collision`]), the rapier world is not moved.
 //! 4. The TCP is the kinematics' FK of the measured joints. Reward, termination (success,
 //!    leaving the workspace, optional collision) and truncation (`max_steps`) follow.
 

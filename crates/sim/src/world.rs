@@ -131,7 +131,7 @@ impl RobotWorld {
             .collect();
         // Collision groups: body k is bit k and filters out itself and the bodies it shares a
         // joint with (so adjacent links never collide, in the physics step and in the
-        // collision-only pipeline alike, which knows nothing of multibodies); the first two
+        // query-only `CollisionModel` alike, which knows nothing of multibodies); the first two
         // bodies (base, link 1, standing on the table) do not test against the table.
         let n_bodies = handles.links.len();
         if n_bodies > MAX_ROBOT_BODIES {
