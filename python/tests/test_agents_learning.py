@@ -12,13 +12,12 @@ from m2acd.agents import ALGORITHMS
 from m2acd.agents.loop import TrainConfig, train
 
 EASY = {"reward": "tsr", "max_target_distance_m": 0.1}
-#: (seed, env steps) per algorithm on the easy config, each measured to reach >= 0.9 on this env
-#: build (after the simulator's per-step IK speed-up, 2026-12-14: all four >= 0.9, darc
-#: 0.93, ddpg 0.955; 10-25 s each on 2 cores). Seed variance is large: on the same build seed 0
-#: of TD3 was at 0.27 after 6000 steps and seed 0 of M2ACD at 0.905 after 5000 — see
-#: BENCHMARKS.md, "Agents". Training is deterministic per seed, so these pass reproducibly until
-#: the simulator or an agent changes; re-measure the pairs then.
-BUDGET = {"m2acd": (1, 3000), "td3": (1, 4000), "darc": (0, 5000), "ddpg": (0, 10000)}
+#: (seed, env steps) per algorithm on the easy config. With the tuned defaults (the target − TCP
+#: offset observed in maximal steps, the action penalty; see ``AgentConfig``) seed 0 of every
+#: algorithm is at >= 0.9 from ~2,000 env steps on (measured 2026-12-14, 100-episode evals every
+#: 500 steps); 3,000 leaves a margin. Training is deterministic per seed, so this passes
+#: reproducibly until the simulator or an agent changes.
+BUDGET = {"m2acd": (0, 3000), "td3": (0, 3000), "darc": (0, 3000), "ddpg": (0, 3000)}
 
 
 @pytest.mark.slow

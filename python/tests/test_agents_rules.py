@@ -128,6 +128,20 @@ def test_darc_acts_with_the_actor_whose_own_critic_is_higher():
     np.testing.assert_allclose(got, np.where(pick1[:, None], a1, a2), atol=1e-6)
 
 
+@pytest.mark.parametrize("algo", sorted(ALGORITHMS))
+def test_policy_loss_adds_the_action_penalty(algo):
+    """``−mean Q(ŝ, μ(ŝ)) + λ_a·mean(μ(ŝ)²)`` against the numpy reference."""
+    agent = tiny(algo, action_l2=0.7)
+    b, r = batch(5)
+    mu = np_mlp(agent.online["actor1"], r["obs"])
+    ref = -np_q(agent.online["critic1"], r["obs"], mu).mean() + 0.7 * (mu**2).mean()
+    loss = agent.policy_loss("actor1", "critic1", b.obs)
+    assert math.isclose(float(loss.detach()), ref, rel_tol=1e-5, abs_tol=1e-6)
+    without = tiny(algo, action_l2=0.0)
+    assert math.isclose(float(without.policy_loss("actor1", "critic1", b.obs).detach()), ref - 0.7 * (mu**2).mean(),
+                        rel_tol=1e-5, abs_tol=1e-6)
+
+
 def test_m2acd_eq6_identical_initialisation():
     ag = make_agent("m2acd", OBS, ACT, make_config("m2acd", hidden_sizes=(4,)), seed=0)
     for kind in ("actor", "critic"):
@@ -210,6 +224,24 @@ def test_bad_hyperparameters_are_value_errors(algo):
         make_config(algo, no_such_field=1)
     with pytest.raises(ValueError):
         make_config(algo, "nonsense")
+    for bad in ({"delta_x": 0.0}, {"delta_x": float("nan")}, {"delta_x": "big"}, [0.03]):
+        with pytest.raises(ValueError):
+            make_config(algo, obs_fixed_scale=bad)
+    with pytest.raises(ValueError):
+        make_config(algo, action_l2=-1.0)
+
+
+def test_normalizer_fits_statistics_except_fixed_scale_features():
+    from m2acd.agents.core import ObsNormalizer
+
+    obs = np.random.default_rng(0).normal(loc=[1.0, -2.0, 5.0], scale=[0.5, 3.0, 0.001], size=(4000, 3))
+    norm = ObsNormalizer(3)
+    norm.fit(obs, std_floor=0.01, fixed_scale={1: 0.02})
+    assert norm.mean[0] == pytest.approx(1.0, abs=0.05) and norm.std[0] == pytest.approx(0.5, rel=0.05)
+    assert float(norm.mean[1]) == 0.0 and norm.std[1] == pytest.approx(0.02)  # fixed: s / 0.02
+    assert norm.std[2] == pytest.approx(0.01)  # floored
+    x = torch.tensor([[1.0, 0.01, 5.0]])
+    assert norm(x)[0, 1] == pytest.approx(0.5)
 
 
 def test_buffer_ring_and_sampling():

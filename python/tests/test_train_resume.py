@@ -12,6 +12,7 @@ import torch
 import test_agents_standin as standin
 from m2acd.agents import ALGORITHMS
 from m2acd.agents.checkpoint import CheckpointError
+from m2acd.agents.core import DELTA_SCALE_M
 from m2acd.agents.loop import TrainConfig, train
 from m2acd.export import PolicyError, load_policy
 
@@ -136,7 +137,10 @@ def test_exported_policy_acts_like_the_agent(tmp_path, algo):
     assert meta["format"] == "m2acd-policy" and meta["version"] == 1 and meta["algorithm"] == algo
     assert meta["acting"] == {"m2acd": "m2acd-eq8", "darc": "darc"}.get(algo, "actor")
     assert meta["observation"]["names"] == standin.OBSERVATION_NAMES and meta["observation"]["dim"] == 26
-    assert len(meta["observation"]["normalization"]["std"]) == 26
+    norm, names = meta["observation"]["normalization"], meta["observation"]["names"]
+    assert len(norm["std"]) == 26
+    for k, scale in DELTA_SCALE_M.items():  # AgentConfig.obs_fixed_scale: fixed, not fitted
+        assert norm["mean"][names.index(k)] == 0.0 and norm["std"][names.index(k)] == pytest.approx(scale)
     layers = meta["networks"]["actor1"]["layers"]
     assert [x["activation"] for x in layers] == ["relu", "relu", "tanh"] and layers[0]["weight"] == "actor1.0.weight"
     assert meta["networks"]["critic1"]["input"] == "obs+action"

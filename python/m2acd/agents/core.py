@@ -18,8 +18,9 @@ from __future__ import annotations
 import contextlib
 import copy
 import dataclasses
+import math
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -27,6 +28,10 @@ from torch import nn
 
 from m2acd.agents.buffer import Batch
 from m2acd.agents.networks import q_value
+
+#: The default :attr:`AgentConfig.obs_fixed_scale`: the target − TCP offset in units of the
+#: maximal Cartesian step (the reach task's default ``max_step_m``, 0.02 m).
+DELTA_SCALE_M: dict[str, float] = {"delta_x": 0.02, "delta_y": 0.02, "delta_z": 0.02}
 
 
 @dataclass
@@ -60,8 +65,21 @@ class AgentConfig:
     """Normalize observations by the mean/std of the warm-up transitions (frozen afterwards)."""
     obs_std_floor: float = 1e-2
     """Lower bound of a normalizer std (constant features are not blown up)."""
+    obs_fixed_scale: dict[str, float] = field(default_factory=lambda: dict(DELTA_SCALE_M))
+    """Observation features (by the env's observation names) normalized by a fixed scale instead
+    of the warm-up statistics: ``ŝ_j = s_j / scale_j`` (mean 0). The default measures the
+    target − TCP offset (``delta_x/y/z``, metres) in maximal steps (0.02 m) where the warm-up std
+    would be ~0.2 m, so the millimetre corrections that decide success inside the 1 cm radius are
+    visible to the networks (on the full reach task this cut M2ACD's env steps to 95 % success
+    from > 5,000 to ~3,000; BENCHMARKS.md). Names the env does not have are ignored; ``{}``
+    disables it."""
     max_grad_norm: float = 0.0
     """Clip gradient norms to this value before each Adam step; 0 disables clipping."""
+    action_l2: float = 0.3
+    """Weight λ_a of the actor's action penalty ``λ_a·mean(μ(ŝ)²)`` added to every actor loss
+    (:meth:`Agent.policy_loss`); keeps the tanh outputs off saturation early in training, where
+    their gradient vanishes (the ``action_l2`` of OpenAI baselines' HER-DDPG). 0 disables it (the
+    ``paper`` preset: Eq. 17 alone)."""
 
     def validate(self) -> None:
         """Raise ``ValueError`` for an out-of-range hyperparameter."""
@@ -77,7 +95,11 @@ class AgentConfig:
             (self.updates_per_step > 0, "updates_per_step must be > 0"),
             (self.exploration_noise >= 0, "exploration_noise must be >= 0"),
             (self.obs_std_floor > 0, "obs_std_floor must be > 0"),
+            (isinstance(self.obs_fixed_scale, dict)
+             and all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in self.obs_fixed_scale.values()),
+             "obs_fixed_scale values must be finite and > 0"),
             (self.max_grad_norm >= 0, "max_grad_norm must be >= 0"),
+            (self.action_l2 >= 0, "action_l2 must be >= 0"),
         ]
         for ok, msg in checks:
             if not ok:
@@ -113,13 +135,17 @@ class ObsNormalizer(nn.Module):
         self.register_buffer("std", torch.ones(obs_dim))
         self.register_buffer("fitted", torch.zeros((), dtype=torch.bool))
 
-    def fit(self, obs: np.ndarray, std_floor: float) -> None:
-        """Set mean/std from samples ``obs [n, obs_dim]``: ``std = max(std(obs), std_floor)``."""
+    def fit(self, obs: np.ndarray, std_floor: float, fixed_scale: dict[int, float] | None = None) -> None:
+        """Set mean/std from samples ``obs [n, obs_dim]``: ``std = max(std(obs), std_floor)``;
+        features ``j`` in ``fixed_scale`` get ``mean = 0``, ``std = fixed_scale[j]`` instead."""
         obs64 = np.asarray(obs, np.float64)
         if obs64.ndim != 2 or len(obs64) == 0 or not np.all(np.isfinite(obs64)):
             raise ValueError("ObsNormalizer.fit needs a finite, non-empty [n, obs_dim] array")
-        self.mean.copy_(torch.from_numpy(obs64.mean(0).astype(np.float32)))
-        self.std.copy_(torch.from_numpy(np.maximum(obs64.std(0), std_floor).astype(np.float32)))
+        mean, std = obs64.mean(0), np.maximum(obs64.std(0), std_floor)
+        for j, scale in (fixed_scale or {}).items():
+            mean[j], std[j] = 0.0, scale
+        self.mean.copy_(torch.from_numpy(mean.astype(np.float32)))
+        self.std.copy_(torch.from_numpy(std.astype(np.float32)))
         self.fitted.fill_(True)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -271,6 +297,16 @@ class Agent:
         for n in names if names is not None else list(self.targets):
             self.soft_update_target(n)
         return True
+
+    def policy_loss(self, actor: str, critic: str, obs_n: torch.Tensor) -> torch.Tensor:
+        """Deterministic policy-gradient loss of one actor against one critic:
+        ``−mean Q(ŝ, μ(ŝ)) + action_l2·mean(μ(ŝ)²)`` (DDPG's actor update; the penalty is 0 by default
+        in the paper presets)."""
+        a = self.online[actor](obs_n)
+        loss = -self.q(critic, obs_n, a).mean()
+        if self.config.action_l2 > 0:
+            loss = loss + self.config.action_l2 * a.pow(2).mean()
+        return loss
 
     def q(self, net: str, obs_n: torch.Tensor, act: torch.Tensor, target: bool = False) -> torch.Tensor:
         """``Q(ŝ, a)`` of online (or target) critic ``net`` as ``[n]``."""

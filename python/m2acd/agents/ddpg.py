@@ -60,7 +60,7 @@ class DDPG(Agent):
         q = self.q("critic1", b.obs, b.act)
         critic_loss = ((q - y) ** 2).mean()
         self.step("critic", critic_loss)
-        actor_loss = -self.q("critic1", b.obs, self.online["actor1"](b.obs)).mean()
+        actor_loss = self.policy_loss("actor1", "critic1", b.obs)
         self.step("actor", actor_loss)
         self.updates += 1
         self.maybe_update_targets()

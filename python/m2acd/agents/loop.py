@@ -298,6 +298,9 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
     recent: deque[float] = deque(maxlen=20)
     diag: dict = {}
     learning_starts = agent_cfg.learning_starts
+    meta = env_metadata(cfg.env_id, cfg.env_kwargs, obs_dim, env)
+    names = meta["observation_names"]
+    fixed_scale = {names.index(k): float(v) for k, v in agent_cfg.obs_fixed_scale.items() if k in names}
     t_last = time.perf_counter()
     while r.env_steps < cfg.total_steps:
         if stop_after_steps is not None and r.env_steps >= stop_after_steps:
@@ -326,7 +329,7 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
         before = r.env_steps
         r.env_steps += n_new
         if before < learning_starts <= r.env_steps and agent_cfg.normalize_obs:
-            agent.normalizer.fit(buffer.obs[: len(buffer)], agent_cfg.obs_std_floor)
+            agent.normalizer.fit(buffer.obs[: len(buffer)], agent_cfg.obs_std_floor, fixed_scale)
         if r.env_steps >= learning_starts:
             r.grad_budget += n_new * agent_cfg.updates_per_step
             while r.grad_budget >= 1.0:
@@ -365,7 +368,6 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
         if export:
             from m2acd.export import export_policy
 
-            meta = env_metadata(cfg.env_id, cfg.env_kwargs, obs_dim, env)
             export_policy(
                 agent, policy_dir, observation_names=meta["observation_names"], robot=meta["robot"],
                 urdf_sha256=meta["urdf_sha256"],

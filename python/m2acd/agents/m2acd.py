@@ -38,7 +38,9 @@ Eq. 14–16 — critic losses ``L_i = mean((y − Q_i(ŝ, a))²)`` (Eq. 15 write
     Eq. 16 say), minimised by Adam.
 
 Eq. 17 — actor ``i`` ascends ``mean Q_i(ŝ, μ_i(ŝ))`` (its own critic), every ``policy_delay``
-    critic steps (1 = every step, the paper's Algorithm 1).
+    critic steps (1 = every step, the paper's Algorithm 1). The tuned default subtracts the shared
+    action penalty ``action_l2·mean(μ_i(ŝ)²)`` (:meth:`Agent.policy_loss`, as every algorithm here
+    does); the ``paper`` preset sets it to 0.
 
 Table 3, "cross policy update" — *reading:* the critics' targets cross the two policies (Eq.
     10–11: every target critic is evaluated at both target actors' actions and the min kept),
@@ -104,6 +106,7 @@ class M2ACDConfig(AgentConfig):
             epsilon_min=1e-2,
             epsilon_decay_episodes=10.0,
             learning_starts=16,
+            action_l2=0.0,  # Eq. 17 has no action penalty
         )
 
     def epsilon(self, episodes: int) -> float:
@@ -192,9 +195,8 @@ class M2ACD(Agent):
         self.step("critics", loss1 + loss2)  # Eq. 16 (Adam)
         self.updates += 1
         if self.updates % c.policy_delay == 0:
-            actor_loss = -(  # Eq. 17: actor i ascends its own critic
-                self.q("critic1", o1, self.online["actor1"](o1)).mean() + self.q("critic2", o2, self.online["actor2"](o2)).mean()
-            )
+            # Eq. 17: actor i ascends its own critic on its own minibatch.
+            actor_loss = self.policy_loss("actor1", "critic1", o1) + self.policy_loss("actor2", "critic2", o2)
             self.step("actors", actor_loss)
             self._last_actor_loss = actor_loss.detach()
         self.maybe_update_targets()  # Eq. 18–19
