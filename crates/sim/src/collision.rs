@@ -174,11 +174,6 @@ impl CollisionModel {
         }
     }
 
-    /// Number of robot–robot and robot–environment pairs tested.
-    pub fn num_pairs(&self) -> usize {
-        self.self_pairs.len() + self.static_pairs.len()
-    }
-
     /// World poses of the robot's colliders for the given body poses (body order), as the
     /// last [`Self::contacts`] computed them.
     pub fn collider_poses(&self) -> &[Pose] {

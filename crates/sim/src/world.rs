@@ -425,11 +425,6 @@ impl RobotWorld {
         self.collision.contacts(body_poses)
     }
 
-    /// The query-only collision model behind [`Self::contacts_at`].
-    pub fn collision_model(&self) -> &CollisionModel {
-        &self.collision
-    }
-
     /// Joint angles, radians, URDF order.
     pub fn joint_positions_rad(&self, out: &mut [f64]) {
         let mb = self.multibody();
