@@ -275,13 +275,7 @@ impl ReachTask {
                 robot.dof()
             )));
         }
-        let mut world = RobotWorld::from_urdf(
-            robot.urdf_xml(),
-            config.gravity_m_s2,
-            config.motor,
-            config.target_marker_radius_m,
-            &config.obstacles,
-        )?;
+        let mut world = Self::build_world(&robot, &config)?;
         if world.joint_names() != robot.joint_names() {
             return Err(SimError::InvalidRobot(format!(
                 "rapier joints {:?} differ from the kinematic chain {:?}",
@@ -304,7 +298,6 @@ impl ReachTask {
             .collect::<Result<Vec<_>, _>>()?;
         let body_poses_buf = vec![Isometry3::identity(); body_links.len()];
         let reach_bound = ReachBound::new(&robot);
-        world.set_dt(config.control_period_s / config.substeps() as f64);
         // Home: elbow up, forearm reaching forward, tool pointing down (q2 + q4 + q6 = π).
         let mut home_q_rad = vec![0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
         for (i, q) in home_q_rad.iter_mut().enumerate() {
@@ -424,10 +417,27 @@ impl ReachTask {
         Ok(self.world.contacts_at(&self.body_poses_buf))
     }
 
+    /// The rapier world of `robot` and `config`, as every episode of the `Dynamic` mode starts.
+    fn build_world(robot: &Robot, config: &TaskConfig) -> Result<RobotWorld, SimError> {
+        let mut world = RobotWorld::from_urdf(
+            robot.urdf_xml(),
+            config.gravity_m_s2,
+            config.motor,
+            config.target_marker_radius_m,
+            &config.obstacles,
+        )?;
+        world.set_dt(config.control_period_s / config.substeps() as f64);
+        Ok(world)
+    }
+
     fn begin_episode(&mut self, q: &[f64], target_m: [f64; 3]) -> Result<(), SimError> {
-        // Only the `Dynamic` mode simulates the rapier world; it is teleported here and never
-        // gets a collision-only update (the contacts of the start come from the shapes).
+        // Only the `Dynamic` mode simulates the rapier world. Each episode gets a freshly built
+        // one: a teleported world keeps the previous episode's solver state (contact manifolds
+        // and their warm-start impulses, island state), which made the first steps after
+        // `reset(seed)` depend on the episodes before it. It is then teleported and never gets
+        // a collision-only update (the contacts of the start come from the shapes).
         if self.config.mode == ControlMode::Dynamic {
+            self.world = Self::build_world(&self.robot, &self.config)?;
             self.world.set_joint_positions(q);
             self.world.set_target(target_m);
         }

@@ -254,7 +254,7 @@ fn golden_hashes() {
 }
 
 const GOLDEN_KINEMATIC: u64 = 0xee8eadd16244493f;
-const GOLDEN_DYNAMIC: u64 = 0x2f72166a0b9ced70;
+const GOLDEN_DYNAMIC: u64 = 0x18c44ea4019afbd4;
 
 /// Regression: after an episode that drives the arm into the table in `Dynamic` mode, new
 /// episodes can still be sampled (teleports must move the colliders too).
@@ -274,5 +274,37 @@ fn resets_after_table_contact_in_dynamic_mode() {
     for seed in 0..5 {
         task.reset(seed).unwrap();
         assert!(!task.contacts().any());
+    }
+}
+
+/// `reset(seed)` gives the same episode whatever ran before it on the same task (in `Dynamic`
+/// mode each episode gets a fresh rapier world; a teleported one kept the previous episode's
+/// solver state and drifted by ~3e-5 on the first steps).
+#[test]
+fn dynamic_reset_does_not_depend_on_earlier_episodes() {
+    let rollout = |task: &mut ReachTask| -> Vec<f32> {
+        let mut out = task.reset(123).unwrap().to_vec();
+        for k in 0..30 {
+            let a = [(k as f32 * 0.37).sin(), (k as f32 * 0.11).cos(), -0.5];
+            let s = task.step(a).unwrap();
+            out.extend_from_slice(&s.observation);
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+        out
+    };
+    let mut fresh = ReachTask::new(TaskConfig::default()).unwrap();
+    let reference = rollout(&mut fresh);
+    let mut used = ReachTask::new(TaskConfig::default()).unwrap();
+    for seed in 0..5 {
+        used.reset(1000 + seed).unwrap();
+        for k in 0..(10 + 7 * seed as usize) {
+            let s = used.step([1.0, -(k as f32 * 0.3).sin(), 0.2]).unwrap();
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+        assert_eq!(rollout(&mut used), reference, "after history {seed}");
     }
 }
