@@ -24,7 +24,10 @@ mod linalg;
 pub mod robot;
 
 pub use error::KinematicsError;
-pub use ik::{ik_path, IkSolution, InverseKinematicsSolver, NewtonMp, Scr3Decoupled};
+pub use ik::{
+    build_solver, ik_path, BoxedSolver, IkOptions, IkSolution, InverseKinematicsSolver, NewtonMp,
+    Scr3Decoupled, SolverKind,
+};
 pub use robot::{JointKind, Robot};
 
 /// The SCR3 URDF text shipped with the crate (`robots/scr3.urdf`).

@@ -122,6 +122,34 @@ impl Robot {
         Self::from_urdf_str(&xml, base_link, tip_link)
     }
 
+    /// The arm's chain of a URDF: the root link (the one link that is no joint's child) and
+    /// the child link of the last movable joint in file order, `(base_link, tip_link)`. Links
+    /// fixed below the tip (hand, tool) are not part of the chain.
+    pub fn default_chain(xml: &str) -> Result<(String, String), KinematicsError> {
+        let urdf = urdf_rs::read_from_string(xml)
+            .map_err(|e| KinematicsError::InvalidUrdf(e.to_string()))?;
+        let children: Vec<&str> = urdf.joints.iter().map(|j| j.child.link.as_str()).collect();
+        let roots: Vec<&str> = urdf
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !children.contains(n))
+            .collect();
+        let [root] = roots[..] else {
+            return Err(KinematicsError::InvalidUrdf(format!(
+                "expected one root link, found {roots:?}"
+            )));
+        };
+        let tip = urdf
+            .joints
+            .iter()
+            .rev()
+            .find(|j| j.joint_type != urdf_rs::JointType::Fixed)
+            .map(|j| j.child.link.clone())
+            .ok_or_else(|| KinematicsError::InvalidUrdf("the URDF has no movable joint".into()))?;
+        Ok((root.to_string(), tip))
+    }
+
     /// Parses URDF text and builds the chain from `base_link` to `tip_link` (the tip must be a
     /// descendant of the base). Supported joints: revolute, continuous (limits ±∞), prismatic,
     /// fixed.
@@ -366,6 +394,58 @@ impl Robot {
             out.push(t);
         }
         Ok(out)
+    }
+
+    /// [`Robot::link_poses`] written into `out` (length `link_names().len()`) without
+    /// allocating, for loops such as collision checking.
+    pub fn link_poses_into(
+        &self,
+        q: &[f64],
+        out: &mut [Isometry3<f64>],
+    ) -> Result<(), KinematicsError> {
+        self.check_q(q, "joint values")?;
+        if out.len() != self.link_names.len() {
+            return Err(KinematicsError::WrongDof {
+                expected: self.link_names.len(),
+                got: out.len(),
+            });
+        }
+        let mut t = Isometry3::identity();
+        out[0] = t;
+        for (cj, o) in self.chain.iter().zip(out[1..].iter_mut()) {
+            t *= cj.origin;
+            if let Some(i) = cj.movable {
+                t *= self.segments[i].motion(q[i]);
+            }
+            *o = t;
+        }
+        Ok(())
+    }
+
+    /// For each movable joint, the index into [`Robot::link_names`] of its child link (the
+    /// link whose frame the joint moves; the joint's axis passes through that frame's origin).
+    pub fn joint_child_links(&self) -> Vec<usize> {
+        self.chain
+            .iter()
+            .enumerate()
+            .filter(|(_, cj)| cj.movable.is_some())
+            .map(|(k, _)| k + 1)
+            .collect()
+    }
+
+    /// The kind of each movable joint, base first.
+    pub fn joint_kinds(&self) -> Vec<JointKind> {
+        self.segments.iter().map(|s| s.kind).collect()
+    }
+
+    /// The neutral configuration: every joint at 0 clamped into its limits (rad / m). The
+    /// start of every IK restart schedule and of the simulator's episodes.
+    pub fn neutral_q(&self) -> Vec<f64> {
+        self.lower_rad
+            .iter()
+            .zip(&self.upper_rad)
+            .map(|(lo, hi)| 0.0f64.clamp(*lo, *hi))
+            .collect()
     }
 
     /// The geometric Jacobian at the tip, in the base frame: column `i` is

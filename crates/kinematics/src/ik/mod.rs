@@ -1,11 +1,14 @@
 //! Inverse kinematics: the [`InverseKinematicsSolver`] trait, its result [`IkSolution`], the
-//! solvers ([`NewtonMp`], [`Scr3Decoupled`], one file each) and [`ik_path`].
+//! solvers ([`NewtonMp`], [`Scr3Decoupled`], one file each), the one place a solver is chosen
+//! ([`SolverKind`], [`IkOptions`], [`build_solver`]) and [`ik_path`].
 
 mod newton_mp;
 mod scr3_decoupled;
+mod solver_kind;
 
 pub use newton_mp::NewtonMp;
 pub use scr3_decoupled::Scr3Decoupled;
+pub use solver_kind::{build_solver, BoxedSolver, IkOptions, SolverKind};
 
 use nalgebra::{DMatrix, Isometry3, Vector3};
 use rand::Rng;
