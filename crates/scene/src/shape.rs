@@ -1,0 +1,224 @@
+//! Collision shapes: the primitives of URDF, MoveIt and our JSON, and triangle meshes.
+//!
+//! Local frames follow URDF and MoveIt (`shape_msgs/SolidPrimitive`): a box is centred on its
+//! frame, a sphere too, and a cylinder or capsule is centred with its axis along local `z`.
+//! parry's cylinders and capsules lie along `y`; [`Shape::to_parry`] returns the fixed rotation
+//! that maps one onto the other.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use parry3d::shape::SharedShape;
+
+/// A triangle mesh: vertices in its own frame (metres, scale applied) and triangles as vertex
+/// indices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriangleMesh {
+    /// Vertices, m.
+    pub vertices_m: Vec<[f64; 3]>,
+    /// Triangles, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// One collision primitive in its own frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// An axis-aligned box of the given half extents, m.
+    Box {
+        /// Half the size along x, y, z, m (all > 0).
+        half_extents_m: [f64; 3],
+    },
+    /// A ball.
+    Sphere {
+        /// Radius, m (> 0).
+        radius_m: f64,
+    },
+    /// A solid cylinder along local `z` from `-half_height_m` to `+half_height_m`.
+    Cylinder {
+        /// Radius, m (> 0).
+        radius_m: f64,
+        /// Half the length, m (> 0).
+        half_height_m: f64,
+    },
+    /// The points within `radius_m` of the segment `z ∈ [-half_height_m, half_height_m]`.
+    Capsule {
+        /// Radius, m (> 0).
+        radius_m: f64,
+        /// Half the length of the segment between the cap centres, m (≥ 0).
+        half_height_m: f64,
+    },
+    /// A triangle mesh, queried as a surface (see [`crate::model`]: a robot shape entirely
+    /// inside a closed obstacle mesh without touching its triangles is not a contact; robot
+    /// link meshes are replaced by their convex hull, which is solid).
+    Mesh(Arc<TriangleMesh>),
+}
+
+impl Shape {
+    /// Checks the dimensions (positive, finite); `what` names the shape in the message.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |v: f64, name: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} must be finite and > 0, got {v}"))
+            }
+        };
+        match self {
+            Shape::Box { half_extents_m } => {
+                for v in half_extents_m {
+                    positive(*v, "box size")?;
+                }
+                Ok(())
+            }
+            Shape::Sphere { radius_m } => positive(*radius_m, "radius"),
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => {
+                positive(*radius_m, "radius")?;
+                positive(*half_height_m, "height")
+            }
+            Shape::Capsule {
+                radius_m,
+                half_height_m,
+            } => {
+                positive(*radius_m, "radius")?;
+                if half_height_m.is_finite() && *half_height_m >= 0.0 {
+                    Ok(())
+                } else {
+                    Err(format!("capsule height must be finite and >= 0, got {half_height_m}"))
+                }
+            }
+            Shape::Mesh(m) => {
+                if m.triangles.is_empty() {
+                    return Err("mesh has no triangles".into());
+                }
+                if m.vertices_m.iter().flatten().any(|v| !v.is_finite()) {
+                    return Err("mesh has a non-finite vertex".into());
+                }
+                let n = m.vertices_m.len() as u32;
+                if m.triangles.iter().flatten().any(|&i| i >= n) {
+                    return Err("mesh triangle refers to a missing vertex".into());
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The radius of a ball centred on the shape's frame that contains the shape, m.
+    pub fn bounding_radius_m(&self) -> f64 {
+        match self {
+            Shape::Box { half_extents_m: h } => (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt(),
+            Shape::Sphere { radius_m } => *radius_m,
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => (radius_m * radius_m + half_height_m * half_height_m).sqrt(),
+            Shape::Capsule {
+                radius_m,
+                half_height_m,
+            } => radius_m + half_height_m,
+            Shape::Mesh(m) => m
+                .vertices_m
+                .iter()
+                .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+                .fold(0.0, f64::max),
+        }
+    }
+
+    /// The parry shape and the rotation `R` from the shape's frame to parry's (cylinders and
+    /// capsules: parry's `y` axis is our `z`, `R = Rx(π/2)`). A shape placed at pose `P` is the
+    /// parry shape at `P · R`. `convex` replaces a mesh by its convex hull (robot links).
+    pub fn to_parry(&self, convex: bool) -> Result<(SharedShape, Isometry3<f64>), String> {
+        self.validate()?;
+        let z_to_y = Isometry3::from_parts(
+            nalgebra::Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+        );
+        let id = Isometry3::identity();
+        Ok(match self {
+            Shape::Box { half_extents_m: h } => (
+                SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
+                id,
+            ),
+            Shape::Sphere { radius_m } => (SharedShape::ball(*radius_m as f32), id),
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => (
+                SharedShape::cylinder(*half_height_m as f32, *radius_m as f32),
+                z_to_y,
+            ),
+            Shape::Capsule {
+                radius_m,
+                half_height_m,
+            } => (
+                SharedShape::capsule_y(*half_height_m as f32, *radius_m as f32),
+                z_to_y,
+            ),
+            Shape::Mesh(m) => {
+                let vertices: Vec<parry3d::math::Vector> = m
+                    .vertices_m
+                    .iter()
+                    .map(|v| parry3d::math::Vector::new(v[0] as f32, v[1] as f32, v[2] as f32))
+                    .collect();
+                if convex {
+                    let hull = SharedShape::convex_hull(&vertices)
+                        .ok_or("the mesh's convex hull is degenerate (flat or a single point)")?;
+                    (hull, id)
+                } else {
+                    let s = SharedShape::trimesh(vertices, m.triangles.clone())
+                        .map_err(|e| format!("invalid triangle mesh: {e}"))?;
+                    (s, id)
+                }
+            }
+        })
+    }
+
+    /// Signed distance from `p` (in the shape's frame, m) to the surface: negative inside.
+    /// Closed forms for the primitives; `None` for meshes.
+    ///
+    /// - box with half extents `h`: `q = |p| − h`, `d = ‖max(q, 0)‖ + min(max(q_x, q_y, q_z), 0)`;
+    /// - sphere: `‖p‖ − r`;
+    /// - cylinder: `u = (‖p_xy‖ − r, |p_z| − h)`, `d = ‖max(u, 0)‖ + min(max(u_0, u_1), 0)`;
+    /// - capsule: `‖p − (0, 0, clamp(p_z, −h, h))‖ − r`.
+    #[inline]
+    pub fn signed_distance(&self, p: &Point3<f64>) -> Option<f64> {
+        Some(match self {
+            Shape::Box { half_extents_m: h } => {
+                let q = [p.x.abs() - h[0], p.y.abs() - h[1], p.z.abs() - h[2]];
+                let outside = (q[0].max(0.0).powi(2) + q[1].max(0.0).powi(2) + q[2].max(0.0).powi(2))
+                    .sqrt();
+                outside + q[0].max(q[1]).max(q[2]).min(0.0)
+            }
+            Shape::Sphere { radius_m } => p.coords.norm() - radius_m,
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => {
+                let u0 = (p.x * p.x + p.y * p.y).sqrt() - radius_m;
+                let u1 = p.z.abs() - half_height_m;
+                (u0.max(0.0).powi(2) + u1.max(0.0).powi(2)).sqrt() + u0.max(u1).min(0.0)
+            }
+            Shape::Capsule {
+                radius_m,
+                half_height_m,
+            } => {
+                let z = p.z.clamp(-half_height_m, *half_height_m);
+                (p.coords - Vector3::new(0.0, 0.0, z)).norm() - radius_m
+            }
+            Shape::Mesh(_) => return None,
+        })
+    }
+
+    /// A short name: `box`, `sphere`, `cylinder`, `capsule`, `mesh`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Shape::Box { .. } => "box",
+            Shape::Sphere { .. } => "sphere",
+            Shape::Cylinder { .. } => "cylinder",
+            Shape::Capsule { .. } => "capsule",
+            Shape::Mesh(_) => "mesh",
+        }
+    }
+}

@@ -1,0 +1,350 @@
+//! The collision model against independent references: parry's own queries for the closed-form
+//! distances, hand-computed distances of a one-link arm, the SRDF's pairs, the MotionBenchMaker
+//! facts measured with pybullet (tests/data/mbm/README.md), and the motion-check bound
+//! recomputed from forward kinematics.
+
+use std::path::PathBuf;
+
+use m2acd_kinematics::Robot;
+use m2acd_scene::{
+    Closest, CollisionError, CollisionModel, CollisionOptions, MotionPlanRequest, Obstacle,
+    RobotGeometry, Scene, Shape,
+};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn mbm() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/mbm")
+}
+
+fn panda() -> (Robot, String) {
+    let urdf = std::fs::read_to_string(mbm().join("robot/panda_spherized.urdf")).unwrap();
+    let srdf = std::fs::read_to_string(mbm().join("robot/panda.srdf")).unwrap();
+    (Robot::from_urdf_str(&urdf, "panda_link0", "panda_link8").unwrap(), srdf)
+}
+
+fn panda_model(scene: &Scene) -> CollisionModel {
+    let (robot, srdf) = panda();
+    let options = CollisionOptions::default().with_srdf(&srdf).unwrap();
+    CollisionModel::new(&robot, scene, &options).unwrap()
+}
+
+/// A one-joint arm: `link1` turns about the base's `z` and carries `geometry` at `(0.5, 0, 0)`.
+fn one_link(geometry: &str) -> Robot {
+    let urdf = format!(
+        r#"<robot name="one"><link name="base"/><link name="link1"><collision><origin xyz="0.5 0 0" rpy="0 0 0"/><geometry>{geometry}</geometry></collision></link>
+        <joint name="j1" type="revolute"><parent link="base"/><child link="link1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>"#
+    );
+    Robot::from_urdf_str(&urdf, "base", "link1").unwrap()
+}
+
+fn obstacle(name: &str, shape: Shape, x: f64, y: f64, z: f64) -> Obstacle {
+    Obstacle::new(name, shape, Isometry3::translation(x, y, z)).unwrap()
+}
+
+#[test]
+fn closed_form_distances_match_parry() {
+    let shapes = [
+        Shape::Box {
+            half_extents_m: [0.1, 0.2, 0.3],
+        },
+        Shape::Sphere { radius_m: 0.15 },
+        Shape::Cylinder {
+            radius_m: 0.1,
+            half_height_m: 0.25,
+        },
+        Shape::Capsule {
+            radius_m: 0.08,
+            half_height_m: 0.2,
+        },
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let tiny = 1e-4f32;
+    let ball = parry3d::shape::Ball::new(tiny);
+    for shape in &shapes {
+        let (parry, r) = shape.to_parry(false).unwrap();
+        let at = |iso: &Isometry3<f64>| {
+            let q = iso.rotation.quaternion();
+            let t = iso.translation.vector;
+            parry3d::math::Pose::from_parts(
+                parry3d::math::Vector::new(t.x as f32, t.y as f32, t.z as f32),
+                parry3d::math::Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
+            )
+        };
+        let mut inside = 0;
+        for _ in 0..2000 {
+            let p = Point3::new(
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+            );
+            let d = shape.signed_distance(&p).unwrap();
+            let pp = at(&Isometry3::translation(p.x, p.y, p.z));
+            let sp = at(&r);
+            if d > 1e-3 {
+                let pd = parry3d::query::distance(&pp, &ball, &sp, parry.as_ref()).unwrap().distance as f64;
+                assert!((pd + tiny as f64 - d).abs() < 2e-5, "{shape:?} at {p}: {d} vs parry {pd}");
+            } else if d < -1e-3 {
+                inside += 1;
+                let c = parry3d::query::contact(&pp, &ball, &sp, parry.as_ref(), 0.0)
+                    .unwrap()
+                    .expect("penetrating");
+                let depth = c.dist as f64 + tiny as f64;
+                assert!((depth - d).abs() < 2e-5, "{shape:?} at {p}: {d} vs parry {depth}");
+            }
+        }
+        assert!(inside > 10, "{shape:?}: only {inside} points inside");
+    }
+}
+
+#[test]
+fn one_link_arm_distances_are_analytic() {
+    // A sphere of 0.1 m at radius 0.5 m from the axis, among a sphere, a box and a cylinder.
+    let robot = one_link(r#"<sphere radius="0.1"/>"#);
+    let scene = Scene::from_obstacles(vec![
+        obstacle("ball", Shape::Sphere { radius_m: 0.1 }, 0.0, 0.8, 0.0),
+        obstacle("block", Shape::Box { half_extents_m: [0.05, 0.3, 0.3] }, 0.9, 0.0, 0.0),
+        obstacle("post", Shape::Cylinder { radius_m: 0.05, half_height_m: 0.2 }, -0.8, 0.0, 0.0),
+    ]);
+    let model = CollisionModel::new(&robot, &scene, &CollisionOptions::default()).unwrap();
+    let mut ws = model.workspace();
+    for k in 0..=600 {
+        let th = -3.0 + 6.0 * k as f64 / 600.0;
+        let c = Vector3::new(0.5 * th.cos(), 0.5 * th.sin(), 0.0);
+        let d_ball = (c - Vector3::new(0.0, 0.8, 0.0)).norm() - 0.2;
+        // The box face x = 0.85 is nearest while |y| < 0.3 (always: |c_y| ≤ 0.5 only matters
+        // near θ = 0 where c_y is small); corner cases are outside the reach of the sphere.
+        let dx = 0.85 - c.x;
+        let dy = (c.y.abs() - 0.3).max(0.0);
+        let d_block = (dx.max(0.0).powi(2) + dy.powi(2)).sqrt() - 0.1;
+        let d_post = ((c - Vector3::new(-0.8, 0.0, 0.0)).xy().norm() - 0.05) - 0.1;
+        let (want, name) = [(d_ball, "ball"), (d_block, "block"), (d_post, "post")]
+            .into_iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap();
+        let got = model.min_distance(&mut ws, &[th]).unwrap();
+        assert!((got.distance_m - want).abs() < 1e-12, "θ {th}: {got:?} vs {want}");
+        assert_eq!(got.other, Closest::Obstacle(name.into()));
+        assert_eq!(model.is_valid(&mut ws, &[th]).unwrap(), want > 0.0);
+    }
+}
+
+#[test]
+fn parry_pairs_match_hand_computed_gaps() {
+    // A cylinder link (not a sphere: parry's GJK path) against a box and a capsule.
+    let robot = one_link(r#"<cylinder radius="0.05" length="0.2"/>"#);
+    let scene = Scene::from_obstacles(vec![obstacle(
+        "block",
+        Shape::Box { half_extents_m: [0.05, 0.05, 0.05] },
+        0.7,
+        0.0,
+        0.0,
+    )]);
+    let model = CollisionModel::new(&robot, &scene, &CollisionOptions::default()).unwrap();
+    let mut ws = model.workspace();
+    // θ = 0: the cylinder's side x = 0.55 faces the box's x = 0.65.
+    let d = model.min_distance(&mut ws, &[0.0]).unwrap().distance_m;
+    assert!((d - 0.1).abs() < 1e-5, "{d}");
+    // Lift the box into the cylinder: penetration 0.02 along z (cylinder top z = 0.1).
+    let scene = Scene::from_obstacles(vec![obstacle(
+        "block",
+        Shape::Box { half_extents_m: [0.05, 0.05, 0.05] },
+        0.5,
+        0.0,
+        0.13,
+    )]);
+    let model = model.with_scene(&scene).unwrap();
+    let d = model.min_distance(&mut ws, &[0.0]).unwrap().distance_m;
+    assert!((d + 0.02).abs() < 1e-5, "{d}");
+    assert!(!model.is_valid(&mut ws, &[0.0]).unwrap());
+    // Padding: a 0.1 m gap is a contact with 0.11 m padding, not with 0.09 m.
+    let scene = Scene::from_obstacles(vec![obstacle(
+        "block",
+        Shape::Box { half_extents_m: [0.05, 0.05, 0.05] },
+        0.7,
+        0.0,
+        0.0,
+    )]);
+    for (pad, valid) in [(0.09, true), (0.11, false)] {
+        let m = CollisionModel::new(&robot, &scene, &CollisionOptions::default().with_padding(pad)).unwrap();
+        let mut ws = m.workspace();
+        assert_eq!(m.is_valid(&mut ws, &[0.0]).unwrap(), valid, "padding {pad}");
+    }
+}
+
+#[test]
+fn a_contact_in_the_middle_of_a_motion_is_caught() {
+    let robot = one_link(r#"<sphere radius="0.1"/>"#);
+    // A 1 cm wall across the sphere's circle at θ = 0.
+    let scene = Scene::from_obstacles(vec![obstacle(
+        "wall",
+        Shape::Box { half_extents_m: [0.2, 0.005, 0.2] },
+        0.5,
+        0.0,
+        0.0,
+    )]);
+    let model = CollisionModel::new(&robot, &scene, &CollisionOptions::default()).unwrap();
+    let mut ws = model.workspace();
+    assert!(model.is_valid(&mut ws, &[-0.5]).unwrap());
+    assert!(model.is_valid(&mut ws, &[0.5]).unwrap());
+    assert!(!model.motion_valid(&mut ws, &[-0.5], &[0.5]).unwrap());
+    assert!(model.motion_valid(&mut ws, &[0.5], &[2.0]).unwrap());
+    // Resolution: the sphere's far side is 0.6 m from the axis, so 1 rad needs 200 intervals.
+    assert_eq!(model.motion_intervals(&[-0.5], &[0.5]).unwrap(), 200);
+}
+
+#[test]
+fn motion_checks_keep_every_point_within_the_resolution() {
+    let model = panda_model(&Scene::new());
+    let (robot, _) = panda();
+    let geometry = RobotGeometry::from_urdf(robot.urdf_xml(), robot.link_names(), None).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    let mut worst = 0.0f64;
+    for _ in 0..30 {
+        let q0: Vec<f64> = (0..7).map(|i| rng.random_range(lo[i]..hi[i])).collect();
+        let q1: Vec<f64> = (0..7).map(|i| rng.random_range(lo[i]..hi[i])).collect();
+        let n = model.motion_intervals(&q0, &q1).unwrap();
+        let at = |k: usize| -> Vec<(Vector3<f64>, UnitQuaternion<f64>, f64)> {
+            let t = k as f64 / n as f64;
+            let q: Vec<f64> = q0.iter().zip(&q1).map(|(a, b)| a + (b - a) * t).collect();
+            let poses = robot.link_poses(&q).unwrap();
+            geometry
+                .links
+                .iter()
+                .flat_map(|l| {
+                    let p = poses[l.chain_link] * l.offset;
+                    l.shapes.iter().map(move |s| {
+                        let w = p * s.origin;
+                        (w.translation.vector, w.rotation, s.shape.bounding_radius_m())
+                    })
+                })
+                .collect()
+        };
+        let mut prev = at(0);
+        for k in 1..=n {
+            let cur = at(k);
+            for (a, b) in prev.iter().zip(&cur) {
+                // Any point within the shape's bounding ball moves at most this far.
+                let moved = (a.0 - b.0).norm() + a.2 * a.1.angle_to(&b.1);
+                worst = worst.max(moved / model.motion_resolution_m());
+            }
+            prev = cur;
+        }
+    }
+    assert!(worst <= 1.0, "a point moved {worst} resolutions between checks");
+    // The bound is not wildly loose either (else motion checks would waste time).
+    assert!(worst > 0.2, "bound is {:.1}x loose", 1.0 / worst);
+}
+
+#[test]
+fn srdf_pairs_are_honoured() {
+    let (robot, srdf) = panda();
+    let with = CollisionModel::new(&robot, &Scene::new(), &CollisionOptions::default().with_srdf(&srdf).unwrap()).unwrap();
+    let without = CollisionModel::new(&robot, &Scene::new(), &CollisionOptions::default()).unwrap();
+    let disabled = m2acd_scene::srdf_disabled_pairs(&srdf).unwrap();
+    let is_disabled = |a: &str, b: &str| disabled.iter().any(|(x, y)| (x == a && y == b) || (x == b && y == a));
+    assert!(with.self_pairs().iter().all(|(a, b)| !is_disabled(a, b)));
+    assert!(without.self_pairs().len() > with.self_pairs().len());
+    // Adjacent links are never tested, with or without the SRDF.
+    assert!(!without.self_pairs().contains(&("panda_link1", "panda_link2")));
+    // Random configurations: every self contact the SRDF removes is one of its pairs.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    let (mut ws1, mut ws2) = (with.workspace(), without.workspace());
+    let mut removed = 0;
+    for _ in 0..3000 {
+        let q: Vec<f64> = (0..7).map(|i| rng.random_range(lo[i]..hi[i])).collect();
+        let a = with.contacts(&mut ws1, &q).unwrap().self_collision;
+        let b = without.contacts(&mut ws2, &q).unwrap().self_collision;
+        assert!(!a || b);
+        if b && !a {
+            let p = without.min_distance(&mut ws2, &q).unwrap();
+            let Closest::Link(other) = &p.other else { panic!("{p:?}") };
+            assert!(is_disabled(&p.link, other), "{p:?}");
+            removed += 1;
+        }
+    }
+    assert!(removed > 0, "the sweep never met an SRDF pair in contact");
+}
+
+#[test]
+fn mbm_starts_and_goals_are_free_and_straight_lines_collide() {
+    let (robot, _) = panda();
+    let mut blocked = 0;
+    let mut total = 0;
+    for f in std::fs::read_dir(mbm().join("problems")).unwrap() {
+        let dir = f.unwrap().path();
+        for k in 1..=15 {
+            let scene = Scene::from_file(dir.join(format!("scene{k:04}.yaml"))).unwrap();
+            let req = MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
+            let model = panda_model(&scene);
+            let mut ws = model.workspace();
+            let start = req.start_for(robot.joint_names()).unwrap();
+            let goal = req.goal_for(robot.joint_names()).unwrap();
+            for (what, q) in [("start", &start), ("goal", &goal)] {
+                let p = model.min_distance(&mut ws, q).unwrap();
+                assert!(model.is_valid(&mut ws, q).unwrap(), "{dir:?} {k} {what}: {p}, {} m", p.distance_m);
+                assert!(p.distance_m > 0.0);
+            }
+            blocked += !model.motion_valid(&mut ws, &start, &goal).unwrap() as usize;
+            total += 1;
+        }
+    }
+    // pybullet on the full set: the straight line collides in 88–100 % of every family.
+    assert!(blocked * 100 >= 85 * total, "{blocked} of {total} straight lines blocked");
+}
+
+#[test]
+fn bad_query_input_is_an_error() {
+    let model = panda_model(&Scene::new());
+    let mut ws = model.workspace();
+    assert!(matches!(
+        model.is_valid(&mut ws, &[0.0; 6]),
+        Err(CollisionError::WrongDof { expected: 7, got: 6 })
+    ));
+    assert!(matches!(
+        model.min_distance(&mut ws, &[0.0, f64::NAN, 0.0, -1.0, 0.0, 1.0, 0.0]),
+        Err(CollisionError::NonFinite { index: 1, .. })
+    ));
+    let mut out = [false; 2];
+    assert!(matches!(
+        model.are_valid(&mut ws, &[0.0; 13], &mut out),
+        Err(CollisionError::RaggedBatch { .. })
+    ));
+    let (robot, _) = panda();
+    let bad = CollisionOptions {
+        disabled_pairs: vec![("panda_link1".into(), "no_such_link".into())],
+        ..CollisionOptions::default()
+    };
+    assert!(matches!(
+        CollisionModel::new(&robot, &Scene::new(), &bad).unwrap_err(),
+        CollisionError::MissingLink(l) if l == "no_such_link"
+    ));
+    assert!(CollisionModel::new(&robot, &Scene::new(), &CollisionOptions::default().with_padding(-1.0)).is_err());
+}
+
+#[test]
+fn batches_equal_single_queries() {
+    let scene = Scene::from_file(mbm().join("problems/bookshelf_small_panda/scene0001.yaml")).unwrap();
+    let model = panda_model(&scene);
+    let (robot, _) = panda();
+    let mut ws = model.workspace();
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    let qs: Vec<f64> = (0..7 * 200).map(|k| rng.random_range(lo[k % 7]..hi[k % 7])).collect();
+    let mut out = vec![false; 200];
+    model.are_valid(&mut ws, &qs, &mut out).unwrap();
+    let d = model.min_distances(&mut ws, &qs).unwrap();
+    let mut valid = 0;
+    for i in 0..200 {
+        let q = &qs[7 * i..7 * i + 7];
+        assert_eq!(out[i], model.is_valid(&mut ws, q).unwrap());
+        // is_valid and min_distance agree with each other (padding 0).
+        assert_eq!(out[i], d[i].distance_m > 0.0, "{i}: {:?}", d[i]);
+        valid += out[i] as usize;
+    }
+    assert!(valid > 20 && valid < 180, "{valid} valid of 200");
+    let _ = Translation3::new(0.0, 0.0, 0.0);
+}
