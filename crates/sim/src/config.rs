@@ -14,9 +14,9 @@ pub enum ControlMode {
     /// Position motors drive the links and rapier integrates the multibody (default).
     #[default]
     Dynamic,
-    /// Joints are set to their targets directly; collisions come from parry queries on the
-    /// world's collider shapes at the FK link poses (no rapier pipeline runs, see
-    /// [`crate::collision`]).
+    /// Joints are set to their targets directly; collisions come from the collision model of
+    /// `m2acd-scene` at the FK link poses (no rapier pipeline runs, see
+    /// [`crate::world::collision_model`]).
     Kinematic,
 }
 

@@ -7,15 +7,14 @@
 //! - [`observation`]: the observation layout ([`OBSERVATION_NAMES`]).
 //! - [`vec_env`]: [`VecEnv`], batched envs with gymnasium `NEXT_STEP` autoreset.
 //! - [`record`]: MCAP episode recordings for Foxglove, and a reader.
-//! - [`collision`]: stateless collision checks on copies of the world's shapes (episode
-//!   sampling, the `Kinematic` mode).
+//! - collisions: the one collision model of `m2acd-scene` (episode sampling, the `Kinematic`
+//!   mode; [`world::collision_model`]), never a rapier pipeline query.
 //! - [`convert`]: the nalgebra (`f64`) ↔ rapier glam (`f32`) boundary.
 //!
 //! Units: metres, radians, seconds; every pose is in the robot's `base` frame.
 
 #![warn(missing_docs)]
 
-pub mod collision;
 pub mod config;
 pub mod convert;
 pub mod error;
@@ -26,7 +25,7 @@ pub mod task;
 pub mod vec_env;
 pub mod world;
 
-pub use collision::CollisionModel;
+pub use m2acd_scene::{CollisionModel, ContactSummary};
 pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, TaskConfig};
 pub use error::SimError;
 pub use observation::{ACTION_DIM, OBSERVATION_NAMES, OBS_DIM};
@@ -34,4 +33,4 @@ pub use record::{read_recording, McapRecorder, RecordedMessage, StepFrame};
 pub use reward::{RewardBreakdown, RewardConfig, RewardKind, StepEvents};
 pub use task::{ReachTask, SharedIk, StepInfo, StepOutcome};
 pub use vec_env::VecEnv;
-pub use world::{ContactSummary, RobotWorld};
+pub use world::{collision_model, task_scene, RobotWorld};

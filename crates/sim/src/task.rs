@@ -14,7 +14,7 @@
 //!    `control_period_s`, in `substeps()` rapier steps; each substep's motor target is the
 //!    ramp at the substep's midpoint, with the ramp velocity as feed-forward.
 //!    `Kinematic`: the joints are set to the command; collisions are parry queries on the
-//!    collider shapes at the FK link poses ([`crate::collision`]), the rapier world is not moved.
+//!    collider shapes at the FK link poses ([`m2acd_scene::CollisionModel`]), the rapier world is not moved.
 //! 4. The TCP is the kinematics' FK of the measured joints. Reward, termination (success,
 //!    leaving the workspace, optional collision) and truncation (`max_steps`) follow.
 
@@ -28,7 +28,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::config::{ControlMode, TaskConfig};
 use crate::observation::{self, OBS_DIM, OBS_JOINTS};
 use crate::reward::{RewardBreakdown, StepEvents};
-use crate::world::{ContactSummary, RobotWorld};
+use crate::world::RobotWorld;
+use m2acd_scene::{CollisionModel, CollisionWorkspace, ContactSummary};
 use crate::SimError;
 
 /// A shareable IK solver.
@@ -189,8 +190,10 @@ pub struct ReachTask {
     body_links: Vec<usize>,
     /// Skips sampling IK solves that cannot succeed.
     reach_bound: Option<ReachBound>,
-    /// Scratch: body poses handed to the collision model.
-    body_poses_buf: Vec<Isometry3<f64>>,
+    /// The robot among the table and the config's obstacles (shared by every clone).
+    collision: Arc<CollisionModel>,
+    /// Scratch of the collision queries.
+    collision_ws: CollisionWorkspace,
     /// Contacts after the last step or reset.
     contacts: ContactSummary,
     rng: ChaCha8Rng,
@@ -296,7 +299,8 @@ impl ReachTask {
                     })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let body_poses_buf = vec![Isometry3::identity(); body_links.len()];
+        let collision = Arc::new(crate::world::collision_model(&robot, &config.obstacles)?);
+        let collision_ws = collision.workspace();
         let reach_bound = ReachBound::new(&robot);
         // Home: elbow up, forearm reaching forward, tool pointing down (q2 + q4 + q6 = π).
         let mut home_q_rad = vec![0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
@@ -314,7 +318,8 @@ impl ReachTask {
             world,
             body_links,
             reach_bound,
-            body_poses_buf,
+            collision,
+            collision_ws,
             contacts: ContactSummary::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
             q_rad: home_q_rad.clone(),
@@ -407,14 +412,17 @@ impl ReachTask {
         Ok(&self.obs)
     }
 
-    /// Contacts of the robot at joints `q` from the collision shapes alone (no rapier pipeline
-    /// runs, see [`crate::collision`]).
+    /// Contacts of the robot at joints `q` from the collision model alone (no rapier pipeline
+    /// runs, see [`crate::world::collision_model`]).
     fn contacts_at(&mut self, q: &[f64]) -> Result<ContactSummary, SimError> {
-        let poses = self.robot.link_poses(q)?;
-        for (b, &l) in self.body_poses_buf.iter_mut().zip(&self.body_links) {
-            *b = poses[l];
-        }
-        Ok(self.world.contacts_at(&self.body_poses_buf))
+        self.collision
+            .contacts(&mut self.collision_ws, q)
+            .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))
+    }
+
+    /// The collision model of the robot among the table and the obstacles.
+    pub fn collision_model(&self) -> &Arc<CollisionModel> {
+        &self.collision
     }
 
     /// The rapier world of `robot` and `config`, as every episode of the `Dynamic` mode starts.

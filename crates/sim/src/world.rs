@@ -10,12 +10,24 @@
 //! self-contacts between non-adjacent links stay enabled so they can be detected and penalised.
 //! The first two robot bodies (the base and the first link, which stand on the table) are
 //! excluded from table contacts.
+//!
+//! Collision *queries* (episode sampling, the `Kinematic` mode) never touch this world: they go
+//! to the one collision model of `m2acd-scene` ([`collision_model`]). Why not rapier's
+//! collision-only pipeline (`PhysicsWorld::detect_collisions`) on the world that is also
+//! stepped: rapier 0.36 maintains its solver contact graph incrementally from the list of
+//! contact pairs the *last narrow-phase update* changed, and only the physics step reconciles
+//! that list. A collision-only update runs the narrow phase without the reconciliation, so the
+//! next physics step solved with a stale graph (debug builds: "solver contact graph size 1 !=
+//! selection size 0"; release builds: a contact chunk over a manifold without contacts).
 
 use nalgebra::Isometry3;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use crate::collision::{CollisionModel, RobotPart, StaticKind, StaticPart};
+use m2acd_kinematics::Robot;
+use m2acd_scene::{CollisionModel, CollisionOptions, Obstacle, Scene, Shape};
+
+pub use m2acd_scene::ContactSummary;
 use crate::config::{BoxObstacle, MotorGains};
 use crate::convert::{iso_from_pose, vec_from_array};
 use crate::SimError;
@@ -34,24 +46,6 @@ const GROUP_TABLE: Group = Group::GROUP_30;
 const GROUP_OBSTACLE: Group = Group::GROUP_31;
 const GROUP_TARGET: Group = Group::GROUP_32;
 
-/// Which contacts touched the robot during the last physics update.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct ContactSummary {
-    /// Robot–table contact.
-    pub table: bool,
-    /// Robot–obstacle contact.
-    pub obstacle: bool,
-    /// Contact between two non-adjacent links of the robot.
-    pub self_collision: bool,
-}
-
-impl ContactSummary {
-    /// Any contact at all.
-    pub fn any(&self) -> bool {
-        self.table || self.obstacle || self.self_collision
-    }
-}
-
 /// The physics world of one env.
 pub struct RobotWorld {
     world: PhysicsWorld,
@@ -67,8 +61,49 @@ pub struct RobotWorld {
     /// Every robot collider with its parent body.
     robot_colliders: Vec<(RigidBodyHandle, ColliderHandle)>,
     gains: MotorGains,
-    /// Query-only copies of the collision shapes (see [`crate::collision`]).
-    collision: CollisionModel,
+}
+
+/// Half extents of the table slab, m (its top face is `z = 0`).
+const TABLE_HALF_EXTENTS_M: [f64; 3] = [2.0, 2.0, 0.05];
+
+/// The scene of the reach task: the table (a support surface, top face `z = 0`) and the box
+/// obstacles, as the rapier world has them.
+pub fn task_scene(obstacles: &[BoxObstacle]) -> Scene {
+    let table = Obstacle {
+        name: "table".into(),
+        shape: Shape::Box {
+            half_extents_m: TABLE_HALF_EXTENTS_M,
+        },
+        pose: Isometry3::translation(0.0, 0.0, -TABLE_HALF_EXTENTS_M[2]),
+        support: true,
+    };
+    let mut scene = Scene::new().with(table);
+    for (i, o) in obstacles.iter().enumerate() {
+        scene.obstacles.push(Obstacle {
+            name: format!("obstacle_{i}"),
+            shape: Shape::Box {
+                half_extents_m: o.half_extents_m,
+            },
+            pose: Isometry3::translation(o.center_m[0], o.center_m[1], o.center_m[2]),
+            support: false,
+        });
+    }
+    scene
+}
+
+/// The collision model of the task (the one of `m2acd-scene`): `robot` among [`task_scene`],
+/// contacts within `CONTACT_TOLERANCE_M`, the base and the first moving link allowed on the
+/// table (they stand on it), as in the rapier world.
+pub fn collision_model(robot: &Robot, obstacles: &[BoxObstacle]) -> Result<CollisionModel, SimError> {
+    let first_moving = robot.joint_child_links().first().copied().unwrap_or(0);
+    let exempt = robot.link_names()[..=first_moving].to_vec();
+    let options = CollisionOptions {
+        padding_m: CONTACT_TOLERANCE_M as f64,
+        support_exempt_links: Some(exempt),
+        ..CollisionOptions::default()
+    };
+    CollisionModel::new(robot, &task_scene(obstacles), &options)
+        .map_err(|e| SimError::InvalidRobot(format!("collision model: {e}")))
 }
 
 impl RobotWorld {
@@ -241,51 +276,8 @@ impl RobotWorld {
 
         // One physics step registers the new bodies with the island manager (and places the
         // fixed colliders). The world is only ever advanced by physics steps: no collision-only
-        // update may run on it (see `crate::collision` for why).
+        // update may run on it (see the module docs for why).
         world.step();
-
-        let collision = {
-            let body_index = |h: RigidBodyHandle| link_bodies.iter().position(|(_, b)| *b == h);
-            let mut robot_parts = Vec::new();
-            for &(b, c) in &robot_colliders {
-                let (Some(co), Some(k)) = (world.colliders.get(c), body_index(b)) else {
-                    continue;
-                };
-                robot_parts.push(RobotPart {
-                    body: k,
-                    local: iso_from_pose(co.position_wrt_parent().unwrap_or(&Pose::IDENTITY)),
-                    shape: co.shared_shape().clone(),
-                    groups: co.collision_groups(),
-                    fixed: world.bodies.get(b).is_some_and(|rb| rb.is_fixed()),
-                });
-            }
-            let statics = world
-                .colliders
-                .iter()
-                .filter_map(|(_, co)| {
-                    let g = co.collision_groups();
-                    let kind = if g.memberships.intersects(GROUP_TABLE) {
-                        StaticKind::Table
-                    } else if g.memberships.intersects(GROUP_OBSTACLE) {
-                        StaticKind::Obstacle
-                    } else {
-                        return None;
-                    };
-                    Some(StaticPart {
-                        pose: *co.position(),
-                        shape: co.shared_shape().clone(),
-                        groups: g,
-                        kind,
-                    })
-                })
-                .collect();
-            CollisionModel::new(
-                robot_parts,
-                statics,
-                CONTACT_TOLERANCE_M,
-                world.integration_parameters.prediction_distance(),
-            )
-        };
 
         Ok(Self {
             world,
@@ -296,7 +288,6 @@ impl RobotWorld {
             target_collider,
             robot_colliders,
             gains,
-            collision,
         })
     }
 
@@ -398,7 +389,7 @@ impl RobotWorld {
     ///
     /// rapier 0.36 failed an internal assertion ("solver contact graph size != selection
     /// size", debug builds) on a physics step that followed collision-only narrow-phase updates
-    /// of the same world (episode sampling used to run them): see [`crate::collision`]. This
+    /// of the same world (episode sampling used to run them): see [`m2acd_scene::CollisionModel`]. This
     /// world no longer runs any, which fixed it; a panic inside rapier's step is still caught
     /// here as a safety net and returned as [`SimError::PhysicsDiverged`] (the world must then
     /// be reset).
@@ -415,14 +406,6 @@ impl RobotWorld {
                 what.replace('\n', " ")
             ))
         })
-    }
-
-    /// Contacts the robot would have with its bodies at `body_poses` (base frame, in
-    /// [`Self::link_names`] order), from the collision shapes alone: nothing in the rapier world
-    /// is read or changed (see [`crate::collision`]). Episode sampling and the `Kinematic` mode
-    /// use this; [`Self::contacts`] reports the contacts of the last physics step.
-    pub fn contacts_at(&mut self, body_poses: &[Isometry3<f64>]) -> ContactSummary {
-        self.collision.contacts(body_poses)
     }
 
     /// Joint angles, radians, URDF order.
@@ -510,9 +493,12 @@ mod tests {
     use m2acd_kinematics::Robot;
     use rand::{Rng, SeedableRng};
 
-    /// The query-only collision model agrees with rapier's own narrow phase (the collision-only
-    /// pipeline on a world that is never stepped again, the one setting where that is sound),
-    /// pose for pose and pair class for pair class, over random joint configurations.
+    /// The one collision model (`m2acd-scene`) agrees with rapier's own narrow phase (the
+    /// collision-only pipeline on a world that is never stepped again, the one setting where
+    /// that is sound), pair class for pair class, over random joint configurations. The two
+    /// compute distances differently (closed forms and GJK in `m2acd-scene`, contact manifolds
+    /// in rapier), so a verdict may differ only where the closest pair is within 0.1 mm of the
+    /// contact threshold.
     #[test]
     fn collision_model_matches_rapier_narrow_phase() {
         let robot = Robot::scr3();
@@ -528,14 +514,13 @@ mod tests {
             &obstacles,
         )
         .unwrap();
-        let index: Vec<usize> = w
-            .link_names()
-            .iter()
-            .map(|n| robot.link_names().iter().position(|l| l == n).unwrap())
-            .collect();
+        let model = collision_model(&robot, &obstacles).unwrap();
+        let mut ws = model.workspace();
+        // The same model without padding, to tell a borderline pair from a real disagreement.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
         let mut counts = [0usize; 3];
+        let mut borderline = 0usize;
         let n = 3000;
         for k in 0..n {
             let q: Vec<f64> = (0..7)
@@ -544,23 +529,21 @@ mod tests {
             w.set_joint_positions(&q);
             w.world.detect_collisions(&(), &());
             let rapier = w.contacts();
-            let links = robot.link_poses(&q).unwrap();
-            let bodies: Vec<Isometry3<f64>> = index.iter().map(|&l| links[l]).collect();
-            let model = w.contacts_at(&bodies);
-            // Same collider poses as rapier's multibody FK (f32 round-off only).
-            for (p, &(_, c)) in w.collision.collider_poses().iter().zip(&w.robot_colliders) {
-                let r = w.world.colliders[c].position();
+            let ours = model.contacts(&mut ws, &q).unwrap();
+            if ours != rapier {
+                let d = model.min_distance(&mut ws, &q).unwrap().distance_m;
                 assert!(
-                    (p.translation - r.translation).length() < 1e-5,
-                    "config {k}"
+                    (d - CONTACT_TOLERANCE_M as f64).abs() < 1e-4,
+                    "config {k}: q {q:?}: ours {ours:?}, rapier {rapier:?}, closest {d} m"
                 );
+                borderline += 1;
             }
-            assert_eq!(model, rapier, "config {k}: q {q:?}");
             counts[0] += rapier.table as usize;
             counts[1] += rapier.obstacle as usize;
             counts[2] += rapier.self_collision as usize;
         }
         // The sweep must exercise every contact class, and not only contacts.
         assert!(counts.iter().all(|&c| c > 50 && c < n - 50), "{counts:?}");
+        assert!(borderline <= 3, "{borderline} borderline disagreements");
     }
 }
