@@ -1,15 +1,6 @@
-//! `m2acd`, the planner: loads a trained policy, rolls it out in the simulator from a start
-//! pose to a target, smooths the jittery tool path with NURBS and turns it into a timed joint
-//! trajectory. The CLI (`src/main.rs`) and the integration tests share this library.
+//! `m2acd`, the command-line front end: the binary's file output ([`output`]). Planning lives
+//! in `m2acd-planner` (re-exported here as [`plan`], [`policy`] and [`default_policy`] for the
+//! binary and the integration tests); scenes and collisions in `m2acd-scene`.
 pub mod output;
-pub mod plan;
-pub mod policy;
 
-/// The embedded default policy (`policies/default/`, trained by `m2acd-train`; its command,
-/// seed and commit are recorded in its `policy.json` and in the README).
-pub fn default_policy() -> Result<policy::Policy, policy::PolicyError> {
-    policy::Policy::from_bytes(
-        include_bytes!("../policies/default/policy.json"),
-        include_bytes!("../policies/default/policy.safetensors"),
-    )
-}
+pub use m2acd_planner::{default_policy, plan, policy};

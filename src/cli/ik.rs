@@ -2,7 +2,7 @@
 //! JSON object.
 
 use clap::{Args, ValueEnum};
-use m2acd_kinematics::{InverseKinematicsSolver, NewtonMp, Scr3Decoupled};
+use m2acd_kinematics::{build_solver, IkOptions, SolverKind};
 
 use super::{parse_list, pose_from, CliError, RobotArgs};
 
@@ -58,32 +58,30 @@ pub fn run(args: &IkArgs) -> Result<(), CliError> {
     )?;
     let seed = match &args.seed {
         Some(s) => parse_list(s, "--seed")?,
-        None => robot
-            .lower_limits_rad()
-            .iter()
-            .zip(robot.upper_limits_rad())
-            .map(|(lo, hi)| 0.0_f64.clamp(*lo, *hi))
-            .collect(),
+        None => robot.neutral_q(),
     };
-    let newton = NewtonMp::default()
-        .with_tolerances(args.tolerance_m, args.tolerance_rad)
-        .with_position_only(args.position_only);
-    let decoupled = Scr3Decoupled::default().with_tolerances(args.tolerance_m, args.tolerance_rad);
-    let use_decoupled = match args.solver {
-        SolverChoice::Newton => false,
-        SolverChoice::Decoupled => true,
-        SolverChoice::Auto => !args.position_only && robot.dof() == 7 && robot.name() == "scr3",
+    let kind = match args.solver {
+        SolverChoice::Auto => SolverKind::Auto,
+        SolverChoice::Newton => SolverKind::NewtonMp,
+        SolverChoice::Decoupled => SolverKind::Scr3Decoupled,
     };
-    if use_decoupled && args.position_only {
-        return Err(CliError::Argument(
-            "--position-only needs --solver newton".into(),
-        ));
-    }
-    let solver: &dyn InverseKinematicsSolver = if use_decoupled { &decoupled } else { &newton };
+    let options = IkOptions {
+        position_tolerance_m: args.tolerance_m,
+        rotation_tolerance_rad: args.tolerance_rad,
+        position_only: args.position_only,
+        ..IkOptions::default()
+    };
+    let (kind, solver) = build_solver(kind, &robot, &options).map_err(|e| {
+        if args.position_only && kind == SolverKind::Scr3Decoupled {
+            CliError::Argument("--position-only needs --solver newton".into())
+        } else {
+            CliError::Kinematics(e)
+        }
+    })?;
     let sol = solver.solve(&robot, &target, &seed)?;
     let out = serde_json::json!({
         "robot": robot.name(),
-        "solver": if use_decoupled { "scr3-decoupled" } else { "newton-mp" },
+        "solver": if kind == SolverKind::Scr3Decoupled { "scr3-decoupled" } else { "newton-mp" },
         "q_rad": sol.q,
         "position_error_m": sol.position_error_m,
         "rotation_error_rad": sol.rotation_error_rad,

@@ -1,4 +1,5 @@
-//! The planning pipeline shared by `m2acd plan`, `m2acd replay` and the tests.
+//! The planning pipeline shared by `m2acd plan`, `m2acd replay`, `m2acd.plan` and the tests, one
+//! module per step.
 //!
 //! 1. **Episode**: the simulator (the task config the policy was trained with) is reset at the
 //!    start pose — a TCP position and orientation solved to joints by IK from the task's home
@@ -19,15 +20,20 @@
 //!    robot's 90°/s.
 //!
 //! Everything is deterministic: the same policy and request give bit-identical results.
+
+mod episode;
+mod joints;
+mod rollout;
+mod smooth;
+
 use std::time::Instant;
 
-use m2acd_kinematics::{ik_path, InverseKinematicsSolver, KinematicsError, Robot, Scr3Decoupled};
-use m2acd_nurbs::{
-    approximate, compare_smoothness, interpolate, resample, smooth_keypoints, ApproximationOptions,
-    ApproximationTarget, InterpolationOptions, NurbsCurve, NurbsError, TimingLimits,
-};
-use m2acd_sim::{ReachTask, SimError, StepFrame, TaskConfig, OBSERVATION_NAMES};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use m2acd_kinematics::KinematicsError;
+use m2acd_nurbs::NurbsError;
+use m2acd_sim::{ReachTask, SimError, StepFrame};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+
+pub use episode::{start_episode, task_for, Episode};
 
 use crate::policy::{Policy, PolicyError};
 
@@ -246,121 +252,6 @@ pub struct Plan {
     pub diagnostics: PlanDiagnostics,
 }
 
-/// The simulator task a policy was trained for: its recorded task config, or the defaults.
-pub fn task_for(policy: &Policy) -> Result<ReachTask, PlanError> {
-    let config = match policy.env().get("task_config") {
-        Some(v) if !v.is_null() => serde_json::from_value::<TaskConfig>(v.clone())
-            .map_err(|e| PlanError::TaskConfig(e.to_string()))?,
-        _ => TaskConfig::default(),
-    };
-    let task = ReachTask::new(config).map_err(|e| PlanError::TaskConfig(e.to_string()))?;
-    let robot = task.robot();
-    policy.check_compatible(robot.name(), robot.urdf_xml(), OBSERVATION_NAMES)?;
-    Ok(task)
-}
-
-fn finite3(name: &str, v: [f64; 3]) -> Result<(), PlanError> {
-    if v.iter().all(|c| c.is_finite()) {
-        Ok(())
-    } else {
-        Err(PlanError::InvalidRequest(format!(
-            "{name} {v:?} is not finite"
-        )))
-    }
-}
-
-fn validate(request: &PlanRequest) -> Result<(), PlanError> {
-    finite3("start", request.start_m)?;
-    finite3("target", request.target_m)?;
-    if let Some(rpy) = request.start_rpy_rad {
-        finite3("start orientation", rpy)?;
-    }
-    let l = &request.limits;
-    for (name, v) in [
-        ("period_s", l.period_s),
-        ("tcp_max_speed_m_s", l.tcp_max_speed_m_s),
-        ("tcp_max_accel_m_s2", l.tcp_max_accel_m_s2),
-        ("max_joint_step_rad", l.max_joint_step_rad),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(PlanError::InvalidRequest(format!(
-                "{name} = {v} must be > 0"
-            )));
-        }
-    }
-    match request.smoothing {
-        Smoothing::Keypoints(k) if k < 2 => Err(PlanError::InvalidRequest(format!(
-            "--keypoints {k}: at least 2 key points are needed"
-        ))),
-        Smoothing::Approximate { tolerance_m }
-            if !(tolerance_m.is_finite() && tolerance_m > 0.0) =>
-        {
-            Err(PlanError::InvalidRequest(format!(
-                "tolerance {tolerance_m} m must be > 0"
-            )))
-        }
-        _ => Ok(()),
-    }
-}
-
-/// A simulator reset at a request's start pose, ready for the rollout.
-pub struct Episode {
-    /// The task, reset at the start joints and the target.
-    pub task: ReachTask,
-    /// The tool orientation held along the path (`base` frame).
-    pub rotation: UnitQuaternion<f64>,
-}
-
-/// Checks a request and resets the policy's simulator at its start pose: the start solved to
-/// joints by IK from the task's home configuration, the target checked reachable with the
-/// same tool orientation. Every refusal is a [`PlanError`] naming the problem.
-pub fn start_episode(policy: &Policy, request: &PlanRequest) -> Result<Episode, PlanError> {
-    validate(request)?;
-    let mut task = task_for(policy)?;
-    let ws = task.config().workspace;
-    if !ws.contains(request.start_m) {
-        return Err(PlanError::StartOutsideWorkspace {
-            start_m: request.start_m,
-            min_m: ws.min_m,
-            max_m: ws.max_m,
-        });
-    }
-    if !ws.contains(request.target_m) {
-        return Err(PlanError::TargetOutsideWorkspace {
-            target_m: request.target_m,
-            min_m: ws.min_m,
-            max_m: ws.max_m,
-        });
-    }
-    // A task that has not been reset stands at its home configuration, with the tool
-    // orientation of every sampled training episode (the suction cup pointing down).
-    let home = task.joint_positions_rad().to_vec();
-    let rotation = match request.start_rpy_rad {
-        Some([r, p, y]) => UnitQuaternion::from_euler_angles(r, p, y),
-        None => task.tcp_pose().rotation,
-    };
-    let solver = Scr3Decoupled::default();
-    let start_pose = pose(request.start_m, rotation);
-    let start_q = solve_pose(&solver, task.robot(), &start_pose, &home).map_err(|best| {
-        PlanError::StartUnreachable {
-            position_error_m: best.0,
-            rotation_error_rad: best.1,
-        }
-    })?;
-    // The target must be reachable with the held orientation, or no policy can get there.
-    solve_pose(
-        &solver,
-        task.robot(),
-        &pose(request.target_m, rotation),
-        &start_q,
-    )
-    .map_err(|best| PlanError::TargetUnreachable {
-        position_error_m: best.0,
-    })?;
-    task.reset_to(&start_q, request.target_m)?;
-    Ok(Episode { task, rotation })
-}
-
 /// Plans from `request.start_m` to `request.target_m` with `policy`.
 pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
     let clock = Instant::now();
@@ -389,51 +280,6 @@ pub fn replay(
     finish(policy, &mut task, smoothing, limits, rotation, clock)
 }
 
-fn pose(p: [f64; 3], rotation: UnitQuaternion<f64>) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rotation)
-}
-
-/// IK accepted within 1e-6 m and 1e-6 rad; on failure returns the best errors.
-fn solve_pose(
-    solver: &Scr3Decoupled,
-    robot: &Robot,
-    target: &Isometry3<f64>,
-    seed: &[f64],
-) -> Result<Vec<f64>, (f64, f64)> {
-    match solver.solve(robot, target, seed) {
-        Ok(s) if s.position_error_m <= 1e-6 && s.rotation_error_rad <= 1e-6 => Ok(s.q),
-        Ok(s) => Err((s.position_error_m, s.rotation_error_rad)),
-        Err(KinematicsError::Unreachable { best }) => {
-            Err((best.position_error_m, best.rotation_error_rad))
-        }
-        Err(_) => Err((f64::INFINITY, f64::INFINITY)),
-    }
-}
-
-fn frame(
-    task: &ReachTask,
-    reward: f64,
-    action: [f32; 3],
-    success: bool,
-    collided: bool,
-) -> RolloutFrame {
-    let tcp = task.tcp_pose();
-    let t = task.target_m();
-    let p = tcp.translation.vector;
-    RolloutFrame {
-        time_s: task.time_s(),
-        q_rad: task.joint_positions_rad().to_vec(),
-        qd_rad_s: task.joint_velocities_rad_s().to_vec(),
-        link_poses: task.link_poses(),
-        tcp,
-        reward,
-        action,
-        distance_m: (p - Vector3::from(t)).norm(),
-        success,
-        collided,
-    }
-}
-
 fn polyline_length(points: &[[f64; 3]]) -> f64 {
     points
         .windows(2)
@@ -450,127 +296,24 @@ fn finish(
     clock: Instant,
 ) -> Result<Plan, PlanError> {
     // 2. Rollout.
-    let mut rollout = vec![frame(task, 0.0, [0.0; 3], false, false)];
-    let mut raw = vec![task.tcp_position_m()];
-    let mut action = [0.0f32; 3];
-    let mut steps = 0;
-    let success = loop {
-        policy.act(task.observation(), &mut action)?;
-        let out = task.step(action)?;
-        steps += 1;
-        raw.push(task.tcp_position_m());
-        let success = out.info.success;
-        rollout.push(frame(
-            task,
-            out.info.reward.total,
-            action,
-            success,
-            out.info.collided,
-        ));
-        if out.terminated || out.truncated {
-            break success;
-        }
-    };
+    let rollout::Rollout {
+        frames: rollout,
+        raw,
+        success,
+        steps,
+    } = rollout::run(policy, task)?;
     let target_m = task.target_m();
     let final_error_m = rollout.last().map_or(f64::INFINITY, |f| f.distance_m);
-
-    // 3. Smoothing. Consecutive duplicates (a policy standing still) carry no shape.
-    let mut points: Vec<Vector3<f64>> = Vec::with_capacity(raw.len() + 1);
-    for p in &raw {
-        let v = Vector3::from(*p);
-        if points.last().is_none_or(|l| (l - v).norm() > 1e-9) {
-            points.push(v);
-        }
-    }
-    if success {
-        let t = Vector3::from(target_m);
-        if points.len() > 1 && (points[points.len() - 1] - t).norm() > 1e-9 {
-            // Replace the last (within success radius) point by the target itself.
-            let last = points.len() - 1;
-            points[last] = t;
-        }
-    }
-    if points.len() < 2 {
-        return Err(PlanError::InvalidRequest(
-            "start and end of the rollout coincide: nothing to plan".to_string(),
-        ));
-    }
-    let curve: NurbsCurve<3> = match smoothing {
-        Smoothing::Keypoints(k) => smooth_keypoints(&points, *k, &InterpolationOptions::default())?,
-        Smoothing::Approximate { tolerance_m } => approximate(
-            &points,
-            &ApproximationOptions {
-                target: ApproximationTarget::Tolerance(*tolerance_m),
-                ..ApproximationOptions::default()
-            },
-        )?,
-        Smoothing::None => interpolate(&points, &InterpolationOptions::default())?,
-    };
-    let report = compare_smoothness(&points, &curve);
-
-    // 4.–5. Timing and joints, slowed down until every joint respects its velocity limit.
+    // 3. Smoothing.
+    let (curve, report) = smooth::smooth(&raw, success, target_m, smoothing)?;
+    // 4.–5. Timing and joints.
     let robot = task.robot();
-    let vel_limits = robot.velocity_limits_rad_s().to_vec();
-    let solver = Scr3Decoupled::default();
-    let start_q = rollout[0].q_rad.clone();
-    let mut timing = TimingLimits {
-        period_s: limits.period_s,
-        max_speed: limits.tcp_max_speed_m_s,
-        max_accel: limits.tcp_max_accel_m_s2,
-    };
-    let mut slowdowns = 0;
-    let (samples, q_path, max_ratio) = loop {
-        let samples = resample(&curve, &timing)?;
-        let poses: Vec<Isometry3<f64>> = samples
-            .iter()
-            .map(|s| pose([s.position.x, s.position.y, s.position.z], rotation))
-            .collect();
-        let q_path = ik_path(&solver, robot, &poses, &start_q, limits.max_joint_step_rad)?;
-        let mut ratio = 0.0f64;
-        for i in 1..q_path.len() {
-            let dt = samples[i].time_s - samples[i - 1].time_s;
-            for j in 0..q_path[i].len() {
-                ratio = ratio.max((q_path[i][j] - q_path[i - 1][j]).abs() / dt / vel_limits[j]);
-            }
-        }
-        if ratio <= 1.0 || slowdowns >= 12 {
-            break (samples, q_path, ratio);
-        }
-        // Joint speed scales with path speed, joint acceleration with its square.
-        let f = 1.02 * ratio;
-        timing.max_speed /= f;
-        timing.max_accel /= f * f;
-        slowdowns += 1;
-    };
-    if max_ratio > 1.0 {
-        return Err(PlanError::InvalidRequest(format!(
-            "cannot keep the joint speed limit: still {max_ratio:.2}x over after {slowdowns} slowdowns"
-        )));
-    }
-    let n = q_path.len();
-    let dof = robot.dof();
-    let mut joints = Vec::with_capacity(n);
-    let mut max_joint_speed = 0.0f64;
-    for i in 0..n {
-        let mut qd = vec![0.0; dof];
-        if i > 0 && i + 1 < n {
-            let dt = samples[i + 1].time_s - samples[i - 1].time_s;
-            for (j, v) in qd.iter_mut().enumerate() {
-                *v = (q_path[i + 1][j] - q_path[i - 1][j]) / dt;
-            }
-        }
-        if i > 0 {
-            let dt = samples[i].time_s - samples[i - 1].time_s;
-            for (a, b) in q_path[i].iter().zip(&q_path[i - 1]) {
-                max_joint_speed = max_joint_speed.max((a - b).abs() / dt);
-            }
-        }
-        joints.push(JointSample {
-            time_s: samples[i].time_s,
-            q_rad: q_path[i].clone(),
-            qd_rad_s: qd,
-        });
-    }
+    let joints::Timed {
+        samples,
+        joints,
+        slowdowns,
+        max_joint_speed_rad_s: max_joint_speed,
+    } = joints::time_and_solve(robot, &curve, limits, rotation, &rollout[0].q_rad)?;
     let tcp_path: Vec<TcpSample> = samples
         .iter()
         .map(|s| TcpSample {
@@ -583,7 +326,7 @@ fn finish(
     let smoothed: Vec<[f64; 3]> = tcp_path.iter().map(|s| s.position_m).collect();
     let diagnostics = PlanDiagnostics {
         success,
-        steps,
+        steps: steps as u32,
         final_error_m,
         raw_path_length_m: polyline_length(&raw),
         path_length_m: polyline_length(&smoothed),
@@ -591,7 +334,7 @@ fn finish(
         g1_smoothed: report.g1_smoothed,
         max_joint_speed_rad_s: max_joint_speed,
         duration_s: tcp_path.last().map_or(0.0, |s| s.time_s),
-        slowdowns,
+        slowdowns: slowdowns as u32,
         planning_time_s: clock.elapsed().as_secs_f64(),
     };
     Ok(Plan {
@@ -605,6 +348,7 @@ fn finish(
         diagnostics,
     })
 }
+
 
 impl Plan {
     /// The rollout as MCAP frames (for `m2acd_sim::McapRecorder`).

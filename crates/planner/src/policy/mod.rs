@@ -21,13 +21,21 @@
 //!
 //! [`Policy::act`] allocates nothing: every intermediate activation lives in buffers sized at
 //! load time.
+
+mod acting;
+mod format;
+mod mlp;
+
 use std::cell::RefCell;
-use std::collections::HashMap;
 use std::path::Path;
 
-use safetensors::{Dtype, SafeTensors};
-use serde::Deserialize;
-use sha2::{Digest, Sha256};
+use safetensors::SafeTensors;
+
+pub use acting::ActingRule;
+use acting::Scratch;
+use format::{load_mlp, read_file, PolicyJson};
+pub use format::urdf_sha256;
+pub use mlp::{Activation, Mlp};
 
 /// Why a policy could not be loaded or used.
 #[derive(Debug, thiserror::Error)]
@@ -90,178 +98,6 @@ pub enum PolicyError {
     },
 }
 
-/// Element-wise activation of a dense layer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Activation {
-    /// `max(x, 0)`.
-    Relu,
-    /// `tanh(x)`.
-    Tanh,
-    /// `x`.
-    Identity,
-}
-
-impl Activation {
-    fn parse(name: &str) -> Result<Self, PolicyError> {
-        match name {
-            "relu" => Ok(Self::Relu),
-            "tanh" => Ok(Self::Tanh),
-            "identity" | "linear" | "none" => Ok(Self::Identity),
-            other => Err(PolicyError::Structure(format!(
-                "unknown activation {other:?}"
-            ))),
-        }
-    }
-
-    #[inline]
-    fn apply(self, x: f32) -> f32 {
-        match self {
-            Self::Relu => x.max(0.0),
-            Self::Tanh => x.tanh(),
-            Self::Identity => x,
-        }
-    }
-}
-
-/// One dense layer `y = act(W·x + b)`, `W` row major `[outputs, inputs]`.
-#[derive(Debug, Clone)]
-struct Dense {
-    weight: Vec<f32>,
-    bias: Vec<f32>,
-    inputs: usize,
-    outputs: usize,
-    activation: Activation,
-}
-
-impl Dense {
-    fn forward(&self, x: &[f32], y: &mut [f32]) {
-        for (o, y_o) in y[..self.outputs].iter_mut().enumerate() {
-            let row = &self.weight[o * self.inputs..(o + 1) * self.inputs];
-            let dot: f32 = row.iter().zip(x).map(|(w, x)| w * x).sum();
-            *y_o = self.activation.apply(dot + self.bias[o]);
-        }
-    }
-}
-
-/// A multilayer perceptron: dense layers applied in order.
-#[derive(Debug, Clone)]
-pub struct Mlp {
-    layers: Vec<Dense>,
-}
-
-impl Mlp {
-    /// Number of inputs of the first layer.
-    pub fn input_dim(&self) -> usize {
-        self.layers[0].inputs
-    }
-
-    /// Number of outputs of the last layer.
-    pub fn output_dim(&self) -> usize {
-        self.layers[self.layers.len() - 1].outputs
-    }
-
-    fn max_width(&self) -> usize {
-        self.layers
-            .iter()
-            .map(|l| l.outputs.max(l.inputs))
-            .max()
-            .unwrap_or(0)
-    }
-
-    /// Forward pass using two scratch buffers of at least [`Self::max_width`] values; the
-    /// result is the first `output_dim()` values of the returned slice.
-    fn forward<'a>(&self, x: &[f32], a: &'a mut [f32], b: &'a mut [f32]) -> &'a [f32] {
-        a[..x.len()].copy_from_slice(x);
-        let mut input_in_a = true;
-        for layer in &self.layers {
-            if input_in_a {
-                layer.forward(&a[..layer.inputs], b);
-            } else {
-                layer.forward(&b[..layer.inputs], a);
-            }
-            input_in_a = !input_in_a;
-        }
-        if input_in_a {
-            &a[..self.output_dim()]
-        } else {
-            &b[..self.output_dim()]
-        }
-    }
-}
-
-/// How a policy turns an observation into an action (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ActingRule {
-    /// The paper's Eq. 8: each actor's action scored by `Q1 + Q2`, the higher score wins.
-    M2acdEq8,
-    /// DARC: `a_1` if `Q1(s, a_1) ≥ Q2(s, a_2)` else `a_2`.
-    Darc,
-    /// The single actor `actor1`.
-    Actor,
-}
-
-#[derive(Debug, Deserialize)]
-struct LayerJson {
-    weight: String,
-    bias: String,
-    activation: String,
-}
-
-#[derive(Debug, Deserialize)]
-struct NetworkJson {
-    layers: Vec<LayerJson>,
-}
-
-#[derive(Debug, Deserialize)]
-struct NormalizationJson {
-    mean: Vec<f32>,
-    std: Vec<f32>,
-}
-
-#[derive(Debug, Deserialize)]
-struct ObservationJson {
-    names: Vec<String>,
-    dim: usize,
-    #[serde(default)]
-    normalization: Option<NormalizationJson>,
-}
-
-#[derive(Debug, Deserialize)]
-struct ActionJson {
-    dim: usize,
-    low: f32,
-    high: f32,
-}
-
-/// The parsed `policy.json` (the fields the planner uses; the rest is kept as raw JSON).
-#[derive(Debug, Deserialize)]
-struct PolicyJson {
-    format: String,
-    version: u32,
-    algorithm: String,
-    robot: String,
-    urdf_sha256: String,
-    observation: ObservationJson,
-    action: ActionJson,
-    networks: HashMap<String, NetworkJson>,
-    acting: String,
-    #[serde(default)]
-    env: serde_json::Value,
-    #[serde(default)]
-    training: serde_json::Value,
-}
-
-/// Scratch buffers of one forward pass.
-#[derive(Debug, Clone)]
-struct Scratch {
-    obs: Vec<f32>,
-    critic_in: Vec<f32>,
-    a: Vec<f32>,
-    b: Vec<f32>,
-    action1: Vec<f32>,
-    action2: Vec<f32>,
-}
-
 /// A loaded policy, ready to act.
 #[derive(Debug)]
 pub struct Policy {
@@ -280,81 +116,6 @@ pub struct Policy {
     env: serde_json::Value,
     training: serde_json::Value,
     scratch: RefCell<Scratch>,
-}
-
-/// Hex SHA-256 of a URDF text (UTF-8 bytes), as recorded in `policy.json`.
-pub fn urdf_sha256(urdf_xml: &str) -> String {
-    let digest = Sha256::digest(urdf_xml.as_bytes());
-    digest.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-fn read_file(path: &Path) -> Result<Vec<u8>, PolicyError> {
-    std::fs::read(path).map_err(|source| PolicyError::Io {
-        path: path.display().to_string(),
-        source,
-    })
-}
-
-fn load_mlp(name: &str, net: &NetworkJson, tensors: &SafeTensors<'_>) -> Result<Mlp, PolicyError> {
-    if net.layers.is_empty() {
-        return Err(PolicyError::Structure(format!(
-            "network {name} has no layers"
-        )));
-    }
-    let mut layers = Vec::with_capacity(net.layers.len());
-    for layer in &net.layers {
-        let (weight, w_shape) = load_f32(tensors, &layer.weight)?;
-        let (bias, b_shape) = load_f32(tensors, &layer.bias)?;
-        if w_shape.len() != 2 || b_shape.len() != 1 || b_shape[0] != w_shape[0] {
-            return Err(PolicyError::Tensor {
-                name: layer.weight.clone(),
-                problem: format!("weight shape {w_shape:?} does not fit bias shape {b_shape:?}"),
-            });
-        }
-        let dense = Dense {
-            weight,
-            bias,
-            inputs: w_shape[1],
-            outputs: w_shape[0],
-            activation: Activation::parse(&layer.activation)?,
-        };
-        if let Some(prev) = layers.last() {
-            let prev: &Dense = prev;
-            if prev.outputs != dense.inputs {
-                return Err(PolicyError::Structure(format!(
-                    "network {name}: layer {} takes {} inputs but the previous layer gives {}",
-                    layer.weight, dense.inputs, prev.outputs
-                )));
-            }
-        }
-        layers.push(dense);
-    }
-    Ok(Mlp { layers })
-}
-
-fn load_f32(tensors: &SafeTensors<'_>, name: &str) -> Result<(Vec<f32>, Vec<usize>), PolicyError> {
-    let view = tensors.tensor(name).map_err(|e| PolicyError::Tensor {
-        name: name.to_string(),
-        problem: e.to_string(),
-    })?;
-    if view.dtype() != Dtype::F32 {
-        return Err(PolicyError::Tensor {
-            name: name.to_string(),
-            problem: format!("dtype {:?}, expected F32", view.dtype()),
-        });
-    }
-    let values: Vec<f32> = view
-        .data()
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
-    if values.iter().any(|v| !v.is_finite()) {
-        return Err(PolicyError::Tensor {
-            name: name.to_string(),
-            problem: "contains non-finite values".to_string(),
-        });
-    }
-    Ok((values, view.shape().to_vec()))
 }
 
 impl Policy {
@@ -544,77 +305,13 @@ impl Policy {
     pub fn action_dim(&self) -> usize {
         self.actor1.output_dim()
     }
-
-    /// The deterministic action for `observation`, written into `action` (clipped to the
-    /// action box). Allocates nothing.
-    pub fn act(&self, observation: &[f32], action: &mut [f32]) -> Result<(), PolicyError> {
-        let obs_dim = self.observation_dim();
-        let act_dim = self.action_dim();
-        if observation.len() != obs_dim
-            || action.len() != act_dim
-            || observation.iter().any(|v| !v.is_finite())
-        {
-            return Err(PolicyError::BadObservation {
-                expected: obs_dim,
-                got: observation.len(),
-            });
-        }
-        let mut guard = self.scratch.borrow_mut();
-        let s = &mut *guard;
-        match &self.normalization {
-            Some((mean, std)) => {
-                for i in 0..obs_dim {
-                    s.obs[i] = (observation[i] - mean[i]) / std[i];
-                }
-            }
-            None => s.obs.copy_from_slice(observation),
-        }
-        let out = self.actor1.forward(&s.obs, &mut s.a, &mut s.b);
-        s.action1.copy_from_slice(out);
-        let chosen_first = match self.rule {
-            ActingRule::Actor => true,
-            ActingRule::M2acdEq8 | ActingRule::Darc => {
-                let (actor2, c1, c2) = (
-                    self.actor2.as_ref().expect("checked at load"),
-                    self.critic1.as_ref().expect("checked at load"),
-                    self.critic2.as_ref().expect("checked at load"),
-                );
-                let out = actor2.forward(&s.obs, &mut s.a, &mut s.b);
-                s.action2.copy_from_slice(out);
-                s.critic_in[..obs_dim].copy_from_slice(&s.obs);
-                let Scratch {
-                    critic_in,
-                    a,
-                    b,
-                    action1,
-                    action2,
-                    ..
-                } = s;
-                let mut q = |critic: &Mlp, action: &[f32]| -> f32 {
-                    critic_in[obs_dim..].copy_from_slice(action);
-                    critic.forward(critic_in, a, b)[0]
-                };
-                if self.rule == ActingRule::M2acdEq8 {
-                    let score1 = q(c1, action1) + q(c2, action1);
-                    let score2 = q(c1, action2) + q(c2, action2);
-                    score1 >= score2
-                } else {
-                    q(c1, action1) >= q(c2, action2)
-                }
-            }
-        };
-        let src = if chosen_first { &s.action1 } else { &s.action2 };
-        for (dst, v) in action.iter_mut().zip(src) {
-            *dst = v.clamp(self.action_low, self.action_high);
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use safetensors::tensor::TensorView;
+    use safetensors::Dtype;
 
     /// A policy with obs dim 2, action dim 1 and one-layer networks whose outputs are easy to
     /// compute by hand: actor1 = tanh(x0), actor2 = tanh(-x0), critic_k = c_k · (x1 + a).

@@ -1,0 +1,27 @@
+//! `m2acd-planner`: from a request to a joint trajectory.
+//!
+//! - [`policy`]: trained policies — the file format ([`policy::urdf_sha256`], `policy.json` +
+//!   `policy.safetensors`), the networks ([`policy::Mlp`]) and the acting rules
+//!   ([`policy::ActingRule`]).
+//! - [`plan`]: the plan pipeline by its documented steps — episode, rollout, smoothing,
+//!   timing, joints — shared by the CLI, the Python bindings and the tests.
+//!
+//! Every front end (the `m2acd` binary, `m2acd.plan` in Python) calls this crate; none holds
+//! planning logic of its own.
+
+#![warn(missing_docs)]
+
+pub mod plan;
+pub mod policy;
+
+pub use plan::{plan, replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
+pub use policy::{Policy, PolicyError};
+
+/// The embedded default policy (`policies/default/`, trained by `m2acd-train`; its command,
+/// seed and commit are recorded in its `policy.json` and in the README).
+pub fn default_policy() -> Result<Policy, PolicyError> {
+    Policy::from_bytes(
+        include_bytes!("../../../policies/default/policy.json"),
+        include_bytes!("../../../policies/default/policy.safetensors"),
+    )
+}
