@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use m2acd_kinematics::{
-    ik_path, IkSolution, InverseKinematicsSolver, KinematicsError, NewtonMp, Robot, Scr3Decoupled,
+    build_solver, ik_path, BoxedSolver, IkOptions, IkSolution, KinematicsError, Robot, SolverKind,
 };
 use nalgebra::Isometry3;
 use numpy::PyArrayDyn;
@@ -141,24 +141,11 @@ impl IkBatchResult {
     }
 }
 
-/// The two IK solvers of `m2acd-kinematics`, selected by name.
-enum Solver {
-    Newton(NewtonMp),
-    Decoupled(Scr3Decoupled),
-}
-
-impl Solver {
-    fn as_dyn(&self) -> &dyn InverseKinematicsSolver {
-        match self {
-            Solver::Newton(s) => s,
-            Solver::Decoupled(s) => s,
-        }
-    }
-}
-
-/// The keyword options shared by `ik`, `ik_path` and `ik_batch`, validated.
+/// The keyword options shared by `ik`, `ik_path` and `ik_batch`, validated, turned into a
+/// solver by `m2acd_kinematics::build_solver` (the one place a solver is chosen).
 #[allow(clippy::too_many_arguments)]
 fn make_solver(
+    robot: &Robot,
     solver: &str,
     position_tolerance_m: f64,
     rotation_tolerance_rad: f64,
@@ -166,50 +153,29 @@ fn make_solver(
     max_iterations: Option<i64>,
     position_only: bool,
     restart_seed: u64,
-) -> PyResult<Solver> {
-    let pos = positive("position_tolerance_m", position_tolerance_m, false)?;
-    let rot = positive("rotation_tolerance_rad", rotation_tolerance_rad, false)?;
-    let restarts = max_restarts.map(|v| count("max_restarts", v)).transpose()?;
-    let iterations = max_iterations
-        .map(|v| count("max_iterations", v))
-        .transpose()?;
-    match solver {
-        "newton-mp" => {
-            let mut s = NewtonMp::new()
-                .with_tolerances(pos, rot)
-                .with_position_only(position_only)
-                .with_seed(restart_seed);
-            if let Some(n) = restarts {
-                s = s.with_max_restarts(n);
-            }
-            if let Some(n) = iterations {
-                s = s.with_max_iterations(n);
-            }
-            Ok(Solver::Newton(s))
-        }
-        "decoupled" => {
-            if position_only {
-                return Err(value_error(
-                    "position_only",
-                    "the decoupled solver always solves the full pose; use solver=\"newton-mp\"",
-                ));
-            }
-            let mut s = Scr3Decoupled::new()
-                .with_tolerances(pos, rot)
-                .with_seed(restart_seed);
-            if let Some(n) = restarts {
-                s = s.with_max_restarts(n);
-            }
-            if let Some(n) = iterations {
-                s.max_iterations = n;
-            }
-            Ok(Solver::Decoupled(s))
-        }
-        other => Err(value_error(
-            "solver",
-            format!("expected \"newton-mp\" or \"decoupled\", got {other:?}"),
-        )),
+) -> PyResult<BoxedSolver> {
+    let options = IkOptions {
+        position_tolerance_m: positive("position_tolerance_m", position_tolerance_m, false)?,
+        rotation_tolerance_rad: positive("rotation_tolerance_rad", rotation_tolerance_rad, false)?,
+        max_restarts: max_restarts.map(|v| count("max_restarts", v)).transpose()?,
+        max_iterations: max_iterations
+            .map(|v| count("max_iterations", v))
+            .transpose()?,
+        position_only,
+        restart_seed,
+    };
+    let kind: SolverKind = solver
+        .parse()
+        .map_err(|_| value_error("solver", format!("expected {}, got {solver:?}", SolverKind::NAMES)))?;
+    if position_only && kind == SolverKind::Scr3Decoupled {
+        return Err(value_error(
+            "position_only",
+            "the decoupled solver always solves the full pose; use solver=\"newton-mp\"",
+        ));
     }
+    build_solver(kind, robot, &options)
+        .map(|(_, s)| s)
+        .map_err(|e| value_error("solver", e.to_string()))
 }
 
 /// A serial kinematic chain (base link → tip link) loaded from URDF: forward kinematics, the
@@ -234,12 +200,7 @@ pub struct PyRobot {
 impl PyRobot {
     /// The default IK seed: `q = 0` clamped into the joint limits.
     fn default_seed(&self) -> Vec<f64> {
-        let r = &self.inner;
-        r.lower_limits_rad()
-            .iter()
-            .zip(r.upper_limits_rad())
-            .map(|(lo, hi)| 0.0f64.clamp(*lo, *hi))
-            .collect()
+        self.inner.neutral_q()
     }
 
     fn seed_or_default(&self, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
@@ -469,6 +430,7 @@ impl PyRobot {
         let target = pose(target, "target")?;
         let seed = self.seed_or_default(seed)?;
         let s = make_solver(
+            &self.inner,
             solver,
             position_tolerance_m,
             rotation_tolerance_rad,
@@ -478,7 +440,7 @@ impl PyRobot {
             restart_seed,
         )?;
         let robot = &*self.inner;
-        py.detach(|| s.as_dyn().solve(robot, &target, &seed))
+        py.detach(|| s.as_ref().solve(robot, &target, &seed))
             .map(IkResult::from)
             .map_err(|e| kinematics_error(py, e))
     }
@@ -508,6 +470,7 @@ impl PyRobot {
         let seed = self.seed_or_default(seed)?;
         let step = positive("max_joint_step_rad", max_joint_step_rad, false)?;
         let s = make_solver(
+            &self.inner,
             solver,
             position_tolerance_m,
             rotation_tolerance_rad,
@@ -518,7 +481,7 @@ impl PyRobot {
         )?;
         let robot = &*self.inner;
         let qs = py
-            .detach(|| ik_path(s.as_dyn(), robot, &targets, &seed, step))
+            .detach(|| ik_path(s.as_ref(), robot, &targets, &seed, step))
             .map_err(|e| kinematics_error(py, e))?;
         let n = qs.len();
         array(py, &[n, robot.dof()], qs.into_iter().flatten().collect())
@@ -575,6 +538,7 @@ impl PyRobot {
             _ => vec![self.default_seed(); n],
         };
         let s = make_solver(
+            &self.inner,
             solver,
             position_tolerance_m,
             rotation_tolerance_rad,
@@ -588,7 +552,7 @@ impl PyRobot {
             targets
                 .iter()
                 .zip(&seeds)
-                .map(|(t, q0)| match s.as_dyn().solve(robot, t, q0) {
+                .map(|(t, q0)| match s.as_ref().solve(robot, t, q0) {
                     Ok(sol) => Ok((true, sol)),
                     Err(KinematicsError::Unreachable { best }) => Ok((false, best)),
                     Err(e) => Err(e),

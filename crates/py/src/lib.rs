@@ -3,6 +3,8 @@
 //!
 //! - [`kinematics`]: `Robot`, `IkResult`, `IkBatchResult` (`m2acd-kinematics`).
 //! - [`nurbs`]: `NurbsCurve`, `Resampled` and the `nurbs_*` functions (`m2acd-nurbs`).
+//! - [`planner`]: `Policy`, `plan` (`m2acd-planner`).
+//! - [`scene`]: `Scene`, `CollisionModel` (`m2acd-scene`).
 //! - [`sim`]: `ReachTask`, `VecEnv`, `McapRecorder` and the task-config helpers (`m2acd-sim`).
 //! - [`errors`]: `IkError` and the mapping of the crates' error enums to Python exceptions.
 //! - [`convert`]: numpy ↔ Rust conversion and validation.
@@ -12,6 +14,8 @@ pub mod convert;
 pub mod errors;
 pub mod kinematics;
 pub mod nurbs;
+pub mod planner;
+pub mod scene;
 pub mod sim;
 
 /// The native core of the `m2acd` Python package.
@@ -24,6 +28,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<kinematics::IkBatchResult>()?;
     nurbs::register(m)?;
     sim::register(m)?;
+    scene::register(m)?;
+    planner::register(m)?;
     m.add("IkError", py.get_type::<errors::IkError>())?;
     Ok(())
 }

@@ -6,7 +6,7 @@
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use m2acd_kinematics::NewtonMp;
+use m2acd_kinematics::{NewtonMp, SolverKind};
 use m2acd_sim::{
     McapRecorder, ReachTask, SharedIk, SimError, StepFrame, StepInfo, TaskConfig, VecEnv,
     ACTION_DIM, OBSERVATION_NAMES, OBS_DIM,
@@ -41,28 +41,30 @@ fn parse_config(config_json: &str) -> PyResult<TaskConfig> {
     TaskConfig::from_json(config_json).map_err(sim_error)
 }
 
-/// A task for `robot` (default: the SCR3) with the IK solver named `ik_solver`:
-/// `"decoupled"` is the simulator's own pair of `Scr3Decoupled` solvers (the same task as
-/// `ReachTask::new` and the Rust planner), `"newton-mp"` one `NewtonMp` for both uses.
+/// A task for `robot` (default: the SCR3) with the IK solver named `ik_solver`
+/// (`m2acd_kinematics::SolverKind`): `"decoupled"` is the simulator's own pair of
+/// `Scr3Decoupled` solvers (the same task as `ReachTask::new` and the Rust planner),
+/// `"newton-mp"` one `NewtonMp` for both uses, `"auto"` the first for the SCR3 and the second
+/// otherwise.
 fn make_task(config: TaskConfig, robot: Option<&PyRobot>, ik_solver: &str) -> PyResult<ReachTask> {
     let robot = robot.map_or_else(
         || Arc::new(m2acd_kinematics::Robot::scr3()),
         |r| r.inner.clone(),
     );
-    match ik_solver {
-        "decoupled" => {
+    let kind: SolverKind = ik_solver.parse().map_err(|_| {
+        value_error(
+            "ik_solver",
+            format!("expected {}, got {ik_solver:?}", SolverKind::NAMES),
+        )
+    })?;
+    match kind.resolve(&robot, false) {
+        SolverKind::Scr3Decoupled => {
             let (sample_ik, step_ik) = ReachTask::decoupled_solvers();
             ReachTask::with_solvers(config, robot, sample_ik, step_ik)
         }
-        "newton-mp" => {
+        _ => {
             let ik: SharedIk = Arc::new(NewtonMp::default());
             ReachTask::with_robot(config, robot, ik)
-        }
-        other => {
-            return Err(value_error(
-                "ik_solver",
-                format!("expected \"decoupled\" or \"newton-mp\", got {other:?}"),
-            ))
         }
     }
     .map_err(sim_error)
@@ -135,7 +137,7 @@ pub fn validate_task_config_json(config_json: &str) -> PyResult<String> {
 /// ``a ∈ [−1, 1]³`` → TCP goal ``p + max_step_m · a`` → IK → joint command → physics; the
 /// paper's TSR reward (Eq. 12, 20–22) or an ablation.
 ///
-/// ``ReachTask(config_json, robot=None, ik_solver="decoupled")``; ``robot`` defaults to the
+/// ``ReachTask(config_json, robot=None, ik_solver="auto")``; ``robot`` defaults to the
 /// SCR3. The observation (26,) float32 is laid out as ``OBSERVATION_NAMES``.
 #[pyclass(module = "m2acd.envs", frozen, name = "ReachTask")]
 pub struct PyReachTask {
@@ -145,7 +147,7 @@ pub struct PyReachTask {
 #[pymethods]
 impl PyReachTask {
     #[new]
-    #[pyo3(signature = (config_json, robot=None, ik_solver="decoupled"))]
+    #[pyo3(signature = (config_json, robot=None, ik_solver="auto"))]
     fn new(
         config_json: &str,
         robot: Option<PyRef<'_, PyRobot>>,
@@ -315,7 +317,7 @@ impl PyReachTask {
 /// gymnasium's NEXT_STEP autoreset: the step after an episode ends resets that env from its
 /// own RNG stream, ignores its action and returns reward 0 and both flags false.
 ///
-/// ``VecEnv(config_json, num_envs, robot=None, ik_solver="decoupled")``. ``step`` releases the
+/// ``VecEnv(config_json, num_envs, robot=None, ik_solver="auto")``. ``step`` releases the
 /// GIL and returns fresh arrays every call.
 #[pyclass(module = "m2acd.envs", frozen, name = "VecEnv")]
 pub struct PyVecEnv {
@@ -326,7 +328,7 @@ pub struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (config_json, num_envs, robot=None, ik_solver="decoupled"))]
+    #[pyo3(signature = (config_json, num_envs, robot=None, ik_solver="auto"))]
     fn new(
         config_json: &str,
         num_envs: i64,

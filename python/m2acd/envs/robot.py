@@ -10,7 +10,9 @@ from m2acd import Robot
 def resolve_robot(robot: Union[str, Robot], ik_solver: Optional[str]) -> tuple[Robot, str]:
     """``"scr3"`` / ``"panda"`` / an ``m2acd.Robot`` -> ``(Robot, ik solver name)``.
 
-    The default IK is the SCR3 decoupled solver for the SCR3 and Newton-MP otherwise.
+    The default IK is ``"auto"``: the native side (``m2acd_kinematics::SolverKind``, the one
+    place a solver is chosen) picks the SCR3 decoupled solver for the SCR3 and Newton-MP
+    otherwise.
     """
     if isinstance(robot, str):
         makers = {"scr3": Robot.scr3, "panda": Robot.panda}
@@ -20,5 +22,5 @@ def resolve_robot(robot: Union[str, Robot], ik_solver: Optional[str]) -> tuple[R
     elif not isinstance(robot, Robot):
         raise ValueError(f"robot: expected 'scr3', 'panda' or an m2acd.Robot, got {type(robot).__name__}")
     if ik_solver is None:
-        ik_solver = "decoupled" if robot.name == "scr3" else "newton-mp"
+        ik_solver = "auto"
     return robot, ik_solver
