@@ -21,6 +21,7 @@ import os
 import subprocess
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -226,12 +227,17 @@ def _write_json(path: Path, obj) -> None:
 
 
 def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False, progress: bool = True,
-          command: str = "", stop_after_steps: int | None = None, export: bool = True) -> TrainResult:
+          command: str = "", stop_after_steps: int | None = None, export: bool = True,
+          on_report: Callable[[dict], None] | None = None) -> TrainResult:
     """Train (or, with ``resume``, continue) the run in ``run_dir`` and export its policy.
 
     With ``resume`` the run's stored config is used (``cfg`` may be ``None``; if given, only its
     ``total_steps`` is taken, to extend a run). ``stop_after_steps`` ends the loop early as a
     kill would (no final checkpoint or export) — for tests of :func:`train` resumption.
+    ``on_report``, if given, is called after every loop iteration that evaluated or wrote a
+    mid-run checkpoint, with ``{"env_steps", "eval": the new evaluation record or None,
+    "checkpoint": whether <run>/checkpoint was just written}`` (how ``m2acd.distributed`` reports
+    to Ray Tune); it only observes, so it cannot change the run.
     """
     run = Path(run_dir)
     ckdir = run / "checkpoint"
@@ -340,8 +346,10 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
                         writer.add_scalar(f"loss/{k}", float(v), r.env_steps)
         now = time.perf_counter()
         r.train_wall_s += now - t_last
+        evaluated = checkpointed = False
         if cfg.eval_interval and before // cfg.eval_interval < r.env_steps // cfg.eval_interval:
             do_eval()
+            evaluated = True
         if bar is not None:
             bar.update(n_new)
             post = {"sps": f"{r.env_steps / max(r.train_wall_s, 1e-9):.0f}"}
@@ -356,6 +364,10 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
             obs, _ = env.reset(seed=train_reset_seed(cfg.seed, r.segment))
             autoreset[:] = False
             ep_ret[:], ep_len[:] = 0.0, 0
+            checkpointed = True
+        if on_report is not None and (evaluated or checkpointed):
+            on_report({"env_steps": r.env_steps, "eval": r.evals[-1] if evaluated else None,
+                       "checkpoint": checkpointed})
         t_last = time.perf_counter()
 
     killed = stop_after_steps is not None and r.env_steps < cfg.total_steps
