@@ -4,6 +4,7 @@ Example::
 
     m2acd-train --algo m2acd --seed 0 --steps 20000 --num-envs 4 --reward tsr --out runs/m2acd-s0
     m2acd-train --resume runs/m2acd-s0            # continue a killed run bit-for-bit
+    m2acd-train --config sweep/best.json --seed 1 --out runs/tuned-s1   # a preset of m2acd-sweep
 
 Progress (tqdm: steps/s, mean episode return, last eval success), TensorBoard scalars under
 ``<out>/tb``, checkpoints under ``<out>/checkpoint`` and, at the end, the policy in
@@ -32,15 +33,19 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="m2acd-train", description=__doc__.split("\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     d = TrainConfig()
-    p.add_argument("--algo", choices=sorted(ALGORITHMS), default=d.algo)
-    p.add_argument("--preset", choices=PRESETS, default=d.preset, help="agent hyperparameters: tuned default or Table 1")
+    p.add_argument("--config", default=None, metavar="FILE",
+                   help="a preset JSON (as m2acd-sweep writes): algorithm, agent fields and env options; "
+                        "--algo/--preset/--set/--env-id/--reward/--env-kwargs given here override it")
+    p.add_argument("--algo", choices=sorted(ALGORITHMS), default=None, help=f"(default {d.algo})")
+    p.add_argument("--preset", choices=PRESETS, default=None,
+                   help=f"agent hyperparameters: tuned default or Table 1 (default {d.preset})")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override one agent hyperparameter (JSON value), e.g. --set gamma=0.9")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--steps", type=int, default=None, help=f"env steps (default {d.total_steps})")
     p.add_argument("--num-envs", type=int, default=d.num_envs)
-    p.add_argument("--reward", choices=("tsr", "dense", "sparse"), default="tsr")
-    p.add_argument("--env-id", default=DEFAULT_ENV_ID)
+    p.add_argument("--reward", choices=("tsr", "dense", "sparse"), default=None, help="(default tsr)")
+    p.add_argument("--env-id", default=None, help=f"(default {DEFAULT_ENV_ID})")
     p.add_argument("--env-kwargs", type=json.loads, default={}, metavar="JSON",
                    help='more env kwargs, e.g. \'{"max_target_distance_m": 0.1}\'')
     p.add_argument("--eval-interval", type=int, default=d.eval_interval)
@@ -68,16 +73,27 @@ def main(argv: list[str] | None = None) -> int:
         else:
             if not args.out:
                 raise ValueError("--out RUN_DIR is required (or --resume RUN_DIR)")
-            overrides = {}
+            preset = {"algo": TrainConfig().algo, "preset": TrainConfig().preset, "agent": {}, "env_kwargs": {}}
+            if args.config:
+                from m2acd.preset import load_preset
+
+                preset = load_preset(args.config)
+                if args.algo is not None and args.algo != preset["algo"]:
+                    raise ValueError(f"--algo {args.algo} contradicts {args.config}, a preset for {preset['algo']}")
+            algo = args.algo or preset["algo"]
+            overrides = dict(preset["agent"])
             for item in args.set:
                 key, sep, val = item.partition("=")
                 if not sep:
                     raise ValueError(f"--set needs FIELD=VALUE, got {item!r}")
                 overrides[key.strip()] = _value(val)
+            env_kwargs = {"reward": "tsr", **preset["env_kwargs"], **({"reward": args.reward} if args.reward else {}),
+                          **args.env_kwargs}
             cfg = TrainConfig(
-                algo=args.algo, preset=args.preset, overrides=overrides, seed=args.seed,
+                algo=algo, preset=args.preset or preset["preset"], overrides=overrides, seed=args.seed,
                 total_steps=args.steps if args.steps is not None else TrainConfig().total_steps,
-                num_envs=args.num_envs, env_id=args.env_id, env_kwargs={"reward": args.reward, **args.env_kwargs},
+                num_envs=args.num_envs, env_id=args.env_id or preset.get("env_id") or DEFAULT_ENV_ID,
+                env_kwargs=env_kwargs,
                 eval_interval=args.eval_interval, eval_episodes=args.eval_episodes, eval_num_envs=args.eval_num_envs,
                 checkpoint_interval=args.checkpoint_interval, torch_threads=args.threads,
                 tensorboard=not args.no_tensorboard,
