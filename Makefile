@@ -32,11 +32,11 @@ develop: deps
 $(PY):
 	python3 -m venv $(VENV)
 
-# The runtime, [test] and [train] requirements of pyproject.toml, installed once per change of it.
+# The runtime, [test], [train] and [distributed] requirements of pyproject.toml, installed once per change of it.
 deps: $(DEPS_STAMP)
 $(DEPS_STAMP): pyproject.toml | $(PY)
 	$(PIP) install --quiet --upgrade pip
-	$(PY) -c 'import tomllib; p = tomllib.load(open("pyproject.toml", "rb")); b = p["build-system"]["requires"]; d = p["project"]; o = d["optional-dependencies"]; print("\n".join(b + d["dependencies"] + o["test"] + o["train"]))' > $(VENV)/requirements.txt
+	$(PY) -c 'import tomllib; p = tomllib.load(open("pyproject.toml", "rb")); b = p["build-system"]["requires"]; d = p["project"]; o = d["optional-dependencies"]; print("\n".join(b + d["dependencies"] + o["test"] + o["train"] + o["distributed"]))' > $(VENV)/requirements.txt
 	$(PIP) install --quiet -r $(VENV)/requirements.txt
 	touch $@
 

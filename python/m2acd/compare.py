@@ -2,7 +2,12 @@
 
 ``m2acd-compare --algos ddpg td3 darc m2acd --seeds 0 1 2 3 4 --steps N --out report/`` runs
 every (algorithm, reward, seed) — TSR for all, plus dense for M2ACD (``--dense-for``) — in
-parallel worker processes (one per core by default, one torch thread each) and writes to ``out``:
+parallel worker processes (``--backend local``: ``--jobs``, one per core by default, one torch
+thread each) or as Ray Tune trials (``--backend ray``, on this machine or a cluster joined with
+``--address``; :mod:`m2acd.distributed`). Both run the same training loop on the same configs,
+so a run's curve is the same bit for bit under either. Each run lives in
+``out/runs/<algo>-<reward>-s<seed>/`` (a finished one with the same settings is reused), and
+``out`` gets:
 
 * ``curves.csv`` — every evaluation: algo, reward, seed, env_steps, success_rate, mean_return, …
 * ``summary.csv`` — per run: env steps to first ≥ 95 % eval success, final success, training
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import os
 import statistics
@@ -52,29 +58,50 @@ def mutation(evals: list[dict], drop: float = 0.10) -> bool | None:
     return any(r < 1.0 - drop for r in rates[first:])
 
 
-def run_one(job: dict) -> dict:
-    """Train one (algo, reward, seed) run; returns its summary and eval curve (worker process)."""
-    import torch
+def job_config(job: dict):
+    """The :class:`~m2acd.agents.loop.TrainConfig` of one (algo, reward, seed) job dict."""
+    from m2acd.agents.loop import TrainConfig
 
-    from m2acd.agents.loop import TrainConfig, train
-
-    torch.set_num_threads(1)
-    cfg = TrainConfig(
+    return TrainConfig(
         algo=job["algo"], seed=job["seed"], total_steps=job["steps"], num_envs=job["num_envs"], env_id=job["env_id"],
         env_kwargs={**job["env_kwargs"], "reward": job["reward"]}, eval_interval=job["eval_interval"],
-        eval_episodes=job["eval_episodes"], checkpoint_interval=max(job["steps"], 1), tensorboard=False,
-        preset=job.get("preset", "default"), overrides=job.get("overrides", {}),
+        eval_episodes=job["eval_episodes"], checkpoint_interval=job.get("checkpoint_interval") or max(job["steps"], 1),
+        tensorboard=False, preset=job.get("preset", "default"), overrides=job.get("overrides", {}),
     )
-    run_dir = Path(job["out"]) / "runs" / f"{job['algo']}-{job['reward']}-s{job['seed']}"
-    if (run_dir / "result.json").is_file():  # finished earlier: reuse
-        res = json.loads((run_dir / "result.json").read_text())
-    else:
-        import shutil
 
-        shutil.rmtree(run_dir, ignore_errors=True)
-        r = train(cfg, run_dir, progress=False, command="m2acd-compare")
-        res = json.loads((run_dir / "result.json").read_text())
-        del r
+
+def job_name(job: dict) -> str:
+    """``<algo>-<reward>-s<seed>``: the run's folder under ``<out>/runs``."""
+    return f"{job['algo']}-{job['reward']}-s{job['seed']}"
+
+
+#: TrainConfig fields that do not change a run's curve (ignored when reusing a finished run).
+_NOT_CURVE = ("tensorboard", "log_interval")
+
+
+def finished_result(run_dir: Path, cfg) -> dict | None:
+    """``result.json`` of the finished run in ``run_dir`` if it was trained with ``cfg``.
+
+    ``None`` when there is no finished run; ``ValueError`` when there is one of another config
+    (reusing it would mix curves of different settings in one report).
+    """
+    if not (run_dir / "result.json").is_file():
+        return None
+    want = json.loads(json.dumps(dataclasses.asdict(cfg)))
+    try:
+        have = json.loads((run_dir / "run.json").read_text())["train"]
+    except (OSError, ValueError, KeyError):
+        have = None
+    if have is not None:
+        diff = sorted(k for k in want if k not in _NOT_CURVE and have.get(k, want[k]) != want[k])
+        if diff:
+            raise ValueError(f"{run_dir} holds a finished run with other settings ({', '.join(diff)}: "
+                             f"{[have.get(k) for k in diff]} vs {[want[k] for k in diff]}); use another --out or remove it")
+    return json.loads((run_dir / "result.json").read_text())
+
+
+def summarize(job: dict, run_dir: Path, res: dict) -> dict:
+    """The report row of one finished run from its ``result.json`` dict ``res``."""
     evals = res["evals"]
     return {
         "algo": job["algo"], "reward": job["reward"], "seed": job["seed"], "run_dir": str(run_dir),
@@ -82,6 +109,81 @@ def run_one(job: dict) -> dict:
         "final_success": evals[-1]["success_rate"], "train_wall_s": res["train_wall_s"],
         "time_per_episode_s": res["train_time_per_episode_s"], "mutation": mutation(evals), "evals": evals,
     }
+
+
+def run_one(job: dict) -> dict:
+    """Train one (algo, reward, seed) run; returns its summary and eval curve (worker process)."""
+    import torch
+
+    from m2acd.agents.loop import train
+
+    torch.set_num_threads(1)
+    cfg = job_config(job)
+    run_dir = Path(job["out"]) / "runs" / job_name(job)
+    res = finished_result(run_dir, cfg)
+    if res is None:  # not finished earlier (else: reuse)
+        import shutil
+
+        shutil.rmtree(run_dir, ignore_errors=True)
+        r = train(cfg, run_dir, progress=False, command="m2acd-compare")
+        res = json.loads((run_dir / "result.json").read_text())
+        del r
+    return summarize(job, run_dir, res)
+
+
+def check_jobs(jobs: list[dict]) -> None:
+    """``ValueError`` for any job whose training or agent config is invalid, or whose folder holds
+    a finished run of other settings — before anything runs."""
+    from m2acd.agents import make_config
+
+    for job in jobs:
+        cfg = job_config(job)
+        cfg.validate()
+        make_config(cfg.algo, cfg.preset, **cfg.overrides)
+        finished_result(Path(job["out"]) / "runs" / job_name(job), cfg)
+
+
+def _line(r: dict) -> str:
+    return (f"{r['algo']:>5} {r['reward']:>6} seed {r['seed']}: 95% at {r['steps_to_95']}, final "
+            f"{r['final_success']:.3f}, {r['train_wall_s']:.1f} s")
+
+
+def run_ray(jobs: list[dict], *, address: str | None, cpus_per_run: float, max_failures: int,
+            storage: str | None) -> list[dict]:
+    """The jobs as Ray Tune trials (see :mod:`m2acd.distributed`); same rows as :func:`run_one`."""
+    from m2acd import distributed as dist
+
+    dist.require_ray()
+    out = Path(jobs[0]["out"]) if jobs else Path(".")
+    rows: dict[str, dict] = {}
+    todo = []
+    for job in jobs:
+        run_dir = out / "runs" / job_name(job)
+        cfg = job_config(job)
+        res = finished_result(run_dir, cfg)
+        if res is not None:
+            rows[job_name(job)] = summarize(job, run_dir, res)
+        else:
+            todo.append(dist.spec_for(job_name(job), cfg, run_dir))
+    by_name = {job_name(j): j for j in jobs}
+
+    def done(spec, outcome):
+        if outcome["status"] == "finished":
+            res = json.loads((Path(spec.dest) / "result.json").read_text())
+            rows[spec.name] = summarize(by_name[spec.name], Path(spec.dest), res)
+            dist.print_line(_line(rows[spec.name]))
+        else:
+            dist.print_line(f"{spec.name}: {outcome['status']} {outcome.get('error', '')}".rstrip())
+
+    if todo:
+        with dist.ray_session(address):
+            outcomes = dist.run_trials(todo, experiment="m2acd-compare", storage=storage or out / "ray",
+                                       cpus_per_run=cpus_per_run, max_failures=max_failures, on_done=done)
+        failed = [n for n, o in outcomes.items() if o["status"] != "finished"]
+        if failed:
+            raise RuntimeError(f"{len(failed)} run(s) did not finish under Ray: {', '.join(sorted(failed))} "
+                               f"(Tune's logs are under {storage or out / 'ray'})")
+    return [rows[job_name(j)] for j in jobs]
 
 
 def _median(xs):
@@ -249,9 +351,39 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-episodes", type=int, default=200)
     p.add_argument("--env-id", default=DEFAULT_ENV_ID)
     p.add_argument("--env-kwargs", type=json.loads, default={}, metavar="JSON")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel worker processes")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override one agent hyperparameter of every run (JSON value), e.g. --set batch_size=256")
+    p.add_argument("--checkpoint-interval", type=int, default=2000,
+                   help="env steps between checkpoints (each resets the sub-envs; as m2acd-train); a Ray trial "
+                        "whose worker dies resumes from its last one")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: a pool of --jobs processes; ray: one Ray Tune trial per run")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel worker processes (local)")
+    p.add_argument("--address", default=None, metavar="auto|HOST:PORT",
+                   help="ray: join this running cluster (default: start a local Ray sized to this machine)")
+    p.add_argument("--cpus-per-run", type=float, default=1, help="ray: CPUs reserved per trial (torch stays at 1 thread)")
+    p.add_argument("--max-failures", type=int, default=2, help="ray: restarts of a trial whose worker died")
+    p.add_argument("--storage", default=None, metavar="PATH",
+                   help="ray: Tune's storage (default OUT/ray; on a cluster a path every node sees, e.g. NFS)")
     p.add_argument("--out", default="report")
     args = p.parse_args(argv)
+    for name in ("steps", "num_envs", "eval_episodes", "jobs", "checkpoint_interval"):
+        if getattr(args, name) < 1:
+            print(f"m2acd-compare: error: --{name.replace('_', '-')} must be >= 1", file=sys.stderr)
+            return 2
+    if args.cpus_per_run <= 0 or args.max_failures < 0:
+        print("m2acd-compare: error: --cpus-per-run must be > 0 and --max-failures >= 0", file=sys.stderr)
+        return 2
+    overrides = {}
+    for item in args.set:
+        key, sep, val = item.partition("=")
+        if not sep:
+            print(f"m2acd-compare: error: --set needs FIELD=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        try:
+            overrides[key.strip()] = json.loads(val)
+        except ValueError:
+            overrides[key.strip()] = val
     out = Path(args.out)
     jobs = []
     for algo in args.algos:
@@ -260,23 +392,30 @@ def main(argv: list[str] | None = None) -> int:
             for seed in args.seeds:
                 jobs.append(dict(algo=algo, reward=reward, seed=seed, steps=args.steps, num_envs=args.num_envs,
                                  env_id=args.env_id, env_kwargs=args.env_kwargs, eval_interval=args.eval_interval,
-                                 eval_episodes=args.eval_episodes, out=str(out)))
+                                 eval_episodes=args.eval_episodes, checkpoint_interval=args.checkpoint_interval,
+                                 overrides=overrides, out=str(out)))
     results = []
     try:
-        if args.jobs > 1:
+        check_jobs(jobs)
+        if args.backend == "ray":
+            results = run_ray(jobs, address=args.address, cpus_per_run=args.cpus_per_run,
+                              max_failures=args.max_failures, storage=args.storage)
+        elif args.jobs > 1:
             import multiprocessing as mp
 
             with ProcessPoolExecutor(args.jobs, mp_context=mp.get_context("spawn")) as pool:
                 for r in pool.map(run_one, jobs):
-                    print(f"{r['algo']:>5} {r['reward']:>6} seed {r['seed']}: 95% at {r['steps_to_95']}, final "
-                          f"{r['final_success']:.3f}, {r['train_wall_s']:.1f} s", flush=True)
+                    print(_line(r), flush=True)
                     results.append(r)
         else:
             for j in jobs:
                 results.append(run_one(j))
-    except ValueError as e:
+    except ValueError as e:  # bad settings, a reused run of other settings, Ray missing
         print(f"m2acd-compare: error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:  # runs that failed under Ray
+        print(f"m2acd-compare: error: {e}", file=sys.stderr)
+        return 1
     write_report(results, out, args.eval_interval)
     m2 = [r for r in results if r["algo"] == "m2acd" and r["reward"] == "tsr"]
     if m2:
