@@ -21,7 +21,8 @@ enumerated as a grid instead — and every trial's full config is validated then
 field, distribution or value is one error line and exit code 2. Each trial trains ``--steps``
 env steps with the same ``--seed``, evaluated on held-out episodes every ``--eval-interval``
 steps; ASHA (``--scheduler asha``) stops trials whose metric is in the lower part at a rung
-(``--grace-period`` × ``--reduction-factor``^k env steps). The best trial among those that ran
+(``--grace-period`` × ``--reduction-factor``^k env steps; the default first rung is a quarter of
+the steps, but not before the first evaluation after ``learning_starts``). The best trial among those that ran
 all the steps (highest last ``--metric``; ties: the mean over its last three evaluations, then the
 lower trial number) is written as the preset ``DIR/best.json``.
 
@@ -393,7 +394,11 @@ def run_sweep(spec: dict, out: Path, *, backend: str, address: str | None, cpus_
         if spec["scheduler"] == "asha":
             from ray.tune.schedulers import ASHAScheduler
 
-            grace = grace_period or max(spec["eval_interval"], spec["steps"] // 4)
+            # not before the first evaluation after learning starts: earlier ones only measure the
+            # untrained initial policy, so ASHA would stop trials on noise
+            starts = int(_agent_defaults(spec["algo"], spec["preset"])["learning_starts"])
+            grace = grace_period or min(spec["steps"], max(spec["eval_interval"], spec["steps"] // 4,
+                                                           starts + spec["eval_interval"]))
             scheduler = ASHAScheduler(time_attr="env_steps", max_t=spec["steps"], grace_period=grace,
                                       reduction_factor=reduction_factor)
         dist.run_trials(specs, experiment="m2acd-sweep", storage=storage or out / "ray", cpus_per_run=cpus_per_run,
@@ -436,7 +441,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-interval", type=int, default=500)
     p.add_argument("--eval-episodes", type=int, default=100)
     p.add_argument("--checkpoint-interval", type=int, default=1000)
-    p.add_argument("--grace-period", type=int, default=None, help="ASHA: first rung in env steps (default steps/4)")
+    p.add_argument("--grace-period", type=int, default=None, help="ASHA: first rung in env steps (default: steps/4, at least learning_starts + eval interval)")
     p.add_argument("--reduction-factor", type=float, default=2.0, help="ASHA: rung spacing and kept fraction 1/rf")
     p.add_argument("--address", default=None, metavar="auto|HOST:PORT", help="ray: join this running cluster")
     p.add_argument("--cpus-per-run", type=float, default=1, help="ray: CPUs reserved per trial")
@@ -468,6 +473,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--backend local runs every trial to the end: use --scheduler none (ASHA needs ray)")
         if args.cpus_per_run <= 0 or args.max_failures < 0 or args.reduction_factor <= 1:
             raise ValueError("--cpus-per-run must be > 0, --max-failures >= 0, --reduction-factor > 1")
+        if args.grace_period is not None and not 0 < args.grace_period <= args.steps:
+            raise ValueError(f"--grace-period must be in [1, --steps = {args.steps}], got {args.grace_period}")
         spec = json.loads(json.dumps(build_spec(args)))
         out = Path(args.out)
         old = out / "sweep.json"

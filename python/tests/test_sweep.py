@@ -85,6 +85,9 @@ def test_cli_refuses_bad_input_before_anything_runs(tmp_path, capsys):
     bad.write_text(json.dumps({"gamma": {"choice": [0.9]}}))
     assert sweep.main(base[:-2] + ["--scheduler", "asha"]) == 2
     assert "use --scheduler none" in capsys.readouterr().err
+    bad.write_text(json.dumps({"gamma": {"choice": [0.9]}}))
+    assert sweep.main(base + ["--grace-period", "5000"]) == 2
+    assert "--grace-period must be in [1, --steps" in capsys.readouterr().err
     assert sweep.main(["--algo", "td3"]) == 2
     assert "--space, --out required" in capsys.readouterr().err
     assert not out.exists()
