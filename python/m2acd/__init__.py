@@ -9,11 +9,35 @@ the PyTorch agents and the training tools.
   base -> tip, lengths in metres, angles in radians.
 - ``m2acd.IkError``: a ``ValueError`` raised when IK finds no solution; ``.best`` holds the best
   attempt (an ``IkResult``).
+- ``m2acd.Scene``, ``m2acd.CollisionModel``: obstacles (our JSON, MoveIt ``PlanningScene``
+  YAML) and the collision model of a robot among them (``is_valid``, ``min_distance``,
+  ``motion_valid`` and batch forms).
+- ``m2acd.Policy``, ``m2acd.plan``: trained policies and the planner of ``m2acd plan``.
 - ``m2acd.nurbs``: NURBS interpolation, approximation, key points, resampling and metrics.
 - ``m2acd.envs``: the gymnasium reach environments (``m2acd/SCR3Reach-v0``,
   ``m2acd/SCR3ReachKinematic-v0``) and the native vector env.
 """
 
-from m2acd._native import IkBatchResult, IkError, IkResult, Robot, __version__
+from m2acd._native import (
+    CollisionModel,
+    IkBatchResult,
+    IkError,
+    IkResult,
+    Policy,
+    Robot,
+    Scene,
+    __version__,
+    plan,
+)
 
-__all__ = ["__version__", "Robot", "IkResult", "IkBatchResult", "IkError"]
+__all__ = [
+    "__version__",
+    "Robot",
+    "IkResult",
+    "IkBatchResult",
+    "IkError",
+    "Scene",
+    "CollisionModel",
+    "Policy",
+    "plan",
+]

@@ -13,8 +13,9 @@ Acting rules (noiseless): ``actor``: ``a = μ₁(ŝ)``; ``darc``: ``a₁`` if
 ``Q₁(ŝ, a₁) ≥ Q₂(ŝ, a₂)`` else ``a₂``; ``m2acd-eq8`` (paper Eq. 8): ``a₁`` if
 ``Q₁(ŝ,a₁) + Q₂(ŝ,a₁) ≥ Q₁(ŝ,a₂) + Q₂(ŝ,a₂)`` else ``a₂``, with ``a_i = μ_i(ŝ)``.
 
-:func:`load_policy` reads it back into a numpy :class:`Policy` implementing the same rule, and
-refuses (``PolicyError``) a file for another robot, URDF or observation layout.
+:func:`load_policy` reads it back into a :class:`Policy` that acts through the native planner's
+implementation of the same rule (``m2acd.Policy``), and refuses (``PolicyError``) a file for
+another robot, URDF or observation layout, or one the native loader finds malformed.
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +32,6 @@ VERSION = 1
 ACTING_RULES = ("m2acd-eq8", "darc", "actor")
 _NEEDED = {"m2acd-eq8": ("actor1", "actor2", "critic1", "critic2"), "darc": ("actor1", "actor2", "critic1", "critic2"),
            "actor": ("actor1",)}
-_ACTS = {"relu": lambda x: np.maximum(x, 0.0), "tanh": np.tanh, "identity": lambda x: x}
 
 
 class PolicyError(ValueError):
@@ -96,34 +95,22 @@ def export_policy(agent, out_dir: str | Path, *, observation_names: list[str], r
     return out
 
 
-@dataclass
-class _Net:
-    layers: list[tuple[np.ndarray, np.ndarray, str]]
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        for w, b, act in self.layers:
-            x = _ACTS[act](x @ w.T + b).astype(np.float32)
-        return x
-
-
 class Policy:
-    """A loaded policy: :meth:`act` applies the normalization and the file's acting rule (numpy f32)."""
+    """A loaded policy: :meth:`act` applies the normalization and the file's acting rule.
 
-    def __init__(self, meta: dict, nets: dict[str, _Net]) -> None:
+    A thin wrapper over the native ``m2acd.Policy`` (``m2acd-planner``), so Python and the Rust
+    planner act with one implementation; ``meta`` is the parsed ``policy.json``.
+    """
+
+    def __init__(self, meta: dict, native) -> None:
         self.meta = meta
-        self.nets = nets
+        self._native = native
         self.algorithm: str = meta["algorithm"]
         self.acting: str = meta["acting"]
         self.observation_names: list[str] = meta["observation"]["names"]
         self.obs_dim: int = meta["observation"]["dim"]
         self.act_dim: int = meta["action"]["dim"]
-        norm = meta["observation"]["normalization"]
-        self.mean = np.asarray(norm["mean"], np.float32) if norm else np.zeros(self.obs_dim, np.float32)
-        self.std = np.asarray(norm["std"], np.float32) if norm else np.ones(self.obs_dim, np.float32)
         self.low, self.high = float(meta["action"]["low"]), float(meta["action"]["high"])
-
-    def _q(self, name: str, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        return self.nets[name](np.concatenate([s, a], axis=-1))[..., 0]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Raw observations ``[n, obs_dim]`` (or ``[obs_dim]``) → actions ``[n, act_dim]`` (or ``[act_dim]``)."""
@@ -134,20 +121,7 @@ class Policy:
             raise ValueError(f"observation must be [n, {self.obs_dim}], got {list(np.shape(obs))}")
         if not np.all(np.isfinite(o)):
             raise ValueError("observation contains NaN or infinity")
-        s = ((o - self.mean) / self.std).astype(np.float32)
-        a1 = self.nets["actor1"](s)
-        if self.acting == "actor":
-            a = a1
-        else:
-            a2 = self.nets["actor2"](s)
-            if self.acting == "darc":
-                pick1 = self._q("critic1", s, a1) >= self._q("critic2", s, a2)
-            else:  # m2acd-eq8
-                pick1 = self._q("critic1", s, a1) + self._q("critic2", s, a1) >= self._q("critic1", s, a2) + self._q(
-                    "critic2", s, a2
-                )
-            a = np.where(pick1[:, None], a1, a2)
-        a = np.clip(a, self.low, self.high).astype(np.float32)
+        a = np.asarray(self._native.act(o), np.float32)
         return a[0] if single else a
 
 
@@ -159,9 +133,6 @@ def load_policy(directory: str | Path, *, robot: str | None = None, observation_
     else :class:`PolicyError` says which differs. Structural problems (format, version, missing or
     mis-shaped tensors, unknown activation or acting rule) are :class:`PolicyError` too.
     """
-    from safetensors import SafetensorError
-    from safetensors.numpy import load_file
-
     d = Path(directory)
     jpath, tpath = d / "policy.json", d / "policy.safetensors"
     if not jpath.is_file() or not tpath.is_file():
@@ -192,29 +163,13 @@ def load_policy(directory: str | Path, *, robot: str | None = None, observation_
         )
     if acting not in ACTING_RULES:
         raise PolicyError(f"unknown acting rule {acting!r}; expected one of {ACTING_RULES}")
-    try:
-        tensors = load_file(str(tpath))
-    except (SafetensorError, OSError, ValueError) as e:
-        raise PolicyError(f"{tpath} cannot be read: {e}") from e
-    nets: dict[str, _Net] = {}
     for name in _NEEDED[acting]:
         if name not in specs:
             raise PolicyError(f"acting rule {acting!r} needs network {name!r}")
-    for name, spec in specs.items():
-        in_dim = dim + act_dim if spec.get("input") == "obs+action" else dim
-        layers = []
-        for layer in spec["layers"]:
-            w, b, act = tensors.get(layer["weight"]), tensors.get(layer["bias"]), layer["activation"]
-            if w is None or b is None:
-                raise PolicyError(f"{tpath} lacks tensor {layer['weight']} or {layer['bias']}")
-            if act not in _ACTS:
-                raise PolicyError(f"{name}: unknown activation {act!r}")
-            if w.ndim != 2 or w.shape[1] != in_dim or b.shape != (w.shape[0],):
-                raise PolicyError(f"{name}: layer {layer['weight']} has shape {w.shape}, expected [*, {in_dim}]")
-            layers.append((w.astype(np.float32), b.astype(np.float32), act))
-            in_dim = w.shape[0]
-        out_dim = 1 if spec.get("input") == "obs+action" else act_dim
-        if in_dim != out_dim:
-            raise PolicyError(f"{name}: output dim {in_dim}, expected {out_dim}")
-        nets[name] = _Net(layers)
-    return Policy(meta, nets)
+    from m2acd import _native
+
+    try:
+        native = _native.Policy.load(str(d))
+    except (OSError, ValueError) as e:
+        raise PolicyError(f"{d}: {e}") from e
+    return Policy(meta, native)
