@@ -270,7 +270,7 @@ def test_batched_calls_from_threads_give_the_same_results():
         (lambda r: r.ik(np.diag([2.0, 1, 1, 1])), r"target: the upper-left 3×3 block must be a rotation"),
         (lambda r: r.ik(np.diag([-1.0, 1, 1, 1])), r"target: the upper-left 3×3 block must be a rotation"),
         (lambda r: r.ik(np.eye(4), np.zeros(6)), r"seed: expected shape \(7,\), got \(6,\)"),
-        (lambda r: r.ik(np.eye(4), solver="ccd"), r"solver: expected \"newton-mp\" or \"decoupled\""),
+        (lambda r: r.ik(np.eye(4), solver="ccd"), r"solver: expected \"auto\", \"newton-mp\" or \"decoupled\""),
         (lambda r: r.ik(np.eye(4), position_tolerance_m=-1.0), r"position_tolerance_m: expected a finite number > 0"),
         (lambda r: r.ik(np.eye(4), rotation_tolerance_rad=float("nan")), r"rotation_tolerance_rad"),
         (lambda r: r.ik(np.eye(4), max_restarts=-1), r"max_restarts: expected an integer ≥ 0, got -1"),

@@ -27,14 +27,14 @@ ONE_LINK = """<robot name="one"><link name="base"/><link name="link1"><collision
 def one_link(tmp_path_factory):
     p = tmp_path_factory.mktemp("urdf") / "one.urdf"
     p.write_text(ONE_LINK)
-    scene = m2acd.Scene(obstacles=[{"type": "sphere", "radius_m": 0.1, "position_m": [0.0, 0.8, 0.0], "name": "ball"}])
+    scene = m2acd.Scene(obstacles=[{"type": "sphere", "radius_m": 0.1, "position_m": [0.0, 0.6, 0.0], "name": "ball"}])
     return m2acd.CollisionModel.from_urdf(p, scene)
 
 
 def test_one_link_distances_are_analytic(one_link):
     for th in np.linspace(-3, 3, 61):
         c = np.array([0.5 * math.cos(th), 0.5 * math.sin(th), 0.0])
-        want = np.linalg.norm(c - [0, 0.8, 0]) - 0.2
+        want = np.linalg.norm(c - [0, 0.6, 0]) - 0.2
         d, link, obstacle = one_link.min_distance([th])
         assert abs(d - want) < 1e-12 and link == "link1" and obstacle == "ball"
         assert one_link.is_valid([th]) == (want > 0)

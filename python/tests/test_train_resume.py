@@ -100,12 +100,11 @@ def test_resume_by_cli_after_a_real_kill(tmp_path):
     res = subprocess.run([sys.executable, "-m", "m2acd.train", "--resume", str(tmp_path / "cut"), "--no-progress"],
                          env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    a = load_policy(tmp_path / "full" / "policy")
-    b = load_policy(tmp_path / "cut" / "policy")
-    for name in a.nets:
-        for (wa, ba, _), (wb, bb, _) in zip(a.nets[name].layers, b.nets[name].layers):
-            np.testing.assert_array_equal(wa, wb)
-            np.testing.assert_array_equal(ba, bb)
+    # Bit-identical weights: the exported tensors are the same bytes.
+    a = (tmp_path / "full" / "policy" / "policy.safetensors").read_bytes()
+    b = (tmp_path / "cut" / "policy" / "policy.safetensors").read_bytes()
+    assert a == b
+    load_policy(tmp_path / "cut" / "policy")
 
 
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path):
@@ -149,7 +148,8 @@ def test_exported_policy_acts_like_the_agent(tmp_path, algo):
     pol = load_policy(res.policy_dir, robot="point", observation_names=standin.OBSERVATION_NAMES)
     obs = np.random.default_rng(1).normal(size=(64, 26)).astype(np.float32) * 0.3
     obs[:, 14:23] += 0.4
-    np.testing.assert_allclose(pol.act(obs), res.agent.act_numpy(obs), atol=2e-6)
+    # The native (Rust, f32) forward pass against torch's: f32 sums in another order.
+    np.testing.assert_allclose(pol.act(obs), res.agent.act_numpy(obs), atol=2e-5)
     assert pol.act(obs[0]).shape == (3,)
 
 
@@ -172,7 +172,7 @@ def test_policy_for_another_robot_or_layout_is_refused(tmp_path):
     meta["networks"]["actor1"]["layers"][0]["weight"] = "critic1.0.weight"
     shutil.copy(res.policy_dir + "/policy.safetensors", bad / "policy.safetensors")
     (bad / "policy.json").write_text(json.dumps(meta))
-    with pytest.raises(PolicyError, match="shape"):
+    with pytest.raises(PolicyError, match="actor1 maps 29 -> 3, expected 26 -> 3"):
         load_policy(bad)
     with pytest.raises(ValueError):
         load_policy(res.policy_dir).act(np.zeros((2, 25), np.float32))
