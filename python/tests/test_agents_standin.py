@@ -31,17 +31,24 @@ OBSERVATION_NAMES = (
 ROBOT = "point"
 
 
+def _potential(d: np.ndarray) -> np.ndarray:
+    """The real env's TSR potential Φ(d) = ∫₀ᵈ ρ/0.005 + (1 − ρ)/0.02 (r_min 0.03, r_max 0.12)."""
+    r_min, r_max, a, c = 0.03, 0.12, 1 / 0.02, 1 / 0.005
+    span = r_max - r_min
+    d = np.maximum(d, 0.0)
+    near = np.where(d <= r_min, d,
+                    np.where(d < r_max, r_min + (span**3 - (r_max - np.minimum(d, r_max)) ** 3) / (3 * span**2),
+                             r_min + span / 3))
+    return a * (d - near) + c * near
+
+
 def _reward(kind: str, d: np.ndarray, d_prev: np.ndarray, success: np.ndarray, timeout: np.ndarray) -> np.ndarray:
-    """Like the real env: TSR = capture-weighted blend of progress on a 0.02 m and a 0.005 m scale."""
+    """Like the real env: TSR = Φ(d_prev) − Φ(d) with the two-stage gain, plus the terminals."""
     if kind == "dense":
         return (-d + 1.0 * success).astype(np.float32)
     if kind == "sparse":
         return np.where(success, 0.0, -1.0).astype(np.float32)
-    rho = np.clip((0.12 - d) / 0.09, 0.0, 1.0) ** 2
-    rho = np.where(d <= 0.03, 1.0, rho)
-    approach = np.clip((d_prev - d) / 0.02, -1, 1)
-    close = np.clip((d_prev - d) / 0.005, -1, 1)
-    return (rho * close + (1 - rho) * approach + 1.0 * success - 0.5 * timeout).astype(np.float32)
+    return (_potential(d_prev) - _potential(d) + 1.0 * success - 0.5 * timeout).astype(np.float32)
 
 
 class PointReachVecEnv(VectorEnv):

@@ -1,35 +1,54 @@
-//! The reach task's rewards: the paper's two-stage reward (TSR) and the two ablations.
+//! The reach task's rewards: the paper's two-stage reward (TSR), its two one-stage halves and
+//! the dense and sparse ablations.
 //!
 //! # TSR, as implemented here (paper Eq. 12, 20–22 and the three reward rules)
 //!
 //! Let `d` be the TCP–target distance after the step and `d_prev` before it (metres, base frame).
 //!
-//! * **Capture weight (Eq. 20).** `ρ_d = (r_max − d)² / (r_max − r_min)²` for
-//!   `r_min < d < r_max`, `ρ_d = 1` for `d ≤ r_min`, `ρ_d = 0` for `d ≥ r_max`.
+//! * **Capture weight (Eq. 20).** `ρ(x) = (r_max − x)² / (r_max − r_min)²` for
+//!   `r_min < x < r_max`, `ρ(x) = 1` for `x ≤ r_min`, `ρ(x) = 0` for `x ≥ r_max`.
 //!   The paper calls it a capture probability; its Eq. 12/22 `R = ρ_min·R_near + ρ_max·R_approaching`
-//!   weights the close term by it. We read `ρ_min := ρ_d` and `ρ_max := 1 − ρ_d`, so the two
-//!   stages blend continuously: far from the target only the approach term counts, inside
-//!   `r_min` only the close term.
-//! * **Approach term `R_approaching`** (progress toward the target):
-//!   `clip((d_prev − d) / approach_scale_m, −1, 1)`, `approach_scale_m` defaulting to the maximal
-//!   Cartesian step so that a full step straight at the target earns ≈ 1.
-//! * **Close term `R_near`** (precision near the target): the same progress measured on a finer
-//!   scale, `clip((d_prev − d) / close_scale_m, −1, 1)`, so that millimetre corrections near the
-//!   target are as visible to the agent as centimetre moves far from it. Both terms are
-//!   differences of a potential (`−d / scale`), i.e. potential-based shaping: hovering near the
-//!   target earns nothing, only reaching it does (this is Eq. 21's "reached the grasping position"
-//!   criterion, read as the Euclidean `d ≤ success_radius_m` and paid as `success_bonus`).
+//!   weights the close term by it. We read `ρ_min := ρ` and `ρ_max := 1 − ρ`, so the two
+//!   stages blend continuously: far from the target only the approach stage counts, inside
+//!   `r_min` only the close stage.
+//! * **Shaping: a potential difference.** `F = Φ(d_prev) − Φ(d)` with
+//!   `Φ(d) = ∫₀ᵈ g(x) dx` and the *gain* `g(x) = ρ(x)/close_scale_m + (1 − ρ(x))/approach_scale_m`:
+//!   the weight of Eq. 20 decides, at every distance the TCP passes through, whether a metre of
+//!   progress is paid at the approach rate (far) or the finer close rate (near). `Φ` is in
+//!   closed form ([`RewardConfig::potential`]). Because `F` telescopes, any closed loop of TCP
+//!   positions earns exactly zero undiscounted shaping (up to rounding), and any path from `d₀`
+//!   to `d₁` earns `Φ(d₀) − Φ(d₁)` however it wiggles: only reaching the target pays
+//!   (Ng, Harada & Russell 1999 potential-based shaping, undiscounted form). With the defaults a
+//!   full 2 cm step straight at the target earns 1 far away and up to 4 inside `r_min`.
+//!   `R_approaching` and `R_near` of Eq. 22 are the two parts of `F`:
+//!   `approach = ∫_d^{d_prev} (1 − ρ)/approach_scale_m` and `close = ∫_d^{d_prev} ρ/close_scale_m`.
+//! * **Success (Eq. 21)** is read as the Euclidean `d ≤ success_radius_m` and paid as
+//!   `success_bonus`.
 //! * **Rules.** (1) leaving the workspace: `workspace_penalty` (the maximum penalty, −1 by
 //!   default) and termination; (2) not reaching the target within `max_steps`: `timeout_penalty`
-//!   on the truncating step; (3) ordinary motion: nothing beyond the two terms above.
+//!   on the truncating step; (3) ordinary motion: nothing beyond the shaping above.
 //!   A contact between the robot and the table, an obstacle or a non-adjacent link of itself
 //!   (from rapier's narrow phase) costs `collision_penalty` per step in contact.
 //!
-//! Per-step shaping lies in [−1, 1]; the terminal bonus and penalties are added on top.
+//! # Where this reading departs from the paper
+//! * Eq. 21 is per axis in the paper (`S − G < Δ` for each of x, y, z: a box around the
+//!   target); we use a Euclidean ball of radius `success_radius_m`.
+//! * The paper does not define `R_near` and `R_approaching`; the two progress rates above are
+//!   ours. Nor does it say how `ρ` enters; we integrate it into the potential's gain. An earlier
+//!   version of this module weighted per-step progress by `ρ(d)` *after* the step and clipped each
+//!   term to ±1: that is not a potential difference, and oscillating between 3.95 cm and 3.0 cm
+//!   netted ≈ +0.1 per two steps, with γ = 0.9 as much as the success bonus.
+//! * The paper calls `r_min` the distance "within which a significant reward value is given"
+//!   and says the success probability there is "close to 90 %"; we set `ρ = 1` inside `r_min`
+//!   and keep a separate, smaller `success_radius_m` (1 cm) for Eq. 21.
 //!
-//! # Ablations (paper Table 4, "M2ACD without TSR")
-//! * `Dense`: `−d / dense_scale_m` (default 1 m, i.e. −distance in metres), plus the success
-//!   bonus and the workspace penalty.
+//! # Ablations
+//! * `ApproachOnly`: TSR with `ρ ≡ 0` (one stage at the approach rate); `CloseOnly`: `ρ ≡ 1`
+//!   (one stage at the close rate). Same terminal terms and penalties as TSR.
+//! * `Dense` (paper Table 4, "M2ACD without TSR"): `−d / dense_scale_m` (default 1 m, i.e.
+//!   −distance in metres), plus the success bonus and the workspace penalty. A full step changes
+//!   it by 0.02 with the default scale; `dense_scale_m = approach_scale_m` gives it TSR's
+//!   per-step change (±1 per full step) for an ablation that does not compare reward scales.
 //! * `Sparse`: `0` on the step that reaches the target, `−1` otherwise.
 
 use serde::{Deserialize, Serialize};
@@ -43,6 +62,10 @@ pub enum RewardKind {
     /// The paper's two-stage reward (default).
     #[default]
     Tsr,
+    /// TSR's potential with `ρ ≡ 0`: progress paid at the approach rate everywhere.
+    ApproachOnly,
+    /// TSR's potential with `ρ ≡ 1`: progress paid at the close rate everywhere.
+    CloseOnly,
     /// Negative distance.
     Dense,
     /// 0 on success, −1 otherwise.
@@ -54,10 +77,12 @@ impl std::str::FromStr for RewardKind {
     fn from_str(s: &str) -> Result<Self, SimError> {
         match s {
             "tsr" => Ok(Self::Tsr),
+            "approach_only" => Ok(Self::ApproachOnly),
+            "close_only" => Ok(Self::CloseOnly),
             "dense" => Ok(Self::Dense),
             "sparse" => Ok(Self::Sparse),
             other => Err(SimError::InvalidConfig(format!(
-                "unknown reward kind `{other}` (expected tsr, dense or sparse)"
+                "unknown reward kind `{other}` (expected tsr, approach_only, close_only, dense or sparse)"
             ))),
         }
     }
@@ -73,9 +98,11 @@ pub struct RewardConfig {
     pub r_min_m: f64,
     /// `r_max` of Eq. 20 in metres: outside it the capture weight is 0 (default 0.12 m).
     pub r_max_m: f64,
-    /// Distance change that earns a full approach reward of 1 (default 0.02 m = `max_step_m`).
+    /// Far-stage gain of the TSR potential: progress of this many metres earns 1 where `ρ = 0`
+    /// (default 0.02 m = `max_step_m`).
     pub approach_scale_m: f64,
-    /// Distance change that earns a full close reward of 1 (default 0.005 m).
+    /// Near-stage gain of the TSR potential: progress of this many metres earns 1 where `ρ = 1`
+    /// (default 0.005 m).
     pub close_scale_m: f64,
     /// Bonus on the step that reaches the target (default 1.0; TSR and Dense).
     pub success_bonus: f64,
@@ -156,6 +183,46 @@ impl RewardConfig {
         }
     }
 
+    /// `∫₀ᵈ ρ(x) dx` for the capture weight the kind uses (Eq. 20 for TSR, 0 or 1 for the
+    /// one-stage ablations), in closed form. `d` is clamped to ≥ 0.
+    fn integrated_weight(&self, d: f64) -> f64 {
+        let d = d.max(0.0);
+        match self.kind {
+            RewardKind::ApproachOnly => 0.0,
+            RewardKind::CloseOnly => d,
+            _ => {
+                let span = self.r_max_m - self.r_min_m;
+                if d <= self.r_min_m {
+                    d
+                } else if d < self.r_max_m {
+                    let rest = self.r_max_m - d;
+                    self.r_min_m + (span.powi(3) - rest.powi(3)) / (3.0 * span * span)
+                } else {
+                    self.r_min_m + span / 3.0
+                }
+            }
+        }
+    }
+
+    /// The two parts `(approach, close)` of the shaping potential at distance `d`:
+    /// `∫₀ᵈ (1 − ρ)/approach_scale_m` and `∫₀ᵈ ρ/close_scale_m`.
+    fn potential_parts(&self, d: f64) -> (f64, f64) {
+        let d = d.max(0.0);
+        let near = self.integrated_weight(d);
+        (
+            (d - near) / self.approach_scale_m,
+            near / self.close_scale_m,
+        )
+    }
+
+    /// The shaping potential `Φ(d) = ∫₀ᵈ g(x) dx`, `g = ρ/close_scale_m + (1 − ρ)/approach_scale_m`
+    /// (TSR and its one-stage ablations; see the module doc). Increasing in `d`, `Φ(0) = 0`;
+    /// a step from `d_prev` to `d` is paid `Φ(d_prev) − Φ(d)`.
+    pub fn potential(&self, distance_m: f64) -> f64 {
+        let (a, c) = self.potential_parts(distance_m);
+        a + c
+    }
+
     /// Scores one step. Pure: the same [`StepEvents`] always give the same [`RewardBreakdown`].
     pub fn evaluate(&self, ev: &StepEvents) -> RewardBreakdown {
         let mut b = RewardBreakdown {
@@ -163,12 +230,14 @@ impl RewardConfig {
             ..RewardBreakdown::default()
         };
         match self.kind {
-            RewardKind::Tsr => {
-                let delta = ev.prev_distance_m - ev.distance_m;
-                b.approach = (delta / self.approach_scale_m).clamp(-1.0, 1.0);
-                b.close = (delta / self.close_scale_m).clamp(-1.0, 1.0);
-                // Eq. 22 with ρ_min = ρ_d, ρ_max = 1 − ρ_d.
-                b.shaping = b.capture_weight * b.close + (1.0 - b.capture_weight) * b.approach;
+            RewardKind::Tsr | RewardKind::ApproachOnly | RewardKind::CloseOnly => {
+                // Eq. 22 as a potential difference: F = Φ(d_prev) − Φ(d), split into its
+                // approach (ρ_max = 1 − ρ) and close (ρ_min = ρ) parts.
+                let (a0, c0) = self.potential_parts(ev.prev_distance_m);
+                let (a1, c1) = self.potential_parts(ev.distance_m);
+                b.approach = a0 - a1;
+                b.close = c0 - c1;
+                b.shaping = self.potential(ev.prev_distance_m) - self.potential(ev.distance_m);
                 if ev.success {
                     b.terminal += self.success_bonus;
                 }
@@ -222,11 +291,12 @@ pub struct StepEvents {
 pub struct RewardBreakdown {
     /// Eq. 20 capture weight `ρ_d` after the step.
     pub capture_weight: f64,
-    /// `R_approaching` (TSR only).
+    /// `R_approaching`: the far-stage part of the potential difference (TSR kinds only).
     pub approach: f64,
-    /// `R_near` (TSR only).
+    /// `R_near`: the near-stage part of the potential difference (TSR kinds only).
     pub close: f64,
-    /// The per-step part in [−1, 1] (Eq. 22 for TSR).
+    /// The per-step part: `Φ(d_prev) − Φ(d)` (Eq. 22) for the TSR kinds, the distance or
+    /// failure term for Dense and Sparse.
     pub shaping: f64,
     /// Success bonus and workspace/timeout penalties.
     pub terminal: f64,
@@ -266,6 +336,44 @@ mod tests {
         }
     }
 
+    /// The gain `g(x) = dΦ/dx` written out from Eq. 20, independently of the closed form.
+    fn gain(c: &RewardConfig, x: f64) -> f64 {
+        let rho = c.capture_weight(x);
+        rho / c.close_scale_m + (1.0 - rho) / c.approach_scale_m
+    }
+
+    #[test]
+    fn potential_is_the_integral_of_the_two_stage_gain() {
+        let c = RewardConfig::default();
+        assert_eq!(c.potential(0.0), 0.0);
+        // composite Simpson on 20 000 panels against the closed form, across both breakpoints
+        for &d in &[0.004, 0.03, 0.0395, 0.07, 0.12, 0.3, 0.9] {
+            let n = 20_000;
+            let h = d / n as f64;
+            let mut s = gain(&c, 0.0) + gain(&c, d);
+            for i in 1..n {
+                s += gain(&c, i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+            }
+            let simpson = s * h / 3.0;
+            assert!(
+                (c.potential(d) - simpson).abs() < 1e-6,
+                "d = {d}: {} vs {simpson}",
+                c.potential(d)
+            );
+        }
+        // its derivative is the gain: close rate inside r_min, approach rate beyond r_max
+        for &x in &[0.01, 0.05, 0.08, 0.11, 0.2] {
+            let h = 1e-7;
+            let fd = (c.potential(x + h) - c.potential(x - h)) / (2.0 * h);
+            assert!(
+                (fd - gain(&c, x)).abs() < 1e-4 * gain(&c, x),
+                "x = {x}: {fd}"
+            );
+        }
+        assert!((gain(&c, 0.01) - 200.0).abs() < 1e-9);
+        assert!((gain(&c, 0.5) - 50.0).abs() < 1e-9);
+    }
+
     #[test]
     fn tsr_rewards_progress_and_punishes_retreat() {
         let c = RewardConfig::default();
@@ -275,25 +383,109 @@ mod tests {
         assert!((fwd.total - 1.0).abs() < 1e-9, "{fwd:?}");
         assert!((back.total + 1.0).abs() < 1e-9);
         assert_eq!(still.total, 0.0);
-        // near the target the close term dominates: 2 mm progress is worth more than far away
-        let near = c.evaluate(&ev(0.012, 0.010));
-        let far = c.evaluate(&ev(0.402, 0.400));
-        assert!(near.total > 3.0 * far.total, "{near:?} {far:?}");
+        // inside r_min the close rate pays: a full 2 cm step earns 0.02 / 0.005 = 4
+        let near = c.evaluate(&ev(0.03, 0.01));
+        assert!((near.total - 4.0).abs() < 1e-9, "{near:?}");
+        assert!((near.close - 4.0).abs() < 1e-9 && near.approach.abs() < 1e-12);
+        // the two parts of Eq. 22 add up to the shaping
+        for &(p, d) in &[(0.05, 0.03), (0.13, 0.11), (0.1, 0.06), (0.02, 0.04)] {
+            let b = c.evaluate(&ev(p, d));
+            assert!((b.approach + b.close - b.shaping).abs() < 1e-12, "{b:?}");
+            assert!(b.approach * b.close >= 0.0, "{b:?}");
+        }
+    }
+
+    /// The review's counterexample: oscillating between 3.95 cm and 3.0 cm used to net +0.1 per
+    /// two steps. Now a round trip nets zero and, discounted, oscillating forever is worth less
+    /// than stepping in once and staying.
+    #[test]
+    fn oscillating_near_the_target_earns_nothing() {
+        let c = RewardConfig::default();
+        let fwd = c.evaluate(&ev(0.0395, 0.030)).total;
+        let back = c.evaluate(&ev(0.030, 0.0395)).total;
+        assert!(fwd > 0.0);
+        assert!((fwd + back).abs() < 1e-12, "round trip nets {}", fwd + back);
+        let mut net = 0.0;
+        for _ in 0..1000 {
+            net += c.evaluate(&ev(0.0395, 0.030)).total + c.evaluate(&ev(0.030, 0.0395)).total;
+        }
+        assert!(net.abs() < 1e-9, "1000 round trips net {net}");
+        let gamma: f64 = 0.9;
+        let oscillate: f64 = (0..400)
+            .map(|t| gamma.powi(t) * if t % 2 == 0 { fwd } else { back })
+            .sum();
+        let step_in_and_stay = fwd;
+        assert!(
+            oscillate < step_in_and_stay - 1e-3,
+            "{oscillate} vs {step_in_and_stay}"
+        );
+    }
+
+    fn dist(p: [f64; 3]) -> f64 {
+        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
+    }
+
+    proptest::proptest! {
+        /// Any closed loop of TCP positions (target at the origin) that never reaches the target
+        /// earns zero undiscounted shaping, for every kind built on the potential and for random
+        /// valid `r_min`, `r_max` and scales.
+        #[test]
+        fn closed_loops_earn_zero_shaping(
+            pts in proptest::collection::vec(
+                (-0.25f64..0.25, -0.25f64..0.25, -0.25f64..0.25), 2..40),
+            r_min in 0.011f64..0.05,
+            extra in 0.01f64..0.2,
+            a_scale in 0.005f64..0.05,
+            c_scale in 0.001f64..0.02,
+            kind in proptest::sample::select(vec![
+                RewardKind::Tsr, RewardKind::ApproachOnly, RewardKind::CloseOnly]),
+        ) {
+            let c = RewardConfig {
+                kind,
+                r_min_m: r_min,
+                r_max_m: r_min + extra,
+                approach_scale_m: a_scale,
+                close_scale_m: c_scale,
+                ..RewardConfig::default()
+            };
+            let mut loop_pts: Vec<[f64; 3]> = pts
+                .iter()
+                .map(|&(x, y, z)| [x, y, z])
+                .filter(|p| dist(*p) > 0.01)
+                .collect();
+            proptest::prop_assume!(loop_pts.len() >= 2);
+            loop_pts.push(loop_pts[0]);
+            let mut total = 0.0;
+            let mut abs_sum = 0.0;
+            for w in loop_pts.windows(2) {
+                let b = c.evaluate(&ev(dist(w[0]), dist(w[1])));
+                proptest::prop_assert_eq!(b.terminal, 0.0);
+                total += b.total;
+                abs_sum += b.total.abs();
+            }
+            proptest::prop_assert!(total.abs() <= 1e-12 * (1.0 + abs_sum) * loop_pts.len() as f64,
+                "loop nets {} (|steps| sum {})", total, abs_sum);
+        }
+
+        /// An open path earns `Φ(start) − Φ(end)` however it wiggles.
+        #[test]
+        fn open_paths_earn_the_potential_drop(
+            ds in proptest::collection::vec(0.0f64..0.4, 2..40),
+        ) {
+            let c = RewardConfig::default();
+            let total: f64 = ds.windows(2).map(|w| c.evaluate(&ev(w[0], w[1])).shaping).sum();
+            let drop = c.potential(ds[0]) - c.potential(*ds.last().unwrap());
+            proptest::prop_assert!((total - drop).abs() < 1e-9, "{} vs {}", total, drop);
+        }
     }
 
     #[test]
-    fn tsr_shaping_stays_in_unit_range_and_terminals_add() {
+    fn terminals_add() {
         let c = RewardConfig::default();
-        for i in 0..200 {
-            for j in 0..200 {
-                let b = c.evaluate(&ev(i as f64 * 0.003, j as f64 * 0.003));
-                assert!((-1.0..=1.0).contains(&b.shaping), "{b:?}");
-            }
-        }
         let mut e = ev(0.012, 0.008);
         e.success = true;
         let s = c.evaluate(&e);
-        assert!(s.total > 1.0);
+        assert!((s.total - (s.shaping + 1.0)).abs() < 1e-12 && s.shaping > 0.0);
         let mut e = ev(0.3, 0.3);
         e.left_workspace = true;
         assert_eq!(c.evaluate(&e).total, -1.0);
@@ -303,6 +495,31 @@ mod tests {
         let mut e = ev(0.3, 0.3);
         e.collided = true;
         assert_eq!(c.evaluate(&e).total, -0.5);
+    }
+
+    #[test]
+    fn one_stage_ablations_pay_one_rate() {
+        let mut c = RewardConfig {
+            kind: RewardKind::ApproachOnly,
+            ..RewardConfig::default()
+        };
+        for &(p, d) in &[(0.03, 0.01), (0.1, 0.08), (0.4, 0.38)] {
+            assert!((c.evaluate(&ev(p, d)).total - (p - d) / 0.02).abs() < 1e-9);
+        }
+        c.kind = RewardKind::CloseOnly;
+        for &(p, d) in &[(0.03, 0.01), (0.1, 0.08), (0.4, 0.38)] {
+            assert!((c.evaluate(&ev(p, d)).total - (p - d) / 0.005).abs() < 1e-9);
+        }
+        assert_eq!(
+            "approach_only".parse::<RewardKind>().unwrap(),
+            RewardKind::ApproachOnly
+        );
+        assert_eq!(
+            "close_only".parse::<RewardKind>().unwrap(),
+            RewardKind::CloseOnly
+        );
+        let json = serde_json::to_string(&RewardKind::CloseOnly).unwrap();
+        assert_eq!(json, "\"close_only\"");
     }
 
     #[test]

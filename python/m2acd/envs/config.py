@@ -88,8 +88,8 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
     Starts from the defaults, overlays ``config`` (a dict or JSON text in the ``TaskConfig``
     layout, missing fields keep their defaults), then the keyword options:
 
-    - ``reward``: ``"tsr"`` (the paper's two-stage reward, default), ``"dense"`` or
-      ``"sparse"``, or a dict of ``RewardConfig`` fields;
+    - ``reward``: ``"tsr"`` (the paper's two-stage reward, default), ``"approach_only"``,
+      ``"close_only"``, ``"dense"`` or ``"sparse"``, or a dict of ``RewardConfig`` fields;
     - any ``RewardConfig`` coefficient (``r_min_m``, ``r_max_m``, ``approach_scale_m``,
       ``close_scale_m``, ``success_bonus``, ``workspace_penalty``, ``timeout_penalty``,
       ``collision_penalty``, ``dense_scale_m``);
@@ -120,7 +120,9 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
             elif isinstance(value, Mapping):
                 cfg["reward"].update(_plain("reward", value))
             else:
-                raise ValueError(f"reward: expected 'tsr', 'dense', 'sparse' or a dict, got {value!r}")
+                raise ValueError(
+                    f"reward: expected 'tsr', 'approach_only', 'close_only', 'dense', 'sparse' or a dict, got {value!r}"
+                )
         elif name in REWARD_KEYS:
             cfg["reward"][name] = _plain(name, value)
         elif name in ("workspace", "sampling_region"):

@@ -25,8 +25,9 @@ class ReachEnv(gym.Env):
     axis, default 0.02 m); IK (the SCR3 decoupled solver by default) turns it into joint
     targets, which the rapier simulation follows (``mode="dynamic"``) or which are set directly
     (``mode="kinematic"``). Observation (26,) float32, laid out as ``OBSERVATION_NAMES``.
-    Reward: the paper's two-stage reward TSR (Eq. 12, 20–22; ``reward="tsr"``) or the
-    ablations ``"dense"`` / ``"sparse"``. Episodes terminate on success (TCP within
+    Reward: the paper's two-stage reward TSR (Eq. 12, 20–22, as a potential difference;
+    ``reward="tsr"``) or the ablations ``"approach_only"`` / ``"close_only"`` (one stage) and
+    ``"dense"`` / ``"sparse"`` (see ``crates/sim/src/reward.rs``). Episodes terminate on success (TCP within
     ``success_radius_m``, ``info["is_success"]``) or on leaving the workspace, and truncate
     after ``max_steps``.
 
