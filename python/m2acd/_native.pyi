@@ -212,9 +212,10 @@ def nurbs_approximate(
     points: ArrayLike,
     degree: int = 3,
     control_points: Optional[int] = None,
-    tolerance: float = 0.002,
+    tolerance: Optional[float] = None,
     parametrization: str = "chord",
     smoothing: float = 0.0,
+    floor: float = 1e-4,
 ) -> tuple[NurbsCurve, dict]: ...
 def nurbs_keypoints(points: ArrayLike, k: int, turning_share: float = 0.3, turning_window: int = 2) -> npt.NDArray[np.int64]: ...
 def nurbs_smooth_keypoints(points: ArrayLike, k: int = 11, degree: int = 3, parametrization: str = "chord") -> NurbsCurve: ...

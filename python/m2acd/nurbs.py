@@ -73,18 +73,22 @@ def approximate_with_report(
     degree: int = 3,
     *,
     control_points: Optional[int] = None,
-    tolerance: float = 0.002,
+    tolerance: Optional[float] = None,
     parametrization: str = "chord",
     smoothing: float = 0.0,
+    floor: float = 1e-4,
 ) -> tuple[Curve, dict[str, Any]]:
     """Least-squares fit with ``C(0) = Q_0``, ``C(1) = Q_m`` (NB §9.4.1, Eq. 9.63–9.69).
 
-    Exactly ``control_points`` control points when given, else the fewest whose max error is
-    ≤ ``tolerance`` (points' units; default 2 mm). ``smoothing`` (λ ≥ 0) adds the bending
-    penalty ``λ · n_pts · ∫|C''|² du``. Returns ``(curve, report)`` with report keys
-    ``max_error``, ``rms_error``, ``params``, ``fits_tried``.
+    Exactly ``control_points`` control points when given; else the fewest whose max error is
+    ≤ ``tolerance`` (points' units) when given; else (the default) the fewest whose RMS residual
+    is at most the data's own noise level, estimated from the points (``m2acd_nurbs::noise_sigma``;
+    never closer than ``floor``, default 0.1 mm): a fit closer than the noise would follow it.
+    ``smoothing`` (λ ≥ 0) adds the bending penalty ``λ · n_pts · ∫|C''|² du`` at the count so
+    chosen: a larger λ bends less (the report's errors are the penalised curve's). Returns
+    ``(curve, report)`` with report keys ``max_error``, ``rms_error``, ``params``, ``fits_tried``.
     """
-    return _native.nurbs_approximate(points, degree, control_points, tolerance, parametrization, smoothing)
+    return _native.nurbs_approximate(points, degree, control_points, tolerance, parametrization, smoothing, floor)
 
 
 def approximate(
@@ -92,9 +96,10 @@ def approximate(
     degree: int = 3,
     *,
     control_points: Optional[int] = None,
-    tolerance: float = 0.002,
+    tolerance: Optional[float] = None,
     parametrization: str = "chord",
     smoothing: float = 0.0,
+    floor: float = 1e-4,
 ) -> Curve:
     """Like :func:`approximate_with_report`, returning only the curve."""
     return approximate_with_report(
@@ -104,6 +109,7 @@ def approximate(
         tolerance=tolerance,
         parametrization=parametrization,
         smoothing=smoothing,
+        floor=floor,
     )[0]
 
 

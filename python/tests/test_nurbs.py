@@ -170,3 +170,36 @@ def test_determinism():
 def test_bad_input_raises_value_error(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def _helix(n: int) -> np.ndarray:
+    t = np.linspace(0, 2 * np.pi, n)
+    return np.stack([0.1 * np.cos(t), 0.1 * np.sin(t), 0.05 * t / (2 * np.pi)], axis=1)
+
+
+def _off(curve, truth: np.ndarray) -> float:
+    s = np.asarray(curve.sample_by_arc_length(1000))
+    return float(np.sqrt(((s[:, None, :] - truth[None, :, :]) ** 2).sum(-1)).min(axis=1).max())
+
+
+def test_default_approximation_follows_the_true_helix_not_the_noise():
+    """The review's case: 100 helix points with 2 mm noise. Against the true helix, the default
+    fit is close and turns like it; a 2 mm max-error tolerance fits the noise; the bending penalty
+    (at a tolerance's count) bends less the larger it is."""
+    clean = _helix(100)
+    noisy = clean + np.random.default_rng(1).normal(0, 0.002, clean.shape)
+    truth = _helix(20001)
+    t_true = nurbs.total_turning_rad(clean)
+    dflt = nurbs.approximate(noisy)
+    t_def = nurbs.total_turning_rad(np.asarray(dflt.sample_by_arc_length(100)))
+    # the ends are pinned at the noisy first and last points (≈ 3.5 mm of 3-D noise), which
+    # bounds how close any pinned fit can be; a 2 mm max-error tolerance is much farther off
+    ends = max(np.linalg.norm(noisy[0] - clean[0]), np.linalg.norm(noisy[-1] - clean[-1]))
+    assert _off(dflt, truth) < max(0.003, ends + 0.001), (_off(dflt, truth), ends)
+    assert abs(t_def - t_true) < 0.15 * t_true, (t_def, t_true)
+    tight = nurbs.approximate(noisy, tolerance=0.002)
+    assert _off(tight, truth) > 1.5 * _off(dflt, truth)
+    assert nurbs.total_turning_rad(np.asarray(tight.sample_by_arc_length(100))) > 2 * t_true
+    turning = [nurbs.total_turning_rad(np.asarray(nurbs.approximate(noisy, tolerance=0.006, smoothing=lam)
+                                                  .sample_by_arc_length(100))) for lam in (0.0, 1e-6, 1e-5, 1e-4)]
+    assert all(b <= a + 1e-9 for a, b in zip(turning, turning[1:])), turning

@@ -14,8 +14,18 @@ pub enum ApproximationTarget {
     /// Exactly this many control points (`degree + 1 ..= points`; the upper end is interpolation).
     ControlPoints(usize),
     /// The fewest control points whose fit has max error `max_k |Q_k − C(ū_k)| <= tolerance`
-    /// (in the points' units). Found by doubling then bisection on the count.
+    /// (in the points' units). Found by doubling then bisection on the count. A tolerance below
+    /// the data's noise fits the noise: prefer [`ApproximationTarget::NoiseLevel`] for measured
+    /// or policy paths.
     Tolerance(f64),
+    /// The default. The fewest control points whose RMS residual is at most the data's own noise
+    /// level (the discrepancy principle): `rms_error <= max(σ̂ √D, floor)`, with `σ̂` the
+    /// per-coordinate noise estimated by [`noise_sigma`] and `floor` (points' units, ≥ 0) a lower
+    /// bound on how closely to fit. A fit closer than the noise would follow it.
+    NoiseLevel {
+        /// Smallest RMS residual aimed for, however clean the data (default 1e-4, 0.1 mm).
+        floor: f64,
+    },
 }
 
 /// Options for [`approximate`].
@@ -23,13 +33,17 @@ pub enum ApproximationTarget {
 pub struct ApproximationOptions {
     /// Degree `p` (default 3). Lowered to `points − 1` for fewer points.
     pub degree: usize,
-    /// Control-point count or tolerance (default `Tolerance(0.002)`, 2 mm for paths in metres).
+    /// Control-point count, tolerance or noise level (default `NoiseLevel { floor: 1e-4 }`).
     pub target: ApproximationTarget,
     /// Parameters of the data points (default chord length).
     pub parametrization: Parametrization,
     /// Bending penalty weight `λ >= 0` (default 0): minimises
     /// `Σ_k |Q_k − C(ū_k)|² + λ · n_pts · ∫_0^1 |C''(u)|² du`. The `n_pts` factor makes `λ`
-    /// independent of the number of points; `λ ≈ 1e-6..1e-4` is mild for metre-scale paths.
+    /// independent of the number of points; `λ ≈ 1e-6..1e-4` is mild to strong for metre-scale
+    /// paths. With a `Tolerance` or `NoiseLevel` target the control-point count is chosen on the
+    /// unpenalised fit and the penalty is then applied at that count, so a larger `λ` always
+    /// gives a curve that bends less (it never buys its tolerance back with more control
+    /// points); the report's errors are those of the penalised curve and may exceed the target.
     pub smoothing: f64,
 }
 
@@ -37,7 +51,7 @@ impl Default for ApproximationOptions {
     fn default() -> Self {
         Self {
             degree: 3,
-            target: ApproximationTarget::Tolerance(0.002),
+            target: ApproximationTarget::NoiseLevel { floor: 1e-4 },
             parametrization: Parametrization::ChordLength,
             smoothing: 0.0,
         }
@@ -114,57 +128,113 @@ pub fn approximate_with_report<const D: usize>(
                     "tolerance {tol} must be finite and > 0"
                 )));
             }
-            let mut tried = 0;
-            let mut attempt = |c: usize| -> Result<(NurbsCurve<D>, f64), NurbsError> {
-                tried += 1;
-                let curve = fit(&q, &ubar, p, c, lambda, opts.parametrization)?;
-                let e = max_error(&curve, &q, &ubar);
-                Ok((curve, e))
-            };
-            let mut lo = p + 1; // largest count known to fail (or the minimum)
-            let (c0, e0) = attempt(lo)?;
-            if e0 <= tol {
-                return Ok(report(c0, &q, ubar, tried));
+            let c = fewest_control_points(&q, &ubar, p, opts.parametrization, tol, false)?;
+            finish(&q, ubar, p, c, lambda, opts.parametrization)
+        }
+        ApproximationTarget::NoiseLevel { floor } => {
+            if !(floor.is_finite() && floor >= 0.0) {
+                return Err(NurbsError::InvalidOption(format!(
+                    "noise-level floor {floor} must be finite and >= 0"
+                )));
             }
-            let mut best = e0;
-            let mut hi = lo;
-            let good = loop {
-                if hi == m1 {
-                    return Err(NurbsError::ToleranceUnreachable {
-                        tolerance: tol,
-                        best,
-                    });
-                }
-                hi = (hi * 2).min(m1);
-                let (c, e) = attempt(hi)?;
-                best = best.min(e);
-                if e <= tol {
-                    break c;
-                }
-                lo = hi;
+            let aim = (noise_sigma(&q) * (D as f64).sqrt()).max(floor);
+            let c = if aim > 0.0 {
+                fewest_control_points(&q, &ubar, p, opts.parametrization, aim, true)?
+            } else {
+                (m1, 0) // noise-free and no floor: interpolate
             };
-            let mut good = good;
-            while hi - lo > 1 {
-                let mid = (lo + hi) / 2;
-                let (c, e) = attempt(mid)?;
-                if e <= tol {
-                    hi = mid;
-                    good = c;
-                } else {
-                    lo = mid;
-                }
-            }
-            Ok(report(good, &q, ubar, tried))
+            finish(&q, ubar, p, c, lambda, opts.parametrization)
         }
     }
 }
 
-fn max_error<const D: usize>(curve: &NurbsCurve<D>, q: &[SVector<f64, D>], ubar: &[f64]) -> f64 {
-    let mut ev = curve.evaluator();
-    q.iter()
-        .zip(ubar)
-        .map(|(p, &u)| (ev.point(u) - p).norm())
-        .fold(0.0, f64::max)
+/// The penalised fit at `c` control points and its report (`fits_tried` counts the search).
+fn finish<const D: usize>(
+    q: &[SVector<f64, D>],
+    ubar: Vec<f64>,
+    p: usize,
+    (c, tried): (usize, usize),
+    lambda: f64,
+    param: Parametrization,
+) -> Result<ApproximationReport<D>, NurbsError> {
+    let curve = fit(q, &ubar, p, c, lambda, param)?;
+    Ok(report(curve, q, ubar, tried + usize::from(lambda > 0.0)))
+}
+
+/// The fewest control points (doubling, then bisection) whose *unpenalised* fit has max error
+/// (or, with `rms`, RMS error) `<= aim`; with the number of fits tried.
+fn fewest_control_points<const D: usize>(
+    q: &[SVector<f64, D>],
+    ubar: &[f64],
+    p: usize,
+    param: Parametrization,
+    aim: f64,
+    rms: bool,
+) -> Result<(usize, usize), NurbsError> {
+    let m1 = q.len();
+    let tried = std::cell::Cell::new(0);
+    let attempt = |c: usize| -> Result<f64, NurbsError> {
+        tried.set(tried.get() + 1);
+        let curve = fit(q, ubar, p, c, 0.0, param)?;
+        let r = report(curve, q, ubar.to_vec(), 0);
+        Ok(if rms { r.rms_error } else { r.max_error })
+    };
+    let mut lo = p + 1; // largest count known to fail (or the minimum)
+    let e0 = attempt(lo)?;
+    if e0 <= aim {
+        return Ok((lo, tried.get()));
+    }
+    let mut best = e0;
+    let mut hi = lo;
+    loop {
+        if hi == m1 {
+            return Err(NurbsError::ToleranceUnreachable {
+                tolerance: aim,
+                best,
+            });
+        }
+        hi = (hi * 2).min(m1);
+        let e = attempt(hi)?;
+        best = best.min(e);
+        if e <= aim {
+            break;
+        }
+        lo = hi;
+    }
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if attempt(mid)? <= aim {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok((hi, tried.get()))
+}
+
+/// Per-coordinate noise `σ̂` of points sampled along a smooth curve: each interior point's offset
+/// from the midpoint of its neighbours, `e_k = Q_k − (Q_{k−1} + Q_{k+1})/2`, has covariance
+/// `1.5 σ² I` under independent noise (plus `h²C''/4` from the curve itself, small for dense
+/// samples), so `σ̂² = median |e_k|² / (1.5 · med χ²_D)` (median of χ²_D by Wilson–Hilferty).
+/// The median keeps a few genuine corners from passing for noise. 0 for fewer than 3 points.
+pub fn noise_sigma<const D: usize>(points: &[SVector<f64, D>]) -> f64 {
+    if points.len() < 3 {
+        return 0.0;
+    }
+    let mut e2: Vec<f64> = points
+        .windows(3)
+        .map(|w| (w[1] - 0.5 * (w[0] + w[2])).norm_squared())
+        .collect();
+    e2.sort_by(f64::total_cmp);
+    let n = e2.len();
+    let med = if n % 2 == 1 {
+        e2[n / 2]
+    } else {
+        0.5 * (e2[n / 2 - 1] + e2[n / 2])
+    };
+    let d = D as f64;
+    let chi2_median = d * (1.0 - 2.0 / (9.0 * d)).powi(3);
+    (med / (1.5 * chi2_median)).sqrt()
 }
 
 fn report<const D: usize>(

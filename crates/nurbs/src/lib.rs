@@ -7,11 +7,15 @@
 //! * [`NurbsCurve`] — a clamped rational B-spline over `SVector<f64, D>` (NB Eq. 4.1), with point
 //!   and derivative evaluation (NB A2.1–A2.3, A4.1–A4.2) that never allocates, and a span-caching
 //!   [`Evaluator`] for many parameters.
-//! * [`interpolate`] — global interpolation (NB §9.2.1–9.2.2, paper Eq. 23–26) solved as a banded
-//!   system in O(n) time and memory.
-//! * [`approximate`] — least squares with pinned ends (NB §9.4.1), by control-point count or by
-//!   tolerance, with an optional bending penalty.
-//! * [`keypoints`] / [`smooth_keypoints`] — the paper's "11 critical points" method.
+//! * [`interpolate`] — global interpolation solved as a banded system in O(n) time and memory:
+//!   NB §9.2.1 with averaged knots by default, or with end tangents NB §9.2.2 / the paper's
+//!   Eq. 23–26 (data parameters as knots, `n + 3` control points).
+//! * [`approximate`] — least squares with pinned ends (NB §9.4.1), by control-point count, by
+//!   tolerance or (the default) by the data's own noise level ([`noise_sigma`]), with an
+//!   optional bending penalty.
+//! * [`keypoints`] / [`smooth_keypoints`] / [`smooth_keypoints_paper`] — the paper's
+//!   "11 critical points" method (the selection rule is ours; `_paper` interpolates them with the
+//!   paper's Eq. 23–26 end-tangent form).
 //! * [`ArcLengthTable`] / [`resample`] — time parametrisation at a fixed period under speed and
 //!   acceleration limits.
 //! * [`metrics`] — G0 (Eq. 29), G1 (Eq. 30), turning, curvature, jerk and
@@ -40,14 +44,17 @@ mod params;
 mod timing;
 
 pub use approximate::{
-    approximate, approximate_with_report, ApproximationOptions, ApproximationReport,
+    approximate, approximate_with_report, noise_sigma, ApproximationOptions, ApproximationReport,
     ApproximationTarget,
 };
 pub use basis::MAX_DEGREE;
 pub use curve::{Derivatives, Evaluator, NurbsCurve};
 pub use error::NurbsError;
 pub use interpolate::{interpolate, InterpolationOptions};
-pub use keypoints::{keypoints, keypoints_with, smooth_keypoints, KeypointOptions};
+pub use keypoints::{
+    bessel_end_tangents, keypoints, keypoints_with, smooth_keypoints, smooth_keypoints_paper,
+    KeypointOptions,
+};
 pub use metrics::{compare_smoothness, SmoothnessReport};
 pub use params::{dedup_points, parameters, Parametrization};
 pub use timing::{resample, ArcLengthTable, Sample, TimingLimits};

@@ -69,7 +69,18 @@ fn cubic_interpolant_is_c2_at_interior_knots() {
         checked += 1;
     }
     assert!(checked > 20);
-    assert!(m2acd_nurbs::metrics::g0_max_gap(&c) < 1e-12);
+    // G0 is checked above (order 0); a curve could only break it with an interior knot of
+    // multiplicity degree + 1, which the constructor refuses:
+    let broken = m2acd_nurbs::NurbsCurve::new(
+        2,
+        vec![0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0],
+        (0..6).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect(),
+        vec![1.0; 6],
+    );
+    assert!(
+        matches!(broken, Err(NurbsError::InvalidKnots(_))),
+        "{broken:?}"
+    );
 }
 
 #[test]
@@ -375,4 +386,210 @@ fn fits_are_deterministic() {
             .iter()
             .zip(y.iter())
             .all(|(p, q)| p.to_bits() == q.to_bits())));
+}
+
+/// Largest distance of the curve (2000 arc-length samples) from the true helix of
+/// `common::helix(_, turns)` (radius 0.1 m, pitch 0.05 m), by a dense search over the helix.
+fn off_true_helix(c: &m2acd_nurbs::NurbsCurve<3>, turns: f64) -> f64 {
+    let truth = helix(40_001, turns);
+    sample_by_arc_length(c, 2000)
+        .iter()
+        .map(|p| {
+            truth
+                .iter()
+                .map(|t| (t - p).norm())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn bending_energy(c: &m2acd_nurbs::NurbsCurve<3>) -> f64 {
+    (0..=2000)
+        .map(|i| c.derivatives(i as f64 / 2000.0, 2).unwrap().values[2].norm_squared() / 2001.0)
+        .sum()
+}
+
+/// The review's case: 100 points of a helix with 2 mm noise. The default fit must follow the
+/// helix, not the noise (a 2 mm max-error tolerance cannot tell them apart), and the bending
+/// penalty must smooth, judged against the true curve.
+#[test]
+fn noisy_helix_default_and_penalty_against_the_true_curve() {
+    let turns = 1.0;
+    let clean = helix(100, turns);
+    let noisy = jitter(&clean, 0.002, 1);
+    let turn = |c: &m2acd_nurbs::NurbsCurve<3>| total_turning_rad(&sample_by_arc_length(c, 100));
+    let t_true = total_turning_rad(&clean);
+    let fit = |target, smoothing| {
+        approximate(
+            &noisy,
+            &ApproximationOptions {
+                target,
+                smoothing,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let sigma = m2acd_nurbs::noise_sigma(&noisy);
+    assert!((sigma - 0.002).abs() < 0.0004, "noise estimate {sigma}");
+    // on the clean helix only the curve's own second difference h²κ/2 (≈ 0.2 mm at 6.4 mm
+    // spacing) is left, well under the noise
+    assert!(m2acd_nurbs::noise_sigma(&clean) < 1.5e-4, "{}", m2acd_nurbs::noise_sigma(&clean));
+
+    let dflt = fit(ApproximationOptions::default().target, 0.0);
+    let tight = fit(ApproximationTarget::Tolerance(0.002), 0.0);
+    let (d_def, d_tight) = (off_true_helix(&dflt, turns), off_true_helix(&tight, turns));
+    let (t_def, t_tight) = (turn(&dflt), turn(&tight));
+    eprintln!(
+        "helix: true turning {t_true:.2}; default {t_def:.2} rad {:.1} mm ({} ctrl); \
+         tolerance 2 mm {t_tight:.2} rad {:.1} mm ({} ctrl)",
+        d_def * 1e3,
+        dflt.control_points().len(),
+        d_tight * 1e3,
+        tight.control_points().len()
+    );
+    assert!(d_def < 0.003, "default is {d_def} m off the true helix");
+    assert!(
+        (t_def - t_true).abs() < 0.15 * t_true,
+        "default turning {t_def} vs {t_true}"
+    );
+    assert!(
+        t_tight > 2.0 * t_true,
+        "a 2 mm tolerance no longer chases the noise? {t_tight}"
+    );
+
+    // The penalty smooths: at the count a 6 mm tolerance picks, a larger λ bends less and turns
+    // less, and the mild end stays as close to the true helix.
+    let base = fit(ApproximationTarget::Tolerance(0.006), 0.0);
+    let d_base = off_true_helix(&base, turns);
+    let mut last = (bending_energy(&base), turn(&base));
+    eprintln!("λ = 0: {:.2} rad, {:.1} mm", last.1, d_base * 1e3);
+    for lambda in [1e-6, 1e-5, 1e-4] {
+        let c = fit(ApproximationTarget::Tolerance(0.006), lambda);
+        assert_eq!(c.control_points().len(), base.control_points().len());
+        let now = (bending_energy(&c), turn(&c));
+        let d = off_true_helix(&c, turns);
+        eprintln!("λ = {lambda:e}: {:.2} rad, {:.1} mm", now.1, d * 1e3);
+        assert!(
+            now.0 < last.0,
+            "λ = {lambda}: bending {} !< {}",
+            now.0,
+            last.0
+        );
+        assert!(
+            now.1 <= last.1 + 1e-9,
+            "λ = {lambda}: turning {} > {}",
+            now.1,
+            last.1
+        );
+        if lambda == 1e-6 {
+            assert!(
+                d < d_base + 0.0005,
+                "λ = {lambda}: {d} m off (unpenalised {d_base})"
+            );
+        }
+        last = now;
+    }
+}
+
+/// Policy-like data (what the planner feeds the approximation): an arc of radius 0.25 m that
+/// descends 0.1 m, in steps of ~2 cm, with 2 mm noise on the interior points; the ends are exact,
+/// as in the planner (the measured start and the target itself). The default fit stays within
+/// noise of the true arc and turns about as much as it does.
+#[test]
+fn policy_steps_default_fit_follows_the_true_path() {
+    let truth = |s: f64| {
+        let a = s * std::f64::consts::FRAC_PI_2;
+        Vector3::new(0.25 * a.cos(), 0.25 * a.sin(), 0.3 - 0.1 * s)
+    };
+    let n = 22; // quarter arc ≈ 0.41 m in 21 steps ≈ 2 cm
+    let clean: Vec<_> = (0..n).map(|i| truth(i as f64 / (n - 1) as f64)).collect();
+    let dense: Vec<_> = (0..=20_000).map(|i| truth(i as f64 / 20_000.0)).collect();
+    let t_true = total_turning_rad(&dense);
+    for seed in 0..5 {
+        let mut noisy = jitter(&clean, 0.002, 100 + seed);
+        noisy[0] = clean[0];
+        noisy[n - 1] = clean[n - 1];
+        let c = approximate(&noisy, &ApproximationOptions::default()).unwrap();
+        let off = sample_by_arc_length(&c, 500)
+            .iter()
+            .map(|p| {
+                dense
+                    .iter()
+                    .map(|t| (t - p).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max);
+        let t = total_turning_rad(&sample_by_arc_length(&c, 500));
+        let t_noisy = total_turning_rad(&noisy);
+        eprintln!(
+            "policy path seed {seed}: {} ctrl, {:.1} mm off, turning {t:.2} (true {t_true:.2}, raw {t_noisy:.2})",
+            c.control_points().len(),
+            off * 1e3
+        );
+        assert!(off < 0.004, "seed {seed}: {off} m off the true path");
+        assert!(
+            (t - t_true).abs() < 0.35 * t_true,
+            "seed {seed}: turning {t} vs {t_true}"
+        );
+    }
+}
+
+/// The planner's two key-point forms side by side on policy-like paths (a quarter arc descending
+/// 0.1 m, ~2 cm steps, 2 mm noise, 11 key points): NB §9.2.1 averaged knots (`smooth_keypoints`
+/// with default options) against the paper's Eq. 23–26 with Bessel end tangents
+/// (`smooth_keypoints_paper`). Both pass through the key points; the paper form leaves along
+/// the Bessel tangents. Reports G1 (Eq. 30) and the deviation from the true path of each
+/// (`cargo test -p m2acd-nurbs --test fitting keypoint_forms -- --nocapture`).
+#[test]
+fn keypoint_forms_measured_both_ways() {
+    use m2acd_nurbs::{bessel_end_tangents, compare_smoothness, smooth_keypoints_paper};
+    let truth = |s: f64| {
+        let a = s * std::f64::consts::FRAC_PI_2;
+        Vector3::new(0.25 * a.cos(), 0.25 * a.sin(), 0.3 - 0.1 * s)
+    };
+    let dense: Vec<_> = (0..=20_000).map(|i| truth(i as f64 / 20_000.0)).collect();
+    let off = |c: &m2acd_nurbs::NurbsCurve<3>| {
+        sample_by_arc_length(c, 500)
+            .iter()
+            .map(|p| {
+                dense
+                    .iter()
+                    .map(|t| (t - p).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    let (mut g_avg, mut g_pap, mut d_avg, mut d_pap) = (0.0, 0.0, 0.0, 0.0);
+    let runs = 10;
+    for seed in 0..runs {
+        let clean: Vec<_> = (0..22).map(|i| truth(i as f64 / 21.0)).collect();
+        let noisy = jitter(&clean, 0.002, 200 + seed);
+        let avg = smooth_keypoints(&noisy, 11, &InterpolationOptions::default()).unwrap();
+        let pap = smooth_keypoints_paper(&noisy, 11).unwrap();
+        let idx = keypoints(&noisy, 11).unwrap();
+        let sel: Vec<_> = idx.iter().map(|&i| noisy[i]).collect();
+        assert_eq!(
+            pap.control_points().len(),
+            sel.len() + 2,
+            "Eq. 26: n + 3 vertices"
+        );
+        let u = parameters(&sel, Parametrization::ChordLength).unwrap();
+        for (p, &uk) in sel.iter().zip(&u) {
+            assert!((pap.point(uk) - p).norm() < 1e-12 && (avg.point(uk) - p).norm() < 1e-12);
+        }
+        let (t0, _) = bessel_end_tangents(&sel);
+        let d0 = pap.derivatives(0.0, 1).unwrap().values[1];
+        assert!((d0.normalize() - t0.normalize()).norm() < 1e-9);
+        g_avg += compare_smoothness(&noisy, &avg).g1_smoothed / runs as f64;
+        g_pap += compare_smoothness(&noisy, &pap).g1_smoothed / runs as f64;
+        d_avg += off(&avg) / runs as f64;
+        d_pap += off(&pap) / runs as f64;
+    }
+    eprintln!(
+        "key-point forms over {runs} noisy policy-like paths: averaged knots G1 {g_avg:.4}, \
+         {:.2} mm off the true path; paper Eq. 23-26 G1 {g_pap:.4}, {:.2} mm off",
+        d_avg * 1e3,
+        d_pap * 1e3
+    );
 }

@@ -536,24 +536,31 @@ pub fn nurbs_interpolate(
 
 /// Least-squares approximation with pinned ends (NURBS Book §9.4.1) of ``points`` (N, D):
 /// exactly ``control_points`` control points if given, else the fewest whose max error is
-/// ≤ ``tolerance`` [L]; ``smoothing`` ≥ 0 is the bending penalty weight λ. Returns
+/// ≤ ``tolerance`` [L] if given, else (the default) the fewest whose RMS residual is at most the
+/// noise level estimated from the data (``floor`` ≥ 0 [L] the least it aims for);
+/// ``smoothing`` ≥ 0 is the bending penalty weight λ. Returns
 /// ``(curve, report)`` with report keys ``max_error``, ``rms_error``, ``params``,
 /// ``fits_tried``.
 #[pyfunction]
-#[pyo3(signature = (points, degree=3, control_points=None, tolerance=0.002, parametrization="chord", smoothing=0.0))]
+#[pyo3(signature = (points, degree=3, control_points=None, tolerance=None, parametrization="chord", smoothing=0.0, floor=1e-4))]
+#[allow(clippy::too_many_arguments)]
 pub fn nurbs_approximate<'py>(
     py: Python<'py>,
     points: &Bound<'py, PyAny>,
     degree: i64,
     control_points: Option<i64>,
-    tolerance: f64,
+    tolerance: Option<f64>,
     parametrization: &str,
     smoothing: f64,
+    floor: f64,
 ) -> PyResult<(PyCurve, Bound<'py, PyDict>)> {
     let degree = count("degree", degree)?;
-    let target = match control_points {
-        Some(n) => ApproximationTarget::ControlPoints(count("control_points", n)?),
-        None => ApproximationTarget::Tolerance(positive("tolerance", tolerance, false)?),
+    let target = match (control_points, tolerance) {
+        (Some(n), _) => ApproximationTarget::ControlPoints(count("control_points", n)?),
+        (None, Some(t)) => ApproximationTarget::Tolerance(positive("tolerance", t, false)?),
+        (None, None) => ApproximationTarget::NoiseLevel {
+            floor: positive("floor", floor, true)?,
+        },
     };
     let opts = ApproximationOptions {
         degree,
