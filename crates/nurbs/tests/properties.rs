@@ -1,5 +1,7 @@
 //! Property tests: no NaN, tolerance honoured, limits honoured.
 
+mod common;
+
 use m2acd_nurbs::{
     approximate_with_report, interpolate, resample, ApproximationOptions, ApproximationTarget,
     InterpolationOptions, TimingLimits,
@@ -54,9 +56,9 @@ proptest! {
         let lim = TimingLimits { period_s: 0.016, max_speed: vmax, max_accel: amax };
         match resample(&c, &lim) {
             Ok(s) => {
-                for x in &s {
-                    prop_assert!(x.velocity.norm() <= vmax * (1.0 + 1e-9), "speed {} > {}", x.velocity.norm(), vmax);
-                    prop_assert!(x.acceleration.norm() <= amax * (1.0 + 1e-9), "accel {} > {}", x.acceleration.norm(), amax);
+                // from the sampled positions, not the sampler's own (clamped) ṡ
+                if s.len() >= 3 {
+                    common::check_limits_by_finite_differences(&s, &lim, 0.02);
                 }
                 let last = s.last().unwrap();
                 prop_assert!((last.position - c.point(1.0)).norm() < 1e-9);

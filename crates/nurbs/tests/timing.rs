@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{helix, jitter};
+use common::{check_limits_by_finite_differences, helix, jitter};
 use m2acd_nurbs::metrics::{g1_variation, max_jerk};
 use m2acd_nurbs::{
     approximate, compare_smoothness, interpolate, resample, smooth_keypoints, ApproximationOptions,
@@ -10,33 +10,18 @@ use m2acd_nurbs::{
 };
 use nalgebra::{Vector2, Vector3};
 
-fn check_limits<const D: usize>(s: &[m2acd_nurbs::Sample<D>], lim: &TimingLimits) {
-    let eps = 1e-9;
+/// Time steps and monotone `u`, then the speed and acceleration limits from finite differences
+/// of the sampled positions (see `common::check_limits_by_finite_differences`).
+fn check_limits<const D: usize>(s: &[m2acd_nurbs::Sample<D>], lim: &TimingLimits) -> (f64, f64) {
     for w in s.windows(2) {
-        let dt = w[1].time_s - w[0].time_s;
-        assert!(dt > 0.0 && dt <= lim.period_s + 1e-12, "dt {dt}");
         assert!(w[1].u >= w[0].u - 1e-15, "u goes back");
     }
-    for x in s {
-        assert!(
-            x.velocity.norm() <= lim.max_speed * (1.0 + eps),
-            "speed {}",
-            x.velocity.norm()
-        );
-        assert!(
-            x.acceleration.norm() <= lim.max_accel * (1.0 + eps),
-            "accel {} at t={}",
-            x.acceleration.norm(),
-            x.time_s
-        );
-        assert!(x
-            .position
-            .iter()
-            .chain(x.velocity.iter())
-            .chain(x.acceleration.iter())
-            .all(|v| v.is_finite()));
-    }
+    check_limits_by_finite_differences(s, lim, ACCEL_FD_TOL)
 }
+
+/// Relative slack on the second-difference acceleration: it differs from the true acceleration
+/// by O(Δt · jerk) where the profile switches between accelerating, cruising and braking.
+const ACCEL_FD_TOL: f64 = 0.02;
 
 #[test]
 fn arc_length_of_exact_shapes() {
@@ -80,7 +65,9 @@ fn straight_line_trapezoid() {
         max_accel: 1.0,
     };
     let s = resample(&c, &lim).unwrap();
-    check_limits(&s, &lim);
+    let (v_ratio, _) = check_limits(&s, &lim);
+    // the cruise is really at the limit, measured from positions
+    assert!(v_ratio > 0.999, "{v_ratio}");
     // Trapezoid with a_t = a/√2 on a straight line: T = L/v + v/a_t.
     let a_t = 1.0 / std::f64::consts::SQRT_2;
     let t_expect = 1.0 / 0.5 + 0.5 / a_t;
@@ -110,11 +97,24 @@ fn curved_path_respects_limits_and_is_deterministic() {
         max_accel: 0.5,
     };
     let s = resample(&c, &lim).unwrap();
-    check_limits(&s, &lim);
+    let (v_ratio, a_ratio) = check_limits(&s, &lim);
+    // a limit is active somewhere, else the check above would be vacuous (second differences of
+    // 16 ms samples see ~0.88 of the acceleration limit on this curve, chords ~0.74 of the speed)
+    assert!(v_ratio > 0.7 && a_ratio > 0.8, "{v_ratio} {a_ratio}");
     assert!(s.len() > 10);
     let again = resample(&c, &lim).unwrap();
     assert_eq!(s, again);
-    assert!(max_jerk(&s).is_finite());
+    // Smoothing lowers the jerk of the timed motion: the interpolant through the noisy points
+    // themselves, timed under the same limits, jerks more.
+    let raw = interpolate(&noisy, &InterpolationOptions::default()).unwrap();
+    let s_raw = resample(&raw, &lim).unwrap();
+    check_limits(&s_raw, &lim);
+    assert!(
+        max_jerk(&s) < max_jerk(&s_raw),
+        "smoothed {} vs raw {}",
+        max_jerk(&s),
+        max_jerk(&s_raw)
+    );
     let bad = TimingLimits {
         max_speed: f64::NAN,
         ..lim
@@ -146,7 +146,10 @@ fn smoothing_improves_tangential_continuity() {
     assert!(imp > 50.0, "{imp}");
     assert!(r.max_turning_smoothed_rad < r.max_turning_raw_rad);
     assert!(r.jerk_smoothed < r.jerk_raw);
-    assert!(r.g0_max_gap < 1e-12);
+    // G0 with the task: the smoothed path starts and ends where the policy's path does (the
+    // curve's own continuity holds by construction: interior knot multiplicity <= degree).
+    assert!((c.point(0.0) - raw[0]).norm() < 1e-12);
+    assert!((c.point(1.0) - raw[raw.len() - 1]).norm() < 1e-12);
     assert!(r.max_deviation < 0.01);
     // The approximation path gives the same kind of improvement.
     let a = approximate(
@@ -167,5 +170,27 @@ fn smoothing_improves_tangential_continuity() {
     let lc = interpolate(&line, &InterpolationOptions::default()).unwrap();
     let lr = compare_smoothness(&line, &lc);
     assert!(lr.g1_raw < 1e-12);
-    assert!(lr.g1_improvement_percent.is_none() || lr.g1_smoothed > 0.0);
+    assert!(lr.g1_smoothed < 1e-12, "{lr:?}");
+    assert!(lr.g1_improvement_percent.is_none(), "{lr:?}");
+}
+
+/// `max_jerk` against a motion whose jerk is known: `a(t) = j·t` along x sampled every 16 ms
+/// has jerk `j` everywhere, with one step of `3j` inserted.
+#[test]
+fn max_jerk_of_a_known_motion() {
+    let j = 2.5;
+    let mk = |t: f64, a: f64| m2acd_nurbs::Sample::<3> {
+        time_s: t,
+        u: t,
+        position: Vector3::zeros(),
+        velocity: Vector3::zeros(),
+        acceleration: Vector3::new(a, 0.0, 0.0),
+    };
+    let mut s: Vec<_> = (0..50)
+        .map(|i| mk(i as f64 * 0.016, j * i as f64 * 0.016))
+        .collect();
+    assert!((max_jerk(&s) - j).abs() < 1e-9, "{}", max_jerk(&s));
+    let t = s[49].time_s + 0.016;
+    s.push(mk(t, s[49].acceleration.x + 3.0 * j * 0.016));
+    assert!((max_jerk(&s) - 3.0 * j).abs() < 1e-9, "{}", max_jerk(&s));
 }
