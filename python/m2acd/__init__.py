@@ -11,9 +11,43 @@ the PyTorch agents and the training tools.
   attempt (an ``IkResult``).
 - ``m2acd.nurbs``: NURBS interpolation, approximation, key points, resampling and metrics.
 - ``m2acd.envs``: the gymnasium reach environments (``m2acd/SCR3Reach-v0``,
-  ``m2acd/SCR3ReachKinematic-v0``) and the native vector env.
+  ``m2acd/SCR3ReachKinematic-v0``, and their goal-conditioned variants) and the native vector env.
+
+``import m2acd`` registers the environment ids with gymnasium (as panda-gym and
+gymnasium-robotics do), cheaply: the entry points are strings, so nothing of ``m2acd.envs`` is
+imported before ``gym.make``. ``m2acd.nurbs`` is imported with the package; ``m2acd.envs`` on
+first access.
 """
 
+import gymnasium as _gym
+
+from m2acd import nurbs
 from m2acd._native import IkBatchResult, IkError, IkResult, Robot, __version__
 
-__all__ = ["__version__", "Robot", "IkResult", "IkBatchResult", "IkError"]
+__all__ = ["__version__", "Robot", "IkResult", "IkBatchResult", "IkError", "nurbs", "envs"]
+
+#: The registered ids: (entry point, vector entry point or None, fixed keyword arguments).
+ENV_IDS = {
+    "m2acd/SCR3Reach-v0": ("m2acd.envs.reach:ReachEnv", "m2acd.envs.vector:ReachVectorEnv", {}),
+    "m2acd/SCR3ReachKinematic-v0": (
+        "m2acd.envs.reach:ReachEnv",
+        "m2acd.envs.vector:ReachVectorEnv",
+        {"mode": "kinematic"},
+    ),
+    # Goal-conditioned (Dict observation, compute_reward; for HER): m2acd.envs.goal.
+    "m2acd/SCR3ReachGoal-v0": ("m2acd.envs.goal:ReachGoalEnv", None, {}),
+    "m2acd/SCR3ReachGoalKinematic-v0": ("m2acd.envs.goal:ReachGoalEnv", None, {"mode": "kinematic"}),
+}
+
+for _id, (_entry, _vector_entry, _kwargs) in ENV_IDS.items():
+    if _id not in _gym.registry:
+        _gym.register(_id, entry_point=_entry, vector_entry_point=_vector_entry, kwargs=_kwargs)
+
+
+def __getattr__(name: str):
+    # ``m2acd.envs`` without an explicit import (it pulls in the env classes, so only on use).
+    if name == "envs":
+        import importlib
+
+        return importlib.import_module("m2acd.envs")
+    raise AttributeError(f"module 'm2acd' has no attribute {name!r}")

@@ -12,8 +12,6 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
-
 from m2acd.envs.config import (
     ACTION_DIM,
     OBS_DIM,
@@ -24,10 +22,13 @@ from m2acd.envs.config import (
     make_task_config,
 )
 from m2acd.envs.reach import ReachEnv
+from m2acd.envs.goal import ReachGoalEnv
 from m2acd.envs.vector import ReachVectorEnv
 
 ENV_ID = "m2acd/SCR3Reach-v0"
 KINEMATIC_ENV_ID = "m2acd/SCR3ReachKinematic-v0"
+GOAL_ENV_ID = "m2acd/SCR3ReachGoal-v0"
+GOAL_KINEMATIC_ENV_ID = "m2acd/SCR3ReachGoalKinematic-v0"
 ROBOT = "scr3"
 
 __all__ = [
@@ -42,13 +43,13 @@ __all__ = [
     "default_task_config",
     "ENV_ID",
     "KINEMATIC_ENV_ID",
+    "GOAL_ENV_ID",
+    "GOAL_KINEMATIC_ENV_ID",
+    "ReachGoalEnv",
 ]
 
-for _id, _kwargs in ((ENV_ID, {}), (KINEMATIC_ENV_ID, {"mode": "kinematic"})):
-    if _id not in gym.registry:
-        gym.register(
-            _id,
-            entry_point="m2acd.envs.reach:ReachEnv",
-            vector_entry_point="m2acd.envs.vector:ReachVectorEnv",
-            kwargs=_kwargs,
-        )
+# The ids are registered by ``import m2acd`` (python/m2acd/__init__.py), which every import of
+# this module runs first.
+import m2acd as _m2acd  # noqa: E402
+
+assert {ENV_ID, KINEMATIC_ENV_ID, GOAL_ENV_ID, GOAL_KINEMATIC_ENV_ID} <= set(_m2acd.ENV_IDS)
