@@ -40,7 +40,7 @@ def evaluate_policy(path: str | Path, episodes: int = 200, num_envs: int = 50, e
     env_id = meta["env"]["id"]
     kwargs = {**meta["env"]["kwargs"], **(env_kwargs or {})}
     env = make_vec_env(env_id, min(num_envs, episodes), kwargs)
-    em = env_metadata(env_id, kwargs, meta["observation"]["dim"])
+    em = env_metadata(env_id, kwargs, meta["observation"]["dim"], env)
     pol = load_policy(pdir, robot=em["robot"], observation_names=em["observation_names"],
                       urdf_sha256=em["urdf_sha256"] or None)
     low, high = env.single_action_space.low, env.single_action_space.high

@@ -130,18 +130,20 @@ def env_metadata(env_id: str, env_kwargs: dict, obs_dim: int, env=None) -> dict:
     base = getattr(env, "unwrapped", env)
     task_config = base.task_config() if base is not None and hasattr(base, "task_config") else dict(env_kwargs)
     if env_id.startswith("m2acd/"):
-        import m2acd
         import m2acd.envs as envs
+        from m2acd.envs.robot import resolve_robot
         from m2acd.export import urdf_sha256
 
-        robot_cls = getattr(m2acd, "Robot", None) or m2acd._native.Robot
-        robot = robot_cls.scr3()
-        urdf = robot.urdf_xml() if callable(robot.urdf_xml) else robot.urdf_xml
-        name = getattr(robot, "name", "scr3")
+        # The robot the env simulates (its ``robot`` kwarg), not always the SCR3: a policy
+        # trained on another robot must carry that robot's URDF hash, or the planner's
+        # compatibility check would accept it for the SCR3.
+        robot = getattr(base, "robot", None)
+        if robot is None:
+            robot, _ = resolve_robot(env_kwargs.get("robot", "scr3"), env_kwargs.get("ik_solver"))
         return {
             "observation_names": list(envs.OBSERVATION_NAMES),
-            "robot": (name() if callable(name) else name) or "scr3",
-            "urdf_sha256": urdf_sha256(urdf),
+            "robot": robot.name,
+            "urdf_sha256": urdf_sha256(robot.urdf_xml),
             "task_config": task_config,
         }
     import importlib
