@@ -141,20 +141,32 @@ fn leaving_the_workspace_terminates_with_max_penalty() {
     let mut cfg = TaskConfig::kinematic();
     cfg.workspace.max_m[2] = 0.52;
     cfg.sampling_region.max_m[2] = 0.45;
-    let mut task = ReachTask::new(cfg).unwrap();
+    let mut task = ReachTask::new(cfg.clone()).unwrap();
     task.reset(3).unwrap();
     let mut ended = None;
+    let mut prev_d = f64::NAN;
     for _ in 0..100 {
         let out = task.step([0.0, 0.0, 1.0]).unwrap();
         if out.terminated {
-            ended = Some(out);
+            ended = Some((prev_d, out));
             break;
         }
+        prev_d = out.info.distance_m;
     }
-    let out = ended.expect("climbing must leave the workspace");
+    let (prev_d, out) = ended.expect("climbing must leave the workspace");
     assert!(out.info.left_workspace);
-    // shaping ≤ 1 plus the −1 workspace penalty
-    assert!(out.reward <= 1e-6, "{}", out.reward);
+    // the potential difference of the step (Φ from the reward config) plus the −1 penalty
+    let shaping = cfg.reward.potential(prev_d) - cfg.reward.potential(out.info.distance_m);
+    assert!(
+        (out.info.reward.shaping - shaping).abs() < 1e-9,
+        "{:?}",
+        out.info.reward
+    );
+    assert!(
+        (f64::from(out.reward) - (shaping - 1.0)).abs() < 1e-5,
+        "{}",
+        out.reward
+    );
     assert!(out.info.reward.terminal == -1.0);
 }
 
@@ -256,24 +268,54 @@ fn golden_hashes() {
 const GOLDEN_KINEMATIC: u64 = 0xee8eadd16244493f;
 const GOLDEN_DYNAMIC: u64 = 0x18c44ea4019afbd4;
 
-/// Regression: after an episode that drives the arm into the table in `Dynamic` mode, new
-/// episodes can still be sampled (teleports must move the colliders too).
+/// Driving the arm straight down in `Dynamic` mode hits the table: rapier reports the contact,
+/// the step pays `collision_penalty` (and the workspace is *not* what stopped it: its floor is
+/// moved below the table top, else the default 4 cm floor ends the episode first, which is how
+/// the test this replaces passed), and the next episodes start contact-free and identical to a
+/// fresh task's.
 #[test]
-fn resets_after_table_contact_in_dynamic_mode() {
-    let mut task = ReachTask::new(TaskConfig::default()).unwrap();
+fn table_contact_is_reported_penalised_and_forgotten() {
+    let mut cfg = TaskConfig::default();
+    cfg.workspace.min_m[2] = -0.2;
+    let mut task = ReachTask::new(cfg.clone()).unwrap();
     task.reset(9).unwrap();
-    let mut touched = false;
+    let mut hit = None;
     for _ in 0..100 {
         let out = task.step([0.0, 0.0, -1.0]).unwrap();
-        touched |= out.info.collided || out.info.left_workspace;
+        assert!(
+            !out.info.left_workspace,
+            "left the workspace before touching the table"
+        );
+        if out.info.collided {
+            hit = Some(out);
+            break;
+        }
         if out.terminated || out.truncated {
             break;
         }
     }
-    assert!(touched);
+    let hit = hit.expect("driving down never touched the table");
+    assert!(hit.info.contacts.table, "{:?}", hit.info.contacts);
+    assert_eq!(hit.info.reward.collision, cfg.reward.collision_penalty);
+    let expected =
+        hit.info.reward.shaping + hit.info.reward.terminal + cfg.reward.collision_penalty;
+    assert!(
+        (f64::from(hit.reward) - expected).abs() < 1e-6,
+        "{:?}",
+        hit.info.reward
+    );
     for seed in 0..5 {
-        task.reset(seed).unwrap();
+        let obs = task.reset(seed).unwrap().to_vec();
         assert!(!task.contacts().any());
+        let fresh = ReachTask::new(cfg.clone())
+            .unwrap()
+            .reset(seed)
+            .unwrap()
+            .to_vec();
+        assert_eq!(
+            obs, fresh,
+            "seed {seed}: reset depends on the collision episode"
+        );
     }
 }
 
