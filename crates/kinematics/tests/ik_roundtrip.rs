@@ -87,3 +87,52 @@ fn panda_newton_mp_round_trip_10k() {
         sweep(&robot, &NewtonMp::default(), &PANDA_READY, 3),
     );
 }
+
+/// The paper's `ω₀ = ½` (Step 2) solves the same targets, with more iterations than the full
+/// Newton step (halving from ½ gives linear convergence near the solution, 1 quadratic);
+/// `ω₀` outside (0, 1] is a typed error.
+#[test]
+fn newton_mp_paper_initial_step() {
+    use m2acd_kinematics::{InverseKinematicsSolver, KinematicsError, NewtonMp, Robot};
+    let robot = Robot::scr3();
+    let full = NewtonMp::default();
+    let paper = NewtonMp::paper();
+    assert_eq!(paper.initial_step, 0.5);
+    assert_eq!(full.initial_step, 1.0);
+    let (mut it_full, mut it_paper) = (0, 0);
+    for (q, t) in common::reachable_targets(&robot, 30, 11) {
+        let seed: Vec<f64> = q.iter().map(|v| v + 0.05).collect();
+        let seed: Vec<f64> = seed
+            .iter()
+            .zip(
+                robot
+                    .lower_limits_rad()
+                    .iter()
+                    .zip(robot.upper_limits_rad()),
+            )
+            .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
+            .collect();
+        let a = full.solve(&robot, &t, &seed).unwrap();
+        let b = paper.solve(&robot, &t, &seed).unwrap();
+        for s in [&a, &b] {
+            let (p, r) = common::pose_distance(&robot.fk(&s.q).unwrap(), &t);
+            assert!(p <= 1e-9 && r <= 1e-9, "{p:e} {r:e}");
+        }
+        it_full += a.iterations;
+        it_paper += b.iterations;
+    }
+    assert!(
+        it_paper > it_full,
+        "ω₀ = ½: {it_paper} iterations, ω₀ = 1: {it_full}"
+    );
+    for bad in [0.0, -0.5, 1.5, f64::NAN] {
+        let s = NewtonMp::default().with_initial_step(bad);
+        assert!(
+            matches!(
+                s.solve(&robot, &robot.fk(&[0.0; 7]).unwrap(), &[0.0; 7]),
+                Err(KinematicsError::InvalidParameter(_))
+            ),
+            "ω₀ = {bad}"
+        );
+    }
+}

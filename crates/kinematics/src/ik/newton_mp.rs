@@ -15,21 +15,34 @@ use crate::robot::Robot;
 /// Newton-MP inverse kinematics (paper Eq. 2–5) for any chain, full 6-D pose or position only.
 ///
 /// With the pose error `F(Θ) = [p_t − p(Θ); log(R_t R(Θ)ᵀ)]` (base frame) and the geometric
-/// Jacobian `J(Θ)`, each iteration takes
+/// Jacobian `J(Θ) = F'(Θ)` (Eq. 3), each iteration takes the Newton step of Eq. 2 with the
+/// Moore–Penrose inverse of Eq. 5 in place of `F'⁻¹` (the Jacobian is not square):
 ///
-/// `Θ(k+1) = clamp(Θ(k) + ω · J⁺ F(Θ(k)))`, `J⁺ = Jᵀ(JJᵀ)⁻¹` (Eq. 3–4),
+/// `Θ(k+1) = clamp(Θ(k) + ω · J⁺ F(Θ(k)))`, `J⁺ = Jᵀ(JJᵀ)⁻¹` (Eq. 2 and 5),
 ///
 /// (the paper's `Θ − ω J⁺ F` with `F` signed as current − target), `clamp` keeping the joint
 /// limits. Where `JJᵀ` is numerically singular (a Cholesky pivot below
 /// `rank_tolerance · max diag`), the damped pseudo-inverse `Jᵀ(JJᵀ + λ²I)⁻¹` (= the SVD
-/// pseudo-inverse with `σ ↦ σ/(σ² + λ²)`, `λ = damping`) is used instead. The step factor `ω`
-/// starts at 1 and is halved while `‖F‖` does not decrease (Eq. 5), at most `max_halvings`
-/// times. An attempt succeeds when the position error is ≤ `position_tolerance_m` and (unless
-/// `position_only`) the rotation error is ≤ `rotation_tolerance_rad`; it is abandoned when the
-/// line search fails, when `|ΔΘ| < step_tolerance_rad` without success, or after
-/// `max_iterations`. Then a restart from a uniform random configuration within the limits is
-/// tried (ChaCha8 seeded with `seed`, so every call is deterministic), up to `max_restarts`.
-/// Position only: `F` and `J` keep their first three rows (the 3×n translational Jacobian).
+/// pseudo-inverse with `σ ↦ σ/(σ² + λ²)`, `λ = damping`) is used instead (Eq. 5's
+/// "not full rank" case). The step factor `ω` starts at `initial_step` (`ω₀`) and is halved
+/// while `‖F‖` does not decrease (Step 4: "ω should be updated to ½ω"), at most `max_halvings`
+/// times. The paper starts at `ω₀ = ½` (Step 2, [`NewtonMp::paper`]); our default is 1, the
+/// full Newton step, which converges quadratically near a solution where ½ converges only
+/// linearly (halving still guards the far steps).
+///
+/// Of Eq. 4's "complete constrained equation" we use only the first criterion, in our own
+/// form: the residual must decrease from one iterate to the next (the line search above), and an
+/// attempt succeeds when the position error is ≤ `position_tolerance_m` and (unless
+/// `position_only`) the rotation error is ≤ `rotation_tolerance_rad` (default 1e-9, not the
+/// paper's 1e-5 on `NORM(F, 3)`). Not used: the torque criterion `NORM(τ(k+1), 4) <
+/// NORM(τ(k), 4) < 1e-5` (kinematics has no torques; the paper does not say which torque) and
+/// `NORM(Θ(k), 4) < 1e-5` (read literally it asks the joint vector itself to vanish).
+///
+/// An attempt is abandoned when the line search fails, when `|ΔΘ| < step_tolerance_rad` without
+/// success, or after `max_iterations`. Then a restart from a uniform random configuration within
+/// the limits is tried (ChaCha8 seeded with `seed`, so every call is deterministic), up to
+/// `max_restarts`. Position only: `F` and `J` keep their first three rows (the 3×n
+/// translational Jacobian).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NewtonMp {
     /// Success threshold on `‖p_t − p‖`, m. Default `1e-9`.
@@ -46,6 +59,9 @@ pub struct NewtonMp {
     pub max_restarts: usize,
     /// Halvings of `ω` per iteration. Default `8`.
     pub max_halvings: usize,
+    /// `ω₀`, the step factor each line search starts from, in `(0, 1]`. Default `1.0` (full
+    /// Newton step); the paper's value is `0.5` ([`NewtonMp::paper`]).
+    pub initial_step: f64,
     /// `λ` of the damped pseudo-inverse used near singularities. Default `1e-4`.
     pub damping: f64,
     /// Relative Cholesky pivot below which `JJᵀ` counts as rank deficient. Default `1e-12`.
@@ -69,6 +85,7 @@ impl Default for NewtonMp {
             max_iterations: 20,
             max_restarts: 300,
             max_halvings: 8,
+            initial_step: 1.0,
             damping: 1e-4,
             rank_tolerance: 1e-12,
             max_step_rad: 1.0,
@@ -109,6 +126,19 @@ impl NewtonMp {
         self.seed = seed;
         self
     }
+    /// The paper's Newton-MP: `ω₀ = ½` (Step 2), and 100 iterations per attempt instead of 20:
+    /// with `ω ≤ ½` each step removes at most half of the linearised error, so reaching 1e-9 from
+    /// a 0.1 error takes ≥ 27 iterations (measured: the default 20 fails every target).
+    pub fn paper() -> Self {
+        Self::default()
+            .with_initial_step(0.5)
+            .with_max_iterations(100)
+    }
+    /// Sets `ω₀` (see [`NewtonMp::initial_step`]).
+    pub fn with_initial_step(mut self, omega0: f64) -> Self {
+        self.initial_step = omega0;
+        self
+    }
     /// Sets the damping `λ`.
     pub fn with_damping(mut self, damping: f64) -> Self {
         self.damping = damping;
@@ -136,6 +166,12 @@ impl NewtonMp {
             return Err(KinematicsError::InvalidParameter(
                 "max_step_rad must be finite and > 0".into(),
             ));
+        }
+        if !(self.initial_step.is_finite() && self.initial_step > 0.0 && self.initial_step <= 1.0) {
+            return Err(KinematicsError::InvalidParameter(format!(
+                "initial_step (ω₀) must be in (0, 1], got {}",
+                self.initial_step
+            )));
         }
         if self.max_iterations == 0 {
             return Err(KinematicsError::InvalidParameter(
@@ -230,8 +266,9 @@ impl InverseKinematicsSolver for NewtonMp {
                     let k = self.max_step_rad / dmax;
                     dq.iter_mut().for_each(|d| *d *= k);
                 }
-                // Eq. 5: halve ω while the residual does not decrease.
-                let mut omega = 1.0;
+                // Step 4 (Eq. 4's first criterion): halve ω, from ω₀, while the residual
+                // does not decrease.
+                let mut omega = self.initial_step;
                 let mut accepted = false;
                 for _ in 0..=self.max_halvings {
                     for ((qt, qv), d) in q_try.iter_mut().zip(&q).zip(&dq) {
