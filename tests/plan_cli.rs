@@ -73,8 +73,6 @@ fn paper_fig10_task_succeeds_and_writes_every_file() {
         assert!(v[key].is_number(), "{key} missing in {v}");
     }
     assert!(v["final_error_m"].as_f64().unwrap() <= 0.01);
-    // The joint trajectory respects the SCR3's 90°/s.
-    assert!(v["max_joint_speed_rad_s"].as_f64().unwrap() <= std::f64::consts::FRAC_PI_2 + 1e-9);
     // The smoothing is real: the smoothed path turns less than the raw one.
     assert!(v["g1_smoothed"].as_f64().unwrap() < v["g1_raw"].as_f64().unwrap());
     assert_eq!(
@@ -85,6 +83,31 @@ fn paper_fig10_task_succeeds_and_writes_every_file() {
     let traj = std::fs::read_to_string(out.join("joint_trajectory.csv")).unwrap();
     let header = traj.lines().next().unwrap();
     assert!(header.starts_with("time_s,q1_rad,") && header.ends_with(",qd7_rad_s"));
+    // The joint trajectory respects the SCR3's 90°/s, measured by finite differences of the
+    // written joint angles (not the planner's own `max_joint_speed_rad_s`, which it clamps).
+    let rows: Vec<Vec<f64>> = traj
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|s| s.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 10);
+    let mut fd_max = 0.0_f64;
+    for w in rows.windows(2) {
+        let dt = w[1][0] - w[0][0];
+        assert!(dt > 0.0, "time does not increase");
+        for j in 1..8 {
+            fd_max = fd_max.max((w[1][j] - w[0][j]).abs() / dt);
+        }
+    }
+    assert!(
+        fd_max <= std::f64::consts::FRAC_PI_2 * (1.0 + 1e-6),
+        "joint speed {fd_max} rad/s"
+    );
+    let reported = v["max_joint_speed_rad_s"].as_f64().unwrap();
+    assert!(
+        fd_max <= reported * (1.0 + 1e-3) + 1e-9,
+        "report {reported} under the measured {fd_max}"
+    );
     // The trajectory ends at the target: FK of the last row.
     let last: Vec<f64> = traj
         .lines()

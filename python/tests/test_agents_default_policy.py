@@ -58,7 +58,7 @@ def policy():
 def test_default_policy_metadata(policy):
     meta = json.loads((POLICY / "policy.json").read_text())
     assert meta["algorithm"] == "m2acd" and meta["acting"] == "m2acd-eq8"
-    assert meta["training"]["eval_success"] >= 0.95 and meta["training"]["commit"] != "unknown"
+    assert meta["training"]["commit"] != "unknown"
     size = sum(f.stat().st_size for f in POLICY.iterdir())
     assert size <= 5 * 1024 * 1024
 
@@ -75,3 +75,7 @@ def test_default_policy_succeeds_on_random_episodes(policy):
 
     res = evaluate_policy(POLICY, episodes=200, num_envs=50)
     assert res.success_rate >= 0.95, res
+    # policy.json's own figure (measured at training time on other seeds) is honest: within
+    # 5 points of what 200 held-out episodes measure here.
+    claimed = json.loads((POLICY / "policy.json").read_text())["training"]["eval_success"]
+    assert abs(claimed - res.success_rate) <= 0.05, (claimed, res)

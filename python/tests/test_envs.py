@@ -45,7 +45,17 @@ def test_registration_contract():
     assert cfg["max_steps"] == 7 and cfg["success_radius_m"] == 0.02 and cfg["reward"]["r_min_m"] == 0.02
     assert cfg["max_target_distance_m"] == 0.1
     json.dumps(cfg)  # plain JSON
-    assert "urdf" in m2acd.Robot.scr3().urdf_xml.lower() or "<robot" in m2acd.Robot.scr3().urdf_xml
+    # The URDF the env's robot carries is the robot it models: parsed independently, its movable
+    # joints and their limits are the ones the kinematics reports.
+    import xml.etree.ElementTree as ET
+
+    robot = m2acd.Robot.scr3()
+    root = ET.fromstring(robot.urdf_xml)
+    movable = [j for j in root.iter("joint") if j.get("type") in ("revolute", "prismatic")]
+    assert [j.get("name") for j in movable] == list(robot.joint_names) and len(movable) == 7
+    lo, hi = robot.joint_limits
+    np.testing.assert_allclose([float(j.find("limit").get("lower")) for j in movable], lo, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([float(j.find("limit").get("upper")) for j in movable], hi, rtol=0, atol=1e-12)
     obs, info = env.reset(seed=0)
     assert obs.dtype == np.float32 and obs.shape == (26,) and info["is_success"] is False
     for k in range(7):

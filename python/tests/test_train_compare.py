@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import csv
+import json
+import statistics
+import struct
 
 from m2acd import compare
 
@@ -31,14 +34,29 @@ def test_compare_writes_csv_table_and_plots(tmp_path):
     assert {(r["algo"], r["reward"]) for r in rows} == {("td3", "tsr"), ("m2acd", "tsr"), ("m2acd", "dense")}
     curves = list(csv.DictReader(open(out / "curves.csv")))
     assert len(curves) == 3 * 2
-    for f in ("fig8_9_success.png", "fig8_9_return.png", "tsr_vs_dense.png", "table4.md"):
-        assert (out / f).stat().st_size > 0
-    assert "| m2acd | dense |" in (out / "table4.md").read_text()
-    import m2acd._native as native
-
-    if hasattr(native, "nurbs_smooth_keypoints"):  # Fig. 12-13 needs the NURBS bindings
-        import json
-
-        metrics = json.loads((out / "smoothness.json").read_text())
-        assert len(metrics) == 4 and all("g1_raw" in m for m in metrics)
-        assert (out / "fig12_13_smoothness.png").stat().st_size > 0
+    # summary.csv is what curves.csv says: recomputed here from the evaluations themselves
+    for r in rows:
+        ev_run = [c for c in curves if (c["algo"], c["reward"], c["seed"]) == (r["algo"], r["reward"], r["seed"])]
+        rates = [(int(c["env_steps"]), float(c["success_rate"])) for c in ev_run]
+        assert [s for s, _ in rates] == [150, 300]
+        assert float(r["final_success"]) == rates[-1][1]
+        first95 = next((s for s, v in rates if v >= 0.95), None)
+        assert (r["steps_to_95"] or None) == (str(first95) if first95 is not None else None)
+    # table4.md's medians are the summary's
+    table = (out / "table4.md").read_text().splitlines()
+    for algo, reward in {(r["algo"], r["reward"]) for r in rows}:
+        line = next(l for l in table if l.startswith(f"| {algo} | {reward} |"))
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        finals = [float(r["final_success"]) for r in rows if (r["algo"], r["reward"]) == (algo, reward)]
+        assert cells[2] == str(len(finals)) and float(cells[4]) == round(statistics.median(finals), 3)
+    # the figures are real PNG images of a plausible size
+    for f in ("fig8_9_success.png", "fig8_9_return.png", "tsr_vs_dense.png", "fig12_13_smoothness.png"):
+        head = (out / f).read_bytes()[:24]
+        assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR", f
+        width, height = struct.unpack(">II", head[16:24])
+        assert width >= 300 and height >= 200, (f, width, height)
+    # Fig. 12-13: the NURBS bindings are part of the module (no silent skip); four planned paths.
+    # (That smoothing lowers G1 is a claim about trained paths, tested in test_nurbs / plan_cli;
+    # this 300-step policy's paths are too short and erratic for it.)
+    metrics = json.loads((out / "smoothness.json").read_text())
+    assert len(metrics) == 4 and all(m["samples"] >= 2 and m["g0_max_gap"] < 1e-9 for m in metrics)

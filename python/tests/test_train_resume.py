@@ -182,9 +182,25 @@ def test_eval_cli_reports_on_held_out_seeds(tmp_path, capsys):
     from m2acd import evaluate as ev
 
     train(cfg("td3", 300, eval_interval=0), tmp_path / "r", progress=False)
-    assert ev.main([str(tmp_path / "r"), "--episodes", "8", "--num-envs", "4", "--json"]) == 0
+    # Near targets, so that the short-trained policy solves some episodes and fails others.
+    kw = {"min_target_distance_m": 0.02, "max_target_distance_m": 0.06}
+    assert ev.main([str(tmp_path / "r"), "--episodes", "8", "--num-envs", "8", "--env-kwargs", json.dumps(kw),
+                    "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["episodes"] == 8 and 0.0 <= out["success_rate"] <= 1.0 and out["time_per_episode_s"] > 0
+    assert out["episodes"] == 8 and out["time_per_episode_s"] > 0
+    # The same 8 held-out episodes played here, one env per seed (sub-env j of reset(seed=s) is
+    # the single env reset with s + j), with the policy loaded from disk.
+    pol = load_policy(tmp_path / "r" / "policy")
+    successes = 0
+    for j in range(8):
+        env = standin.PointReachVecEnv(1, reward="tsr", **kw)
+        obs, _ = env.reset(seed=ev.TEST_SEED_BASE + j)
+        for _ in range(standin.MAX_STEPS + 1):
+            obs, _, term, trunc, info = env.step(np.asarray(pol.act(obs), np.float32))
+            if term[0] or trunc[0]:
+                successes += int(term[0])
+                break
+    assert out["success_rate"] == successes / 8, (out, successes)
     assert ev.main([str(tmp_path / "missing")]) == 2
 
 
