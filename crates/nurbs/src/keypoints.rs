@@ -128,8 +128,11 @@ pub fn keypoints_with<const D: usize>(
     Ok(out.into_iter().map(|i| idx[i]).collect())
 }
 
-/// The paper's smoothing: pick `k` key points ([`keypoints`]; the paper uses `k = 11`) and
-/// interpolate them ([`interpolate`], Eq. 23–28).
+/// Key-point smoothing: pick `k` key points ([`keypoints`]; the paper uses `k = 11`) and
+/// interpolate them with `opts` ([`interpolate`]; with the default options NB §9.2.1's
+/// averaged knots, *not* the paper's Eq. 23–26 — see [`smooth_keypoints_paper`]). The paper
+/// does not say how its 11 "critical points" are chosen: the selection rule of [`keypoints`]
+/// (arc length blended with windowed turning) is our own.
 pub fn smooth_keypoints<const D: usize>(
     points: &[SVector<f64, D>],
     k: usize,
@@ -138,4 +141,46 @@ pub fn smooth_keypoints<const D: usize>(
     let idx = keypoints(points, k)?;
     let sel: Vec<SVector<f64, D>> = idx.iter().map(|&i| points[i]).collect();
     interpolate(&sel, opts)
+}
+
+/// The paper's form of key-point smoothing: the `k` key points of [`keypoints`] (our selection
+/// rule) interpolated by the paper's Eq. 23–26 — chord-length parameters (Eq. 24) as the
+/// interior knots (Eq. 23) and the two end tangents `p'_0`, `p'_n` as extra conditions (Eq. 25,
+/// `n + 3` control points, Eq. 26). The paper does not say where its end tangents come from;
+/// we take the Bessel estimate (NB Eq. 9.30–9.31: the tangent at the end of the parabola through
+/// the first, resp. last, three key points in chord-length parameters), or the chord for two.
+pub fn smooth_keypoints_paper<const D: usize>(
+    points: &[SVector<f64, D>],
+    k: usize,
+) -> Result<NurbsCurve<D>, NurbsError> {
+    let idx = keypoints(points, k)?;
+    let sel: Vec<SVector<f64, D>> = idx.iter().map(|&i| points[i]).collect();
+    let opts = InterpolationOptions {
+        end_tangents: Some(bessel_end_tangents(&sel)),
+        ..InterpolationOptions::default()
+    };
+    interpolate(&sel, &opts)
+}
+
+/// Bessel end tangents (NB Eq. 9.30–9.31) of points with distinct neighbours: at each end the
+/// derivative of the parabola through the three end points, chord-length parametrised.
+pub fn bessel_end_tangents<const D: usize>(
+    q: &[SVector<f64, D>],
+) -> (SVector<f64, D>, SVector<f64, D>) {
+    let n = q.len();
+    if n < 3 {
+        let d = q[n - 1] - q[0];
+        return (d, d);
+    }
+    // Parabola through (0, a), (h1, b), (h1 + h2, c): derivative at 0 and at h1 + h2.
+    let end = |a: SVector<f64, D>, b: SVector<f64, D>, c: SVector<f64, D>| {
+        let (h1, h2) = ((b - a).norm(), (c - b).norm());
+        let (d1, d2) = ((b - a) / h1, (c - b) / h2);
+        // at the first point: (1 + h1/(h1+h2))·d1 − h1/(h1+h2)·d2
+        let w = h1 / (h1 + h2);
+        (1.0 + w) * d1 - w * d2
+    };
+    let t0 = end(q[0], q[1], q[2]);
+    let tn = -end(q[n - 1], q[n - 2], q[n - 3]);
+    (t0, tn)
 }
