@@ -23,8 +23,9 @@ use std::time::Instant;
 
 use m2acd_kinematics::{ik_path, InverseKinematicsSolver, KinematicsError, Robot, Scr3Decoupled};
 use m2acd_nurbs::{
-    approximate, compare_smoothness, interpolate, resample, smooth_keypoints, ApproximationOptions,
-    ApproximationTarget, InterpolationOptions, NurbsCurve, NurbsError, TimingLimits,
+    approximate, compare_smoothness, interpolate, resample, smooth_keypoints_paper,
+    ApproximationOptions, ApproximationTarget, InterpolationOptions, NurbsCurve, NurbsError,
+    TimingLimits,
 };
 use m2acd_sim::{ReachTask, SimError, StepFrame, TaskConfig, OBSERVATION_NAMES};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -91,7 +92,7 @@ pub enum PlanError {
 /// How the raw TCP path is smoothed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Smoothing {
-    /// The paper's method: interpolate this many key points (default 11).
+    /// Key points (default 11) interpolated in the paper's Eq. 23–26 form (Bessel end tangents).
     Keypoints(usize),
     /// Least-squares approximation within this tolerance, metres.
     Approximate {
@@ -496,7 +497,7 @@ fn finish(
         ));
     }
     let curve: NurbsCurve<3> = match smoothing {
-        Smoothing::Keypoints(k) => smooth_keypoints(&points, *k, &InterpolationOptions::default())?,
+        Smoothing::Keypoints(k) => smooth_keypoints_paper(&points, *k)?, // Eq. 23-26 form
         Smoothing::Approximate { tolerance_m } => approximate(
             &points,
             &ApproximationOptions {
