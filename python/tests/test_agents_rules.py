@@ -201,12 +201,23 @@ def test_m2acd_critic_losses_and_diverging_pairs():
     assert float(diag["critic_loss"]) > 0
 
 
-def test_m2acd_epsilon_schedule():
-    c = M2ACDConfig(epsilon_min=0.01, epsilon_decay_episodes=10)
+@pytest.mark.parametrize("algo", sorted(ALGORITHMS))
+def test_epsilon_greedy_is_shared_by_every_algorithm(algo):
+    c = make_config(algo, epsilon_min=0.01, epsilon_decay_episodes=10)
     assert c.epsilon(0) == 1.0
     assert math.isclose(c.epsilon(10), 0.01 + 0.99 * math.exp(-1))
     assert c.epsilon(10_000) == pytest.approx(0.01)
-    assert M2ACDConfig(epsilon_decay_episodes=0).epsilon(0) == 0.0
+    assert make_config(algo, epsilon_decay_episodes=0).epsilon(0) == 0.0
+    # ε = 1: every collected action is uniform, whatever the algorithm's own rule would say
+    # (the actors' tanh outputs of an untrained net stay near 0; uniform ones spread to ±1).
+    from m2acd.agents import make_agent
+
+    obs = np.zeros((4000, 26), np.float32)
+    always = make_agent(algo, 26, 3, make_config(algo, epsilon_min=1.0, exploration_noise=0.0), seed=0)
+    a = always.act_numpy(obs, explore=True, episodes=5)
+    assert np.abs(a).max() > 0.99 and abs(float(np.mean(a))) < 0.05 and 0.3 < float(np.var(a)) < 0.37
+    never = make_agent(algo, 26, 3, make_config(algo, epsilon_decay_episodes=0, exploration_noise=0.0), seed=0)
+    np.testing.assert_array_equal(never.act_numpy(obs, explore=True), never.act_numpy(obs))
 
 
 def test_paper_preset_is_table1():

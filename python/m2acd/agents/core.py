@@ -61,6 +61,14 @@ class AgentConfig:
     """Gradient steps per collected env transition (update-to-data ratio)."""
     exploration_noise: float = 0.1
     """Std of the Gaussian action noise ξ added while collecting data (action units, [-1, 1])."""
+    epsilon_min: float = 0.01
+    """ε-greedy exploration, shared by every algorithm (applied by :meth:`Agent.act_numpy` on top
+    of each algorithm's own :meth:`Agent.explore`): with probability ``ε_k`` a collected action is
+    uniform in ``[-1, 1]^m``, ``ε_k = ε_min + (1 − ε_min)·exp(−k / epsilon_decay_episodes)`` after
+    ``k`` finished episodes. ``ε_min`` is the paper's "exploration rate" (Table 1: 1e-2). The
+    paper gives ε-greedy to M2ACD; it is one option here so that every algorithm explores alike."""
+    epsilon_decay_episodes: float = 10.0
+    """EpsilonDecay of the ε schedule, in finished episodes (Table 1: 10); 0 disables ε-greedy."""
     normalize_obs: bool = True
     """Normalize observations by the mean/std of the warm-up transitions (frozen afterwards)."""
     obs_std_floor: float = 1e-2
@@ -94,6 +102,8 @@ class AgentConfig:
             (self.learning_starts >= 1, "learning_starts must be >= 1"),
             (self.updates_per_step > 0, "updates_per_step must be > 0"),
             (self.exploration_noise >= 0, "exploration_noise must be >= 0"),
+            (0.0 <= self.epsilon_min <= 1.0, "epsilon_min must be in [0, 1]"),
+            (self.epsilon_decay_episodes >= 0, "epsilon_decay_episodes must be >= 0"),
             (self.obs_std_floor > 0, "obs_std_floor must be > 0"),
             (isinstance(self.obs_fixed_scale, dict)
              and all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in self.obs_fixed_scale.values()),
@@ -104,6 +114,13 @@ class AgentConfig:
         for ok, msg in checks:
             if not ok:
                 raise ValueError(f"{type(self).__name__}: {msg}")
+
+    def epsilon(self, episodes: int) -> float:
+        """``ε_k = ε_min + (1 − ε_min)·exp(−k / EpsilonDecay)`` after ``k`` finished episodes (0 when
+        ``epsilon_decay_episodes`` is 0)."""
+        if self.epsilon_decay_episodes == 0:
+            return 0.0
+        return self.epsilon_min + (1.0 - self.epsilon_min) * math.exp(-episodes / self.epsilon_decay_episodes)
 
     def to_dict(self) -> dict:
         """JSON-able field values."""
@@ -268,6 +285,17 @@ class Agent:
             return action
         return (action + self.gaussian(action.shape, self.config.exploration_noise)).clamp(-1.0, 1.0)
 
+    def epsilon_greedy(self, a: torch.Tensor, episodes: int) -> torch.Tensor:
+        """Rows of ``a`` replaced, with probability ``ε_k`` (:meth:`AgentConfig.epsilon`), by
+        uniform actions in ``[-1, 1]^m`` (the agent's own generator)."""
+        eps = self.config.epsilon(episodes)
+        if eps <= 0:
+            return a
+        n, m = a.shape
+        random_rows = torch.rand(n, generator=self.gen) < eps
+        uniform = torch.rand((n, m), generator=self.gen) * 2.0 - 1.0
+        return torch.where(random_rows.unsqueeze(-1), uniform, a)
+
     def to_torch(self, batch: Batch) -> TorchBatch:
         """Convert a raw numpy minibatch, normalizing both observations."""
         norm = self.normalizer
@@ -316,7 +344,10 @@ class Agent:
     def act_numpy(self, obs: np.ndarray, explore: bool = False, episodes: int = 0) -> np.ndarray:
         """Raw observations ``[n, obs_dim]`` → actions ``[n, act_dim]`` in ``[-1, 1]`` (float32)."""
         obs_n = self.normalizer(torch.as_tensor(np.asarray(obs, np.float32)))
-        a = self.explore(obs_n, episodes) if explore else self.policy(obs_n)
+        if explore:
+            a = self.epsilon_greedy(self.explore(obs_n, episodes), episodes)
+        else:
+            a = self.policy(obs_n)
         return a.numpy().astype(np.float32, copy=False)
 
     def exported_networks(self) -> dict[str, nn.Sequential]:

@@ -20,7 +20,9 @@ Exploration ("Experiment settings") — ε-greedy on top of Eq. 7–8: with prob
     action is uniform in ``[-1, 1]^m``. *Reading:* the printed
     ``ε + (1 − ε)^(−Batch/EpsilonDecay)`` exceeds 1; we use the standard exponential schedule
     ``ε_k = ε_min + (1 − ε_min)·exp(−k / EpsilonDecay)`` with ``ε_min`` = the exploration rate
-    (0.01) and ``k`` the number of finished episodes.
+    (0.01) and ``k`` the number of finished episodes. The schedule is a shared option of every
+    algorithm (:attr:`AgentConfig.epsilon_min`, applied by :meth:`Agent.act_numpy`), with the same
+    default for all four, so that the comparison does not give exploration to M2ACD alone.
 
 Eq. 10 — target actions: ``â'_k = clip(μ'_k(ŝ') + clip(ξ_k, −c, c), −1, 1)``, ``k = 1, 2``, with
     independent noises (``ξ_{1,t}``, ``ξ_{2,t}``).
@@ -62,7 +64,6 @@ copies (τ = 1) every 100 steps. :class:`M2ACDConfig` defaults are the tuned pre
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import torch
@@ -81,17 +82,10 @@ class M2ACDConfig(AgentConfig):
     """Std of the target action noise ξ_k of Eq. 10 (action units)."""
     target_noise_clip: float = 0.5
     """Clip c of the Eq. 10 noise."""
-    epsilon_min: float = 0.01
-    """ε of the ε-greedy exploration ("exploration rate", Table 1: 1e-2)."""
-    epsilon_decay_episodes: float = 10.0
-    """EpsilonDecay of the ε schedule, in finished episodes (Table 1: 10); 0 disables ε-greedy."""
-
     def validate(self) -> None:
         super().validate()
         if self.policy_delay < 1 or self.target_noise < 0 or self.target_noise_clip < 0:
             raise ValueError("M2ACDConfig: policy_delay >= 1, target_noise >= 0, target_noise_clip >= 0")
-        if not (0.0 <= self.epsilon_min <= 1.0) or self.epsilon_decay_episodes < 0:
-            raise ValueError("M2ACDConfig: epsilon_min in [0, 1], epsilon_decay_episodes >= 0")
 
     @classmethod
     def paper(cls) -> M2ACDConfig:
@@ -108,12 +102,6 @@ class M2ACDConfig(AgentConfig):
             learning_starts=16,
             action_l2=0.0,  # Eq. 17 has no action penalty
         )
-
-    def epsilon(self, episodes: int) -> float:
-        """``ε_k = ε_min + (1 − ε_min)·exp(−k / EpsilonDecay)`` after ``k`` finished episodes."""
-        if self.epsilon_decay_episodes == 0:
-            return 0.0
-        return self.epsilon_min + (1.0 - self.epsilon_min) * math.exp(-episodes / self.epsilon_decay_episodes)
 
 
 class M2ACD(Agent):
@@ -154,18 +142,11 @@ class M2ACD(Agent):
         return self.choose(obs_n, self.online["actor1"](obs_n), self.online["actor2"](obs_n))
 
     def explore(self, obs_n: torch.Tensor, episodes: int) -> torch.Tensor:
-        """ε-greedy over Eq. 7–8 with noisy actions ``a_i = clip(μ_i(ŝ) + ξ_i)``."""
-        c: M2ACDConfig = self.config  # type: ignore[assignment]
+        """Eq. 7–8 with noisy actions ``a_i = clip(μ_i(ŝ) + ξ_i)`` (the shared ε-greedy is applied
+        on top by :meth:`Agent.act_numpy`)."""
         a1 = self.noisy(self.online["actor1"](obs_n))  # Eq. 7, ξ₁
         a2 = self.noisy(self.online["actor2"](obs_n))  # Eq. 7, ξ₂
-        a = self.choose(obs_n, a1, a2)  # Eq. 8
-        eps = c.epsilon(episodes)
-        if eps > 0:
-            n, m = a.shape
-            random_rows = torch.rand(n, generator=self.gen) < eps
-            uniform = torch.rand((n, m), generator=self.gen) * 2.0 - 1.0
-            a = torch.where(random_rows.unsqueeze(-1), uniform, a)
-        return a
+        return self.choose(obs_n, a1, a2)  # Eq. 8
 
     # -- Eq. 10–13: the TD target ------------------------------------------------------------
     def td_target(self, b: TorchBatch, noise1: torch.Tensor, noise2: torch.Tensor) -> torch.Tensor:
