@@ -97,7 +97,7 @@ pub enum PlanError {
 /// How the raw TCP path is smoothed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Smoothing {
-    /// The paper's method: interpolate this many key points (default 11).
+    /// Key points (default 11) interpolated in the paper's Eq. 23–26 form (Bessel end tangents).
     Keypoints(usize),
     /// Least-squares approximation within this tolerance, metres.
     Approximate {

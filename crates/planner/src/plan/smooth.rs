@@ -4,7 +4,7 @@
 //! successful rollout the last point is the target itself.
 
 use m2acd_nurbs::{
-    approximate, compare_smoothness, interpolate, smooth_keypoints, ApproximationOptions,
+    approximate, compare_smoothness, interpolate, smooth_keypoints_paper, ApproximationOptions,
     ApproximationTarget, InterpolationOptions, NurbsCurve, SmoothnessReport,
 };
 use nalgebra::Vector3;
@@ -39,7 +39,8 @@ pub(super) fn smooth(
         ));
     }
     let curve: NurbsCurve<3> = match smoothing {
-        Smoothing::Keypoints(k) => smooth_keypoints(&points, *k, &InterpolationOptions::default())?,
+        // The paper's form: Eq. 23–26 (end tangents) through our own key-point selection.
+        Smoothing::Keypoints(k) => smooth_keypoints_paper(&points, *k)?,
         Smoothing::Approximate { tolerance_m } => approximate(
             &points,
             &ApproximationOptions {
