@@ -278,6 +278,15 @@ impl Robot {
         &self.link_names
     }
 
+    /// Parallel to [`Robot::link_names`]: whether the link is attached to the previous one by
+    /// a fixed URDF joint (its pose relative to its parent never changes). The base link,
+    /// which has no parent in the chain, counts as fixed.
+    pub fn link_is_fixed(&self) -> Vec<bool> {
+        std::iter::once(true)
+            .chain(self.chain.iter().map(|c| c.movable.is_none()))
+            .collect()
+    }
+
     /// Lower joint limits, rad (m for prismatic joints); `-∞` for continuous joints.
     pub fn lower_limits_rad(&self) -> &[f64] {
         &self.lower_rad
