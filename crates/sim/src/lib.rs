@@ -6,7 +6,8 @@
 //! - [`reward`]: the two-stage reward (TSR, paper Eq. 12, 20–22) and the ablations.
 //! - [`observation`]: the observation layout ([`OBSERVATION_NAMES`]).
 //! - [`vec_env`]: [`VecEnv`], batched envs with gymnasium `NEXT_STEP` autoreset.
-//! - [`record`]: MCAP episode recordings for Foxglove, and a reader.
+//! - [`record`]: MCAP recordings: ROS 2 ([`record::ros2`]: `ros2 bag`, `rosbags`, Foxglove)
+//!   and the older JSON profile for Foxglove, and readers.
 //! - [`collision`]: stateless collision checks on copies of the world's shapes (episode
 //!   sampling, the `Kinematic` mode).
 //! - [`convert`]: the nalgebra (`f64`) ↔ rapier glam (`f32`) boundary.
@@ -30,6 +31,11 @@ pub use collision::CollisionModel;
 pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, TaskConfig};
 pub use error::SimError;
 pub use observation::{ACTION_DIM, OBSERVATION_NAMES, OBS_DIM};
+pub use record::ros2::{
+    read_ros2_recording, JointSampleRef, MarkerScene, ObstaclePrimitive, PathMarker,
+    PrimitiveShape, RobotModel, Ros2Message, Ros2Recorder,
+};
+pub use record::ros2_episode::Ros2EpisodeRecorder;
 pub use record::{read_recording, McapRecorder, RecordedMessage, StepFrame};
 pub use reward::{RewardBreakdown, RewardConfig, RewardKind, StepEvents};
 pub use task::{ReachTask, SharedIk, StepInfo, StepOutcome};

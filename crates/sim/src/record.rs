@@ -9,6 +9,9 @@
 //!
 //! All messages are JSON (`message_encoding = "json"`, schema encoding `jsonschema`).
 //! The file is written to `<path>.tmp` and renamed onto `<path>` by [`McapRecorder::finish`].
+//!
+//! This is the `json` profile (`--mcap-profile json`); the default recording is the ROS 2
+//! one of [`ros2`], which `ros2 bag`, `rosbags` and Foxglove all read.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -19,6 +22,10 @@ use nalgebra::Isometry3;
 use serde_json::{json, Value};
 
 use crate::SimError;
+
+pub mod ros2;
+pub mod ros2_episode;
+pub mod ros2_msgs;
 
 const TIME_SCHEMA: &str = r#"{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}}"#;
 
