@@ -2,12 +2,15 @@
 //!
 //! Files (in the output directory; `FORMAT` is `csv` or `json`):
 //! * `joint_trajectory.FORMAT`: `time_s, q1..q7 (rad), qd1..qd7 (rad/s)`, one row per 16 ms
-//!   sample (the last interval may be shorter);
+//!   sample (the last interval may be shorter); with [`Format::Ros2Yaml`] it is
+//!   `joint_trajectory.yaml`, a `control_msgs/action/FollowJointTrajectory` goal (see
+//!   [`ros2`]), and the two TCP files are CSV;
 //! * `tcp_raw.FORMAT`: the policy's raw TCP path, `step, time_s, x_m, y_m, z_m` (`base`);
 //! * `tcp_smoothed.FORMAT`: the smoothed, timed TCP path, `time_s, x/y/z_m, vx/vy/vz_m_s,
 //!   ax/ay/az_m_s2` (`base`);
-//! * optionally an MCAP recording of the whole episode with the smoothed path (opens in
-//!   Foxglove).
+//! * optionally an MCAP recording: by default ROS 2 ([`McapProfile::Ros2`], see [`ros2`]:
+//!   `ros2 bag`, `rosbags` and Foxglove read it), or the older JSON channels for Foxglove
+//!   ([`McapProfile::Json`]).
 //!
 //! Every file is written to `NAME.tmp` first and renamed only when all of them were written, so
 //! an error leaves no partial output. Numbers are printed in Rust's shortest round-trip form,
@@ -16,9 +19,14 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+use m2acd_kinematics::Robot;
 use m2acd_sim::McapRecorder;
 
 use crate::plan::Plan;
+
+pub mod ros2;
+
+pub use ros2::SceneInfo;
 
 /// File format of the trajectory files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,15 +35,31 @@ pub enum Format {
     Csv,
     /// One JSON object per file, columns as arrays.
     Json,
+    /// The joint trajectory as a `control_msgs/action/FollowJointTrajectory` goal in YAML
+    /// (`ros2 action send_goal`); the TCP paths as CSV.
+    Ros2Yaml,
 }
 
-impl Format {
-    fn extension(self) -> &'static str {
-        match self {
-            Self::Csv => "csv",
-            Self::Json => "json",
-        }
-    }
+/// Which channels the MCAP recording has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum McapProfile {
+    /// The ROS 2 profile: CDR messages of standard ROS 2 types (see [`ros2`]).
+    Ros2,
+    /// JSON channels (`foxglove.*` and `m2acd.*` schemas), Foxglove only.
+    Json,
+}
+
+/// An MCAP recording to write along with the files.
+#[derive(Debug, Clone, Copy)]
+pub struct McapRequest<'a> {
+    /// Path of the recording.
+    pub path: &'a Path,
+    /// Channel profile.
+    pub profile: McapProfile,
+    /// The planner's robot (URDF and FK of the final trajectory; used by [`McapProfile::Ros2`]).
+    pub robot: &'a Robot,
+    /// Obstacles and target size for the markers.
+    pub scene: SceneInfo<'a>,
 }
 
 /// Why output files could not be written.
@@ -185,45 +209,92 @@ pub fn write_plan(
     plan: &Plan,
     out_dir: &Path,
     format: Format,
-    mcap: Option<&Path>,
+    mcap: Option<&McapRequest<'_>>,
 ) -> Result<Vec<PathBuf>, OutputError> {
     std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
     let mut staged = Staged {
         files: Vec::new(),
         committed: false,
     };
-    let ext = format.extension();
-    for (name, table) in [
-        ("joint_trajectory", joint_table(plan)),
-        ("tcp_raw", raw_table(plan)),
-        ("tcp_smoothed", smoothed_table(plan)),
-    ] {
-        let path = out_dir.join(format!("{name}.{ext}"));
+    let (table_format, joints_file) = match format {
+        Format::Csv => (Format::Csv, None),
+        Format::Json => (Format::Json, None),
+        Format::Ros2Yaml => (
+            Format::Csv,
+            Some((
+                "joint_trajectory.yaml",
+                ros2::follow_joint_trajectory_yaml(plan),
+            )),
+        ),
+    };
+    let ext = match table_format {
+        Format::Json => "json",
+        _ => "csv",
+    };
+    let mut files: Vec<(String, String)> = Vec::new();
+    match joints_file {
+        Some((name, text)) => files.push((name.to_string(), text)),
+        None => files.push((
+            format!("joint_trajectory.{ext}"),
+            joint_table(plan).render(table_format),
+        )),
+    }
+    files.push((
+        format!("tcp_raw.{ext}"),
+        raw_table(plan).render(table_format),
+    ));
+    files.push((
+        format!("tcp_smoothed.{ext}"),
+        smoothed_table(plan).render(table_format),
+    ));
+    for (name, text) in files {
+        let path = out_dir.join(name);
         let tmp = tmp_path(&path);
         let mut file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
         staged.files.push((tmp.clone(), path));
-        file.write_all(table.render(format).as_bytes())
+        file.write_all(text.as_bytes())
             .and_then(|_| file.sync_all())
             .map_err(io_err(&tmp))?;
     }
-    if let Some(mcap_path) = mcap {
+    if let Some(request) = mcap {
+        let mcap_path = request.path;
+        if mcap_path.file_name().is_none() || mcap_path.as_os_str().to_string_lossy().ends_with('/')
+        {
+            return Err(OutputError::Mcap {
+                path: mcap_path.display().to_string(),
+                message: "not a file name".into(),
+            });
+        }
+        if mcap_path.is_dir() {
+            return Err(OutputError::Mcap {
+                path: mcap_path.display().to_string(),
+                message: "is a directory".into(),
+            });
+        }
         let mcap_err = |e: m2acd_sim::SimError| OutputError::Mcap {
             path: mcap_path.display().to_string(),
             message: e.to_string(),
         };
-        // The recorder writes `NAME.tmp` itself; we rename it with the others.
+        // The recorder writes `NAME.tmp.tmp` and renames it onto `NAME.tmp` when complete; we
+        // rename that with the others.
         let staging = tmp_path(mcap_path);
-        let mut rec = McapRecorder::create(&staging).map_err(mcap_err)?;
-        for f in plan.frames() {
-            rec.record(&f).map_err(mcap_err)?;
-        }
-        let smoothed: Vec<[f64; 3]> = plan.tcp_path.iter().map(|s| s.position_m).collect();
-        let end_s = plan.rollout.last().map_or(0.0, |f| f.time_s);
-        rec.record_path("/smoothed_path", end_s, &smoothed)
-            .map_err(mcap_err)?;
-        rec.record_path("/raw_path", end_s, &plan.raw_tcp_m)
-            .map_err(mcap_err)?;
-        let written = rec.finish().map_err(mcap_err)?;
+        let written = match request.profile {
+            McapProfile::Ros2 => ros2::record_plan(plan, request.robot, &request.scene, &staging)
+                .map_err(mcap_err)?,
+            McapProfile::Json => {
+                let mut rec = McapRecorder::create(&staging).map_err(mcap_err)?;
+                for f in plan.frames() {
+                    rec.record(&f).map_err(mcap_err)?;
+                }
+                let smoothed: Vec<[f64; 3]> = plan.tcp_path.iter().map(|s| s.position_m).collect();
+                let end_s = plan.rollout.last().map_or(0.0, |f| f.time_s);
+                rec.record_path("/smoothed_path", end_s, &smoothed)
+                    .map_err(mcap_err)?;
+                rec.record_path("/raw_path", end_s, &plan.raw_tcp_m)
+                    .map_err(mcap_err)?;
+                rec.finish().map_err(mcap_err)?
+            }
+        };
         staged.files.push((written, mcap_path.to_path_buf()));
     }
     let mut finals = Vec::with_capacity(staged.files.len());

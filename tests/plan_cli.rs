@@ -294,3 +294,134 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     args.extend(["--policy", other.to_str().unwrap()]);
     assert_clean_failure(&args, &out, "trained for robot");
 }
+
+/// `--format ros2-yaml` writes the joint trajectory as a FollowJointTrajectory goal whose
+/// numbers are the CSV's, bit for bit (the Python tests parse it with PyYAML and rosbags).
+#[test]
+fn ros2_yaml_goal_has_the_csv_numbers() {
+    let dir = scratch("ros2yaml");
+    let (csv_dir, yaml_dir) = (dir.join("csv"), dir.join("yaml"));
+    json_of(&run(&plan_args(
+        &PAPER_START,
+        &PAPER_TARGET,
+        csv_dir.to_str().unwrap(),
+    )));
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, yaml_dir.to_str().unwrap());
+    args.extend(["--format", "ros2-yaml"]);
+    json_of(&run(&args));
+    assert_eq!(
+        files_in(&yaml_dir),
+        ["joint_trajectory.yaml", "tcp_raw.csv", "tcp_smoothed.csv"]
+    );
+    let yaml = std::fs::read_to_string(yaml_dir.join("joint_trajectory.yaml")).unwrap();
+    assert!(yaml.contains(
+        "joint_names: ['joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6', 'joint7']"
+    ));
+    let csv = std::fs::read_to_string(csv_dir.join("joint_trajectory.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let positions: Vec<Vec<f64>> = yaml
+        .lines()
+        .filter_map(|l| l.strip_prefix("  - positions: ["))
+        .map(|l| {
+            l.trim_end_matches(']')
+                .split(", ")
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(positions.len(), rows.len());
+    for (p, r) in positions.iter().zip(&rows) {
+        assert_eq!(p.as_slice(), &r[1..8]);
+    }
+}
+
+/// An `--mcap` path that cannot be written (a missing directory, a directory, a name ending
+/// in `/`) is one line, exit 2, and neither the recording nor the trajectory files are left.
+#[test]
+fn unwritable_mcap_path_is_a_clean_error() {
+    let dir = scratch("badmcap");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let missing = dir.join("no-such-dir").join("x.mcap");
+    let trailing = format!("{}/", dir.join("plan.mcap").display());
+    let existing_dir = dir.join("a-dir");
+    std::fs::create_dir_all(&existing_dir).unwrap();
+    for (mcap, needle) in [
+        (missing.to_str().unwrap(), "cannot record"),
+        (trailing.as_str(), "not a file name"),
+        (existing_dir.to_str().unwrap(), "is a directory"),
+    ] {
+        for profile in ["ros2", "json"] {
+            let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+            args.extend(["--mcap", mcap, "--mcap-profile", profile]);
+            assert_clean_failure(&args, &out, needle);
+        }
+    }
+    assert_eq!(files_in(&dir), ["a-dir", "out"]);
+    assert!(files_in(&existing_dir).is_empty());
+}
+
+/// The JSON channels stay available behind `--mcap-profile json`, deterministic as well.
+#[test]
+fn json_profile_still_records_the_foxglove_channels() {
+    let dir = scratch("jsonprofile");
+    for run_id in ["a", "b"] {
+        let mcap = dir.join(format!("{run_id}.mcap"));
+        let out = dir.join(run_id);
+        let mut args = plan_args(&PAPER_START, &PAPER_TARGET, out.to_str().unwrap());
+        args.extend(["--mcap", mcap.to_str().unwrap(), "--mcap-profile", "json"]);
+        json_of(&run(&args));
+    }
+    let a = std::fs::read(dir.join("a.mcap")).unwrap();
+    assert_eq!(a, std::fs::read(dir.join("b.mcap")).unwrap());
+    let msgs = m2acd_sim::read_recording(dir.join("a.mcap")).unwrap();
+    assert!(msgs.iter().any(|m| m.schema == "foxglove.FrameTransforms"));
+    assert!(msgs.iter().any(|m| m.topic == "/smoothed_path"));
+}
+
+/// The default recording is a ROS 2 bag with every topic of the issue.
+#[test]
+fn default_recording_is_a_ros2_bag() {
+    let dir = scratch("ros2bag");
+    let mcap = dir.join("plan.mcap");
+    let mut args = plan_args(
+        &PAPER_START,
+        &PAPER_TARGET,
+        dir.join("out").to_str().unwrap(),
+    );
+    args.extend(["--mcap", mcap.to_str().unwrap()]);
+    json_of(&run(&args));
+    let msgs = m2acd_sim::read_ros2_recording(&mcap).unwrap();
+    let mut topics: Vec<(&str, &str)> = msgs
+        .iter()
+        .map(|m| (m.topic.as_str(), m.schema_name.as_str()))
+        .collect();
+    topics.sort();
+    topics.dedup();
+    assert_eq!(
+        topics,
+        [
+            ("/joint_states", "sensor_msgs/msg/JointState"),
+            (
+                "/m2acd/joint_trajectory",
+                "trajectory_msgs/msg/JointTrajectory"
+            ),
+            ("/m2acd/markers", "visualization_msgs/msg/MarkerArray"),
+            ("/m2acd/rollout/joint_states", "sensor_msgs/msg/JointState"),
+            ("/robot_description", "std_msgs/msg/String"),
+            ("/tf", "tf2_msgs/msg/TFMessage"),
+            ("/tf_static", "tf2_msgs/msg/TFMessage"),
+        ]
+    );
+    assert!(msgs
+        .iter()
+        .all(|m| m.message_encoding == "cdr" && m.schema_encoding == "ros2msg"));
+    // written in time order
+    assert!(msgs
+        .windows(2)
+        .all(|w| w[0].log_time_ns <= w[1].log_time_ns));
+}

@@ -3,9 +3,11 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use m2acd::output::{write_plan, Format};
-use m2acd::plan::{plan, replay, Plan, PlanRequest, Smoothing, TrajectoryLimits};
+use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
+use m2acd::plan::{plan, replay, task_for, Plan, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
+use m2acd_sim::{ObstaclePrimitive, PrimitiveShape};
+use nalgebra::Isometry3;
 
 use super::CliError;
 
@@ -26,6 +28,18 @@ pub enum FormatArg {
     /// Comma-separated values.
     Csv,
     /// JSON objects of columns.
+    Json,
+    /// The joint trajectory as a ROS 2 `control_msgs/action/FollowJointTrajectory` goal
+    /// (`joint_trajectory.yaml`, for `ros2 action send_goal`); TCP paths as CSV.
+    Ros2Yaml,
+}
+
+/// Channel profile of `--mcap-profile`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum McapProfileArg {
+    /// ROS 2 bag (CDR, standard message types): ros2 bag, rosbags, Foxglove.
+    Ros2,
+    /// The older JSON channels (foxglove.* / m2acd.* schemas), Foxglove only.
     Json,
 }
 
@@ -53,9 +67,12 @@ pub struct OutputArgs {
     /// Output directory of the trajectory files.
     #[arg(long, default_value = "m2acd-out")]
     pub out: PathBuf,
-    /// Also record the episode and the smoothed path to this MCAP file (opens in Foxglove).
+    /// Also record the episode and the trajectory to this MCAP file (a ROS 2 bag by default).
     #[arg(long)]
     pub mcap: Option<PathBuf>,
+    /// Channels of the `--mcap` recording.
+    #[arg(long, value_enum, default_value = "ros2")]
+    pub mcap_profile: McapProfileArg,
     /// Format of the trajectory files.
     #[arg(long, value_enum, default_value = "csv")]
     pub format: FormatArg,
@@ -120,12 +137,43 @@ impl OutputArgs {
         }
     }
 
-    fn report(&self, plan: &Plan) -> Result<(), CliError> {
+    fn report(&self, policy: &Policy, plan: &Plan) -> Result<(), CliError> {
         let format = match self.format {
             FormatArg::Csv => Format::Csv,
             FormatArg::Json => Format::Json,
+            FormatArg::Ros2Yaml => Format::Ros2Yaml,
         };
-        let files = write_plan(plan, &self.out, format, self.mcap.as_deref())?;
+        let files = match &self.mcap {
+            None => write_plan(plan, &self.out, format, None)?,
+            Some(path) => {
+                // The policy's task: its robot, obstacles and success radius.
+                let task = task_for(policy)?;
+                let obstacles: Vec<ObstaclePrimitive> = task
+                    .config()
+                    .obstacles
+                    .iter()
+                    .map(|o| ObstaclePrimitive {
+                        shape: PrimitiveShape::Box {
+                            half_extents_m: o.half_extents_m,
+                        },
+                        pose: Isometry3::translation(o.center_m[0], o.center_m[1], o.center_m[2]),
+                    })
+                    .collect();
+                let request = McapRequest {
+                    path,
+                    profile: match self.mcap_profile {
+                        McapProfileArg::Ros2 => McapProfile::Ros2,
+                        McapProfileArg::Json => McapProfile::Json,
+                    },
+                    robot: task.robot(),
+                    scene: SceneInfo {
+                        obstacles: &obstacles,
+                        target_radius_m: task.config().success_radius_m,
+                    },
+                };
+                write_plan(plan, &self.out, format, Some(&request))?
+            }
+        };
         let d = &plan.diagnostics;
         let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
         if self.json {
@@ -185,7 +233,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
         limits: args.output.limits(),
     };
     let plan = plan(&policy, &request)?;
-    args.output.report(&plan)
+    args.output.report(&policy, &plan)
 }
 
 /// Runs `m2acd replay`.
@@ -197,5 +245,5 @@ pub fn run_replay(args: &ReplayArgs) -> Result<(), CliError> {
         &args.output.smoothing(),
         &args.output.limits(),
     )?;
-    args.output.report(&plan)
+    args.output.report(&policy, &plan)
 }
