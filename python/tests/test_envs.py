@@ -219,7 +219,7 @@ def test_record_mcap_saves_the_episode(tmp_path):
 
     env = ReachEnv(mode="kinematic", max_steps=6)
     path = tmp_path / "episode.mcap"
-    env.record_mcap(path)  # before reset: records the next episode
+    env.record_mcap(path, profile="json")  # before reset: records the next episode
     env.reset(seed=1)
     steps = 0
     while True:
@@ -240,7 +240,7 @@ def test_record_mcap_saves_the_episode(tmp_path):
     env.reset(seed=2)
     env.step(np.zeros(3))
     p2 = tmp_path / "mid.mcap"
-    env.record_mcap(p2)
+    env.record_mcap(p2)  # the default ROS 2 profile (decoded in test_ros2_recording.py)
     env.step(np.zeros(3))
     assert not p2.exists()
     env.close()

@@ -8,8 +8,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use m2acd_kinematics::NewtonMp;
 use m2acd_sim::{
-    McapRecorder, ReachTask, SharedIk, SimError, StepFrame, StepInfo, TaskConfig, VecEnv,
-    ACTION_DIM, OBSERVATION_NAMES, OBS_DIM,
+    McapRecorder, ReachTask, Ros2EpisodeRecorder, SharedIk, SimError, StepFrame, StepInfo,
+    TaskConfig, VecEnv, ACTION_DIM, OBSERVATION_NAMES, OBS_DIM,
 };
 use numpy::PyArrayDyn;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
@@ -486,26 +486,53 @@ impl PyVecEnv {
     }
 }
 
-/// Writes one episode to an MCAP file that opens in Foxglove (``/tf``, ``/tcp``, ``/target``,
-/// ``/joint_states``, ``/step``; log time = simulation time). The file is written to
-/// ``<path>.tmp`` and renamed onto ``path`` by ``finish()``; an unfinished recording leaves no
-/// file under ``path``.
+/// The two recording profiles behind `McapRecorder`.
+enum AnyRecorder {
+    Ros2(Ros2EpisodeRecorder),
+    Json(McapRecorder),
+}
+
+/// Writes one episode to an MCAP file. ``profile="ros2"`` (default): a ROS 2 bag that
+/// ``ros2 bag``, ``rosbags`` and Foxglove read (``/robot_description``, ``/joint_states``,
+/// ``/tf``, ``/tf_static``, ``/m2acd/markers``: obstacles, target, TCP path); ``"json"``: the
+/// Foxglove JSON channels (``/tf``, ``/tcp``, ``/target``, ``/joint_states``, ``/step``). Log
+/// time = simulation time. The file is written to ``<path>.tmp`` and renamed onto ``path`` by
+/// ``finish()``; an unfinished recording leaves no file under ``path``. The ROS 2 profile needs
+/// the task at creation: ``McapRecorder(path, task=task)``.
 #[pyclass(module = "m2acd.envs", frozen, name = "McapRecorder")]
 pub struct PyMcapRecorder {
-    inner: Mutex<Option<McapRecorder>>,
+    inner: Mutex<Option<AnyRecorder>>,
 }
 
 #[pymethods]
 impl PyMcapRecorder {
     #[new]
-    fn new(path: std::path::PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (path, profile="ros2", task=None))]
+    fn new(path: std::path::PathBuf, profile: &str, task: Option<&PyReachTask>) -> PyResult<Self> {
+        let rec = match profile {
+            "ros2" => {
+                let task = task.ok_or_else(|| {
+                    value_error("task", "the ros2 profile needs the task (task=...)")
+                })?;
+                let t = lock(&task.inner)?;
+                AnyRecorder::Ros2(Ros2EpisodeRecorder::create(path, &t).map_err(sim_error)?)
+            }
+            "json" => AnyRecorder::Json(McapRecorder::create(path).map_err(sim_error)?),
+            other => {
+                return Err(value_error(
+                    "profile",
+                    format!("expected 'ros2' or 'json', got {other:?}"),
+                ))
+            }
+        };
         Ok(Self {
-            inner: Mutex::new(Some(McapRecorder::create(path).map_err(sim_error)?)),
+            inner: Mutex::new(Some(rec)),
         })
     }
 
     /// Records the current state of ``task`` as one frame; ``reward`` and ``action`` (3,) are
-    /// those of the step that led to it (0 and zeros for the reset frame).
+    /// those of the step that led to it (0 and zeros for the reset frame; only the json
+    /// profile records them).
     #[pyo3(signature = (task, reward=0.0, action=None))]
     fn record(
         &self,
@@ -528,6 +555,10 @@ impl PyMcapRecorder {
         let rec = guard
             .as_mut()
             .ok_or_else(|| PyRuntimeError::new_err("the recording is already finished"))?;
+        let rec = match rec {
+            AnyRecorder::Ros2(r) => return r.record(&t).map_err(sim_error),
+            AnyRecorder::Json(r) => r,
+        };
         let poses = t.link_poses();
         let info = t.last_info();
         let frame = StepFrame {
@@ -554,7 +585,11 @@ impl PyMcapRecorder {
         let rec = lock(&self.inner)?
             .take()
             .ok_or_else(|| PyRuntimeError::new_err("the recording is already finished"))?;
-        rec.finish().map_err(sim_error)
+        match rec {
+            AnyRecorder::Ros2(r) => r.finish(),
+            AnyRecorder::Json(r) => r.finish(),
+        }
+        .map_err(sim_error)
     }
 
     /// Whether ``finish()`` has not been called yet.

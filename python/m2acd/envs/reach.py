@@ -42,7 +42,8 @@ class ReachEnv(gym.Env):
     Seeding follows gymnasium: ``reset(seed=s)`` reproduces the episode exactly (the Rust
     episode RNG is seeded with ``s``); ``reset()`` continues the env's episode stream (the same
     stream the native vector env's autoreset uses). ``reset(options={"start_q_rad": q,
-    "target_m": p})`` starts a chosen episode. ``record_mcap(path)`` saves the episode to MCAP.
+    "target_m": p})`` starts a chosen episode. ``record_mcap(path)`` saves the episode to MCAP
+    (a ROS 2 bag; ``profile="json"`` for the older Foxglove JSON channels).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 60}
@@ -69,6 +70,7 @@ class ReachEnv(gym.Env):
         self._renderer = None
         self._recorder = None
         self._record_pending: Optional[str] = None
+        self._record_profile = "ros2"
 
     # --- gymnasium API --------------------------------------------------------------------
 
@@ -134,16 +136,24 @@ class ReachEnv(gym.Env):
         """The native ``ReachTask`` (TCP, target, joints, link poses of the current state)."""
         return self._task
 
-    def record_mcap(self, path: Union[str, os.PathLike]) -> None:
-        """Records the episode to an MCAP file at ``path`` (Foxglove: ``/tf``, ``/tcp``,
-        ``/target``, ``/joint_states``, ``/step``).
+    def record_mcap(self, path: Union[str, os.PathLike], profile: str = "ros2") -> None:
+        """Records the episode to an MCAP file at ``path``.
+
+        ``profile="ros2"`` (default): a ROS 2 bag (CDR; ``ros2 bag``, ``rosbags``, Foxglove):
+        ``/robot_description`` (URDF), ``/joint_states``, ``/tf``, ``/tf_static`` and
+        ``/m2acd/markers`` (obstacles, target, TCP path), stamped with simulation time.
+        ``profile="json"``: Foxglove JSON channels ``/tf``, ``/tcp``, ``/target``,
+        ``/joint_states``, ``/step`` (reward, action, flags).
 
         During an episode, records from the current step on; before the first ``reset()`` or
         after the episode ended, records the next episode from its reset. The file is complete
         (written to ``path.tmp``, then renamed) when the episode terminates or truncates, at the
         next ``reset()`` or at ``close()``.
         """
+        if profile not in ("ros2", "json"):
+            raise ValueError(f"profile: expected 'ros2' or 'json', got {profile!r}")
         self._finish_recording()
+        self._record_profile = profile
         path = os.fspath(path)
         if self._started and not self._task.is_done:
             self._start_recording(path)
@@ -157,7 +167,7 @@ class ReachEnv(gym.Env):
 
     def _start_recording(self, path: str) -> None:
         self._record_pending = None
-        self._recorder = _native.McapRecorder(path)
+        self._recorder = _native.McapRecorder(path, self._record_profile, self._task)
         self._recorder.record(self._task, 0.0, None)
 
     def _finish_recording(self) -> None:
