@@ -97,10 +97,11 @@ struct Table {
 }
 
 impl Table {
+    /// CSV or JSON (the tables of [`Format::Ros2Yaml`] are CSV).
     fn render(&self, format: Format) -> String {
         let mut s = String::new();
         match format {
-            Format::Csv => {
+            Format::Csv | Format::Ros2Yaml => {
                 s.push_str(&self.columns.join(","));
                 s.push('\n');
                 for row in &self.rows {
