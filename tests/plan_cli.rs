@@ -388,11 +388,8 @@ fn json_profile_still_records_the_foxglove_channels() {
 fn default_recording_is_a_ros2_bag() {
     let dir = scratch("ros2bag");
     let mcap = dir.join("plan.mcap");
-    let mut args = plan_args(
-        &PAPER_START,
-        &PAPER_TARGET,
-        dir.join("out").to_str().unwrap(),
-    );
+    let out = dir.join("out");
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, out.to_str().unwrap());
     args.extend(["--mcap", mcap.to_str().unwrap()]);
     json_of(&run(&args));
     let msgs = m2acd_sim::read_ros2_recording(&mcap).unwrap();

@@ -12,6 +12,7 @@ the very bytes of the recorded `/m2acd/joint_trajectory`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import subprocess
@@ -81,7 +82,10 @@ def _csv(path: Path) -> np.ndarray:
 def _same(a, b, path="msg"):
     """Deep equality of a rosbags message and an mcap-ros2-support message (floats bit-exact)."""
     if hasattr(a, "__dataclass_fields__"):
-        for name in a.__dataclass_fields__:
+        for field in dataclasses.fields(a):
+            name = field.name
+            if name.startswith("__") or name.isupper():  # rosbags: __msgtype__, constants
+                continue
             _same(getattr(a, name), getattr(b, name), f"{path}.{name}")
     elif isinstance(a, np.ndarray) or isinstance(a, (list, tuple)):
         a_list, b_list = list(a), list(b)
