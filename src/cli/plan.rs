@@ -4,9 +4,10 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
-use m2acd::plan::{plan, replay, task_for, Plan, PlanRequest, Smoothing, TrajectoryLimits};
+use m2acd::plan::{plan, replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
-use m2acd_sim::{ObstaclePrimitive, PrimitiveShape};
+use m2acd_kinematics::Robot;
+use m2acd_sim::{ObstaclePrimitive, PrimitiveShape, TaskConfig};
 use nalgebra::Isometry3;
 
 use super::CliError;
@@ -146,10 +147,15 @@ impl OutputArgs {
         let files = match &self.mcap {
             None => write_plan(plan, &self.out, format, None)?,
             Some(path) => {
-                // The policy's task: its robot, obstacles and success radius.
-                let task = task_for(policy)?;
-                let obstacles: Vec<ObstaclePrimitive> = task
-                    .config()
+                // The policy's task config (obstacles, success radius) and the planner's robot,
+                // without building a second simulator (that cost ~20 ms, more than the plan).
+                let config = match policy.env().get("task_config") {
+                    Some(v) if !v.is_null() => serde_json::from_value::<TaskConfig>(v.clone())
+                        .map_err(|e| PlanError::TaskConfig(e.to_string()))?,
+                    _ => TaskConfig::default(),
+                };
+                let robot = Robot::scr3();
+                let obstacles: Vec<ObstaclePrimitive> = config
                     .obstacles
                     .iter()
                     .map(|o| ObstaclePrimitive {
@@ -165,10 +171,10 @@ impl OutputArgs {
                         McapProfileArg::Ros2 => McapProfile::Ros2,
                         McapProfileArg::Json => McapProfile::Json,
                     },
-                    robot: task.robot(),
+                    robot: &robot,
                     scene: SceneInfo {
                         obstacles: &obstacles,
-                        target_radius_m: task.config().success_radius_m,
+                        target_radius_m: config.success_radius_m,
                     },
                 };
                 write_plan(plan, &self.out, format, Some(&request))?
