@@ -12,7 +12,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from m2acd import compare, sweep
@@ -30,12 +29,9 @@ def strip(evals: list[dict]) -> list[dict]:
 
 
 def same_policy(a: str | Path, b: str | Path) -> None:
-    pa, pb = load_policy(a), load_policy(b)
-    assert pa.nets.keys() == pb.nets.keys()
-    for name in pa.nets:
-        for (wa, ba, _), (wb, bb, _) in zip(pa.nets[name].layers, pb.nets[name].layers):
-            np.testing.assert_array_equal(wa, wb)
-            np.testing.assert_array_equal(ba, bb)
+    """Both load, and their weights are the same bytes (bit-identical training)."""
+    load_policy(a), load_policy(b)
+    assert (Path(a) / "policy.safetensors").read_bytes() == (Path(b) / "policy.safetensors").read_bytes()
 
 
 def test_ray_backend_without_the_extra_is_a_clear_error(tmp_path, monkeypatch, capsys):
