@@ -603,6 +603,14 @@ impl CollisionModel {
                 }
                 self.place_link(ws, l);
                 for k in link.shapes.clone() {
+                    // The shape's bounding ball first (exact for spheres, a cull for the rest).
+                    if !matches!(self.shapes[k].shape, Shape::Sphere { .. })
+                        && ob
+                            .sdf(&ws.shape_center[k])
+                            .is_some_and(|d| d - self.shapes[k].radius > pad)
+                    {
+                        continue;
+                    }
                     if self.shape_obstacle(ws, k, o, false) <= pad {
                         if ob.support {
                             s.table = true;
@@ -627,10 +635,17 @@ impl CollisionModel {
             }
             self.place_link(ws, a);
             self.place_link(ws, b);
-            let hit = la
-                .shapes
-                .clone()
-                .any(|i| lb.shapes.clone().any(|j| self.shape_shape(ws, i, j, false) <= pad));
+            let hit = la.shapes.clone().any(|i| {
+                let ri = self.shapes[i].radius;
+                let ci = ws.shape_center[i];
+                if (ci - ws.link_center[b]).norm() - ri - lb.radius > pad {
+                    return false;
+                }
+                lb.shapes.clone().any(|j| {
+                    (ci - ws.shape_center[j]).norm() - ri - self.shapes[j].radius <= pad
+                        && self.shape_shape(ws, i, j, false) <= pad
+                })
+            });
             if hit {
                 s.self_collision = true;
                 break;
@@ -670,6 +685,13 @@ impl CollisionModel {
                 }
                 self.place_link(ws, l);
                 for k in self.links[l].shapes.clone() {
+                    if !matches!(self.shapes[k].shape, Shape::Sphere { .. })
+                        && self.obstacles[o]
+                            .sdf(&ws.shape_center[k])
+                            .is_some_and(|d| d - self.shapes[k].radius >= best_d)
+                    {
+                        continue;
+                    }
                     let d = self.shape_obstacle(ws, k, o, true);
                     if d < best_d {
                         best_d = d;
@@ -686,7 +708,14 @@ impl CollisionModel {
             self.place_link(ws, a);
             self.place_link(ws, b);
             for i in la.shapes.clone() {
+                let (ci, ri) = (ws.shape_center[i], self.shapes[i].radius);
+                if (ci - ws.link_center[b]).norm() - ri - lb.radius >= best_d {
+                    continue;
+                }
                 for j in lb.shapes.clone() {
+                    if (ci - ws.shape_center[j]).norm() - ri - self.shapes[j].radius >= best_d {
+                        continue;
+                    }
                     let d = self.shape_shape(ws, i, j, true);
                     if d < best_d {
                         best_d = d;
