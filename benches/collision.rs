@@ -32,7 +32,11 @@ fn configurations(model: &CollisionModel, n: usize) -> Vec<Vec<f64>> {
     let (lo, hi) = (r.lower_limits_rad(), r.upper_limits_rad());
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     (0..n)
-        .map(|_| (0..r.dof()).map(|i| rng.random_range(lo[i]..hi[i])).collect())
+        .map(|_| {
+            (0..r.dof())
+                .map(|i| rng.random_range(lo[i]..hi[i]))
+                .collect()
+        })
         .collect()
 }
 
@@ -90,7 +94,9 @@ fn bench(c: &mut Criterion) {
             |b| {
                 b.iter(|| {
                     k = (k + 1) % segments.len();
-                    model.motion_valid(&mut ws, &segments[k].0, &segments[k].1).unwrap()
+                    model
+                        .motion_valid(&mut ws, &segments[k].0, &segments[k].1)
+                        .unwrap()
                 })
             },
         );

@@ -434,7 +434,11 @@ fn noisy_helix_default_and_penalty_against_the_true_curve() {
     assert!((sigma - 0.002).abs() < 0.0004, "noise estimate {sigma}");
     // on the clean helix only the curve's own second difference h²κ/2 (≈ 0.2 mm at 6.4 mm
     // spacing) is left, well under the noise
-    assert!(m2acd_nurbs::noise_sigma(&clean) < 1.5e-4, "{}", m2acd_nurbs::noise_sigma(&clean));
+    assert!(
+        m2acd_nurbs::noise_sigma(&clean) < 1.5e-4,
+        "{}",
+        m2acd_nurbs::noise_sigma(&clean)
+    );
 
     let dflt = fit(ApproximationOptions::default().target, 0.0);
     let tight = fit(ApproximationTarget::Tolerance(0.002), 0.0);

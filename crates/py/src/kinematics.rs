@@ -164,9 +164,12 @@ fn make_solver(
         position_only,
         restart_seed,
     };
-    let kind: SolverKind = solver
-        .parse()
-        .map_err(|_| value_error("solver", format!("expected {}, got {solver:?}", SolverKind::NAMES)))?;
+    let kind: SolverKind = solver.parse().map_err(|_| {
+        value_error(
+            "solver",
+            format!("expected {}, got {solver:?}", SolverKind::NAMES),
+        )
+    })?;
     if position_only && kind == SolverKind::Scr3Decoupled {
         return Err(value_error(
             "position_only",

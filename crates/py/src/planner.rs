@@ -11,7 +11,7 @@ use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, positive, rows_f64, to_owned, value_error, check_finite};
+use crate::convert::{array, check_finite, positive, rows_f64, to_owned, value_error};
 
 fn policy_error(e: PolicyError) -> PyErr {
     match e {
@@ -81,7 +81,11 @@ impl PyPolicy {
     }
 
     /// Raw observations ``(N, obs_dim)`` float32 → actions ``(N, act_dim)`` float32.
-    fn act<'py>(&self, py: Python<'py>, obs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    fn act<'py>(
+        &self,
+        py: Python<'py>,
+        obs: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let p = self.lock()?;
         let (od, ad) = (p.observation_dim(), p.action_dim());
         let a = to_owned::<f32>(obs, "obs", "float32")?;
@@ -178,22 +182,49 @@ fn plan<'py>(
     out.set_item("joint_names", result.joint_names.clone())?;
     let t = result.joints.len();
     let dof = result.joint_names.len();
-    out.set_item("time_s", array(py, &[t], result.joints.iter().map(|j| j.time_s).collect())?)?;
+    out.set_item(
+        "time_s",
+        array(py, &[t], result.joints.iter().map(|j| j.time_s).collect())?,
+    )?;
     out.set_item(
         "q_rad",
-        array(py, &[t, dof], result.joints.iter().flat_map(|j| j.q_rad.iter().copied()).collect())?,
+        array(
+            py,
+            &[t, dof],
+            result
+                .joints
+                .iter()
+                .flat_map(|j| j.q_rad.iter().copied())
+                .collect(),
+        )?,
     )?;
     out.set_item(
         "qd_rad_s",
-        array(py, &[t, dof], result.joints.iter().flat_map(|j| j.qd_rad_s.iter().copied()).collect())?,
+        array(
+            py,
+            &[t, dof],
+            result
+                .joints
+                .iter()
+                .flat_map(|j| j.qd_rad_s.iter().copied())
+                .collect(),
+        )?,
     )?;
     out.set_item(
         "tcp_m",
-        array(py, &[result.tcp_path.len(), 3], result.tcp_path.iter().flat_map(|s| s.position_m).collect())?,
+        array(
+            py,
+            &[result.tcp_path.len(), 3],
+            result.tcp_path.iter().flat_map(|s| s.position_m).collect(),
+        )?,
     )?;
     out.set_item(
         "raw_tcp_m",
-        array(py, &[result.raw_tcp_m.len(), 3], result.raw_tcp_m.iter().flatten().copied().collect())?,
+        array(
+            py,
+            &[result.raw_tcp_m.len(), 3],
+            result.raw_tcp_m.iter().flatten().copied().collect(),
+        )?,
     )?;
     let _ = rows_f64;
     Ok(out)

@@ -84,7 +84,11 @@ impl PyScene {
     /// Obstacle names, in order.
     #[getter]
     fn names(&self) -> Vec<String> {
-        self.inner.obstacles.iter().map(|o| o.name.clone()).collect()
+        self.inner
+            .obstacles
+            .iter()
+            .map(|o| o.name.clone())
+            .collect()
     }
 
     fn __len__(&self) -> usize {
@@ -136,11 +140,13 @@ fn build(
 }
 
 impl PyCollisionModel {
-    fn with_ws<T>(&self, f: impl FnOnce(&CollisionModel, &mut CollisionWorkspace) -> Result<T, CollisionError>) -> PyResult<T> {
-        let mut ws = self
-            .ws
-            .lock()
-            .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("collision workspace poisoned"))?;
+    fn with_ws<T>(
+        &self,
+        f: impl FnOnce(&CollisionModel, &mut CollisionWorkspace) -> Result<T, CollisionError>,
+    ) -> PyResult<T> {
+        let mut ws = self.ws.lock().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err("collision workspace poisoned")
+        })?;
         f(&self.model, &mut ws).map_err(collision_error)
     }
 
@@ -173,7 +179,8 @@ impl PyCollisionModel {
     ) -> PyResult<Self> {
         let xml = std::fs::read_to_string(&urdf_path)
             .map_err(|e| PyOSError::new_err(format!("{}: {e}", urdf_path.display())))?;
-        let (base, tip) = Robot::default_chain(&xml).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let (base, tip) =
+            Robot::default_chain(&xml).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let robot = Robot::from_urdf_str(&xml, &base, &tip)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let dir = urdf_path.parent().map(|d| d.to_path_buf());
@@ -195,13 +202,21 @@ impl PyCollisionModel {
     /// Names of the links with collision geometry.
     #[getter]
     fn link_names(&self) -> Vec<String> {
-        self.model.link_names().into_iter().map(String::from).collect()
+        self.model
+            .link_names()
+            .into_iter()
+            .map(String::from)
+            .collect()
     }
 
     /// Names of the obstacles.
     #[getter]
     fn obstacle_names(&self) -> Vec<String> {
-        self.model.obstacle_names().into_iter().map(String::from).collect()
+        self.model
+            .obstacle_names()
+            .into_iter()
+            .map(String::from)
+            .collect()
     }
 
     /// The robot-robot link pairs that are tested.
@@ -256,7 +271,11 @@ impl PyCollisionModel {
     }
 
     /// ``is_valid`` of each row of ``qs`` ``(N, dof)`` → bool array ``(N,)``; releases the GIL.
-    fn are_valid<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<bool>>> {
+    fn are_valid<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<bool>>> {
         let (n, data) = rows_f64(qs, "qs", self.model.dof())?;
         let mut out = vec![false; n];
         py.detach(|| self.with_ws(|m, ws| m.are_valid(ws, &data, &mut out)))?;
@@ -264,7 +283,11 @@ impl PyCollisionModel {
     }
 
     /// ``min_distance(q)[0]`` of each row of ``qs`` ``(N, dof)`` → float array ``(N,)``.
-    fn min_distances<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn min_distances<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (n, data) = rows_f64(qs, "qs", self.model.dof())?;
         let d = py.detach(|| self.with_ws(|m, ws| m.min_distances(ws, &data)))?;
         array(py, &[n], d.into_iter().map(|p| p.distance_m).collect())

@@ -98,7 +98,10 @@ fn shape_of(
             }
             let path = filename.strip_prefix("file://").unwrap_or(filename);
             let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-            Shape::Mesh(std::sync::Arc::new(crate::mesh::load(&dir.join(path), scale)?))
+            Shape::Mesh(std::sync::Arc::new(crate::mesh::load(
+                &dir.join(path),
+                scale,
+            )?))
         }
     };
     s.validate().map_err(|m| SceneError::field(field, m))?;
@@ -164,7 +167,9 @@ impl RobotGeometry {
                     _ => break None,
                 }
             };
-            let Some(chain_link) = chain_link else { continue };
+            let Some(chain_link) = chain_link else {
+                continue;
+            };
             all_links.push(l.name.clone());
             // The body: the chain link's, unless a movable joint lies on the way.
             let mut b = chain_body[chain_link];
@@ -225,9 +230,9 @@ pub fn srdf_disabled_pairs(srdf_xml: &str) -> Result<Vec<(String, String)>, Scen
         .enumerate()
     {
         let get = |a: &str| {
-            n.attribute(a).map(str::to_string).ok_or_else(|| {
-                SceneError::field(format!("disable_collisions[{k}].{a}"), "missing")
-            })
+            n.attribute(a)
+                .map(str::to_string)
+                .ok_or_else(|| SceneError::field(format!("disable_collisions[{k}].{a}"), "missing"))
         };
         out.push((get("link1")?, get("link2")?));
     }

@@ -193,7 +193,12 @@ fn inline_mesh(o: &Value, field: &str, scale: [f64; 3]) -> Result<TriangleMesh, 
     let verts = o
         .get("vertices_m")
         .and_then(Value::as_array)
-        .ok_or_else(|| SceneError::field(&vf, "missing (a mesh needs `path` or `vertices_m` + `triangles`)"))?;
+        .ok_or_else(|| {
+            SceneError::field(
+                &vf,
+                "missing (a mesh needs `path` or `vertices_m` + `triangles`)",
+            )
+        })?;
     let tris = o
         .get("triangles")
         .and_then(Value::as_array)
@@ -210,7 +215,10 @@ fn inline_mesh(o: &Value, field: &str, scale: [f64; 3]) -> Result<TriangleMesh, 
         let mut tri = [0u32; 3];
         for (d, s) in tri.iter_mut().zip(&idx) {
             if *s < 0.0 || s.fract() != 0.0 || *s as usize >= vertices_m.len() {
-                return Err(SceneError::field(&f, format!("`{s}` is not a vertex index")));
+                return Err(SceneError::field(
+                    &f,
+                    format!("`{s}` is not a vertex index"),
+                ));
             }
             *d = *s as u32;
         }

@@ -23,7 +23,8 @@ pub fn load(path: &Path, scale: [f64; 3]) -> Result<TriangleMesh, SceneError> {
     let mut mesh = match ext.as_str() {
         "stl" => {
             let mut file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-            let m = stl_io::read_stl(&mut file).map_err(|e| err(format!("not a valid STL file: {e}")))?;
+            let m = stl_io::read_stl(&mut file)
+                .map_err(|e| err(format!("not a valid STL file: {e}")))?;
             TriangleMesh {
                 vertices_m: m
                     .vertices
@@ -33,7 +34,13 @@ pub fn load(path: &Path, scale: [f64; 3]) -> Result<TriangleMesh, SceneError> {
                 triangles: m
                     .faces
                     .iter()
-                    .map(|f| [f.vertices[0] as u32, f.vertices[1] as u32, f.vertices[2] as u32])
+                    .map(|f| {
+                        [
+                            f.vertices[0] as u32,
+                            f.vertices[1] as u32,
+                            f.vertices[2] as u32,
+                        ]
+                    })
                     .collect(),
             }
         }
@@ -43,8 +50,8 @@ pub fn load(path: &Path, scale: [f64; 3]) -> Result<TriangleMesh, SceneError> {
                 single_index: true,
                 ..Default::default()
             };
-            let (models, _materials) =
-                tobj::load_obj(path, &options).map_err(|e| err(format!("not a valid OBJ file: {e}")))?;
+            let (models, _materials) = tobj::load_obj(path, &options)
+                .map_err(|e| err(format!("not a valid OBJ file: {e}")))?;
             let mut mesh = TriangleMesh {
                 vertices_m: Vec::new(),
                 triangles: Vec::new(),

@@ -272,10 +272,9 @@ impl CollisionModel {
             let start = shapes.len();
             for s in &gl.shapes {
                 let local = gl.offset * s.origin;
-                let (parry, r) = s
-                    .shape
-                    .to_parry(true)
-                    .map_err(|m| crate::SceneError::field(format!("link `{}` collision", gl.name), m))?;
+                let (parry, r) = s.shape.to_parry(true).map_err(|m| {
+                    crate::SceneError::field(format!("link `{}` collision", gl.name), m)
+                })?;
                 shapes.push(RobotShape {
                     link: li,
                     local,
@@ -329,24 +328,7 @@ impl CollisionModel {
             }
         }
 
-        let mut obstacles = Vec::with_capacity(scene.obstacles.len());
-        for o in &scene.obstacles {
-            let (parry, r) = o
-                .shape
-                .to_parry(false)
-                .map_err(|m| crate::SceneError::field(format!("obstacle `{}`", o.name), m))?;
-            let inv = o.pose.inverse();
-            obstacles.push(StaticObstacle {
-                name: o.name.clone(),
-                shape: o.shape.clone(),
-                inv_rot: inv.rotation.to_rotation_matrix().into_inner(),
-                inv_trans: inv.translation.vector,
-                pose: o.pose,
-                parry_pose: to_parry_pose(&(o.pose * r)),
-                parry,
-                support: o.support,
-            });
-        }
+        let obstacles = compile_obstacles(scene)?;
 
         // rᵢ: distance bound from joint i's axis point to any collision point below it.
         let neutral = robot.neutral_q();
@@ -500,8 +482,8 @@ impl CollisionModel {
         let link = &self.links[l];
         let c = link.chain_link;
         for k in link.shapes.clone() {
-            ws.shape_center[k] =
-                ws.chain_rot[c] * self.shapes[k].local.translation.vector + ws.chain[c].translation.vector;
+            ws.shape_center[k] = ws.chain_rot[c] * self.shapes[k].local.translation.vector
+                + ws.chain[c].translation.vector;
         }
         ws.placed[l] = true;
     }
@@ -551,12 +533,10 @@ impl CollisionModel {
                 other.signed_distance(&p).unwrap_or(f64::INFINITY) - radius_m
             }
             _ => {
-                let pa = to_parry_pose(
-                    &(ws.chain[self.links[sa.link].chain_link] * sa.parry_local),
-                );
-                let pb = to_parry_pose(
-                    &(ws.chain[self.links[sb.link].chain_link] * sb.parry_local),
-                );
+                let pa =
+                    to_parry_pose(&(ws.chain[self.links[sa.link].chain_link] * sa.parry_local));
+                let pb =
+                    to_parry_pose(&(ws.chain[self.links[sb.link].chain_link] * sb.parry_local));
                 parry_distance(&pa, &sa.parry, &pb, &sb.parry, signed)
             }
         }
@@ -843,7 +823,10 @@ impl CollisionModel {
     fn batch_len(&self, qs: &[f64], out_len: usize) -> Result<usize, CollisionError> {
         let d = self.dof();
         if d == 0 || qs.len() % d != 0 {
-            return Err(CollisionError::RaggedBatch { len: qs.len(), dof: d });
+            return Err(CollisionError::RaggedBatch {
+                len: qs.len(),
+                dof: d,
+            });
         }
         let n = qs.len() / d;
         if out_len != usize::MAX && out_len != n {
@@ -857,26 +840,32 @@ impl CollisionModel {
     /// The model with another scene (same robot geometry and options).
     pub fn with_scene(&self, scene: &Scene) -> Result<Self, CollisionError> {
         let mut m = self.clone();
-        m.obstacles.clear();
-        for o in &scene.obstacles {
-            let (parry, r) = o
-                .shape
-                .to_parry(false)
-                .map_err(|e| crate::SceneError::field(format!("obstacle `{}`", o.name), e))?;
-            let inv = o.pose.inverse();
-            m.obstacles.push(StaticObstacle {
-                name: o.name.clone(),
-                shape: o.shape.clone(),
-                inv_rot: inv.rotation.to_rotation_matrix().into_inner(),
-                inv_trans: inv.translation.vector,
-                pose: o.pose,
-                parry_pose: to_parry_pose(&(o.pose * r)),
-                parry,
-                support: o.support,
-            });
-        }
+        m.obstacles = compile_obstacles(scene)?;
         Ok(m)
     }
+}
+
+/// The query form of a scene's obstacles (inverse poses, parry shapes).
+fn compile_obstacles(scene: &Scene) -> Result<Vec<StaticObstacle>, CollisionError> {
+    let mut obstacles = Vec::with_capacity(scene.obstacles.len());
+    for o in &scene.obstacles {
+        let (parry, r) = o
+            .shape
+            .to_parry(false)
+            .map_err(|m| crate::SceneError::field(format!("obstacle `{}`", o.name), m))?;
+        let inv = o.pose.inverse();
+        obstacles.push(StaticObstacle {
+            name: o.name.clone(),
+            shape: o.shape.clone(),
+            inv_rot: inv.rotation.to_rotation_matrix().into_inner(),
+            inv_trans: inv.translation.vector,
+            pose: o.pose,
+            parry_pose: to_parry_pose(&(o.pose * r)),
+            parry,
+            support: o.support,
+        });
+    }
+    Ok(obstacles)
 }
 
 /// parry's distance (0 on overlap), or, with `signed`, minus the penetration depth.

@@ -79,9 +79,9 @@ fn vector(y: &Yaml, keys: &[&str], field: &str) -> Result<Vec<f64>, SceneError> 
         return keys
             .iter()
             .map(|k| {
-                get(y, k)
-                    .and_then(num)
-                    .ok_or_else(|| SceneError::field(format!("{field}.{k}"), "missing or not a number"))
+                get(y, k).and_then(num).ok_or_else(|| {
+                    SceneError::field(format!("{field}.{k}"), "missing or not a number")
+                })
             })
             .collect();
     }
@@ -97,15 +97,23 @@ fn pose(y: &Yaml, field: &str) -> Result<Isometry3<f64>, SceneError> {
         None => return Err(SceneError::field(format!("{field}.position"), "missing")),
     };
     let orientation = match get(y, "orientation") {
-        Some(o) => Some(vector(o, &["x", "y", "z", "w"], &format!("{field}.orientation"))?),
+        Some(o) => Some(vector(
+            o,
+            &["x", "y", "z", "w"],
+            &format!("{field}.orientation"),
+        )?),
         None => None,
     };
-    pose_from(&position, orientation.as_deref(), &format!("{field}.orientation"))
+    pose_from(
+        &position,
+        orientation.as_deref(),
+        &format!("{field}.orientation"),
+    )
 }
 
 fn primitive(y: &Yaml, field: &str) -> Result<Shape, SceneError> {
-    let kind = get(y, "type")
-        .ok_or_else(|| SceneError::field(format!("{field}.type"), "missing"))?;
+    let kind =
+        get(y, "type").ok_or_else(|| SceneError::field(format!("{field}.type"), "missing"))?;
     // `type` is a name (`box`) or shape_msgs' constant (1 box, 2 sphere, 3 cylinder, 4 cone).
     let kind = match kind {
         Yaml::String(s) => s.to_ascii_lowercase(),
@@ -113,7 +121,12 @@ fn primitive(y: &Yaml, field: &str) -> Result<Shape, SceneError> {
         Yaml::Integer(2) => "sphere".into(),
         Yaml::Integer(3) => "cylinder".into(),
         Yaml::Integer(4) => "cone".into(),
-        _ => return Err(SceneError::field(format!("{field}.type"), "not a primitive type")),
+        _ => {
+            return Err(SceneError::field(
+                format!("{field}.type"),
+                "not a primitive type",
+            ))
+        }
     };
     let df = format!("{field}.dimensions");
     let d = numbers(
@@ -177,14 +190,25 @@ fn mesh(y: &Yaml, field: &str, dir: &Path) -> Result<TriangleMesh, SceneError> {
         }
     }
     let vf = format!("{field}.vertices");
-    let vertices = list(get(y, "vertices").ok_or_else(|| SceneError::field(&vf, "missing (a mesh needs `vertices` + `triangles` or a `resource` file)"))?, &vf)?;
+    let vertices = list(
+        get(y, "vertices").ok_or_else(|| {
+            SceneError::field(
+                &vf,
+                "missing (a mesh needs `vertices` + `triangles` or a `resource` file)",
+            )
+        })?,
+        &vf,
+    )?;
     let mut vertices_m = Vec::with_capacity(vertices.len());
     for (k, v) in vertices.iter().enumerate() {
         let p = vector(v, &["x", "y", "z"], &format!("{vf}[{k}]"))?;
         vertices_m.push([p[0], p[1], p[2]]);
     }
     let tf = format!("{field}.triangles");
-    let tris = list(get(y, "triangles").ok_or_else(|| SceneError::field(&tf, "missing"))?, &tf)?;
+    let tris = list(
+        get(y, "triangles").ok_or_else(|| SceneError::field(&tf, "missing"))?,
+        &tf,
+    )?;
     let mut triangles = Vec::with_capacity(tris.len());
     for (k, t) in tris.iter().enumerate() {
         let f = format!("{tf}[{k}].vertex_indices");
@@ -192,7 +216,11 @@ fn mesh(y: &Yaml, field: &str, dir: &Path) -> Result<TriangleMesh, SceneError> {
             Some(i) => numbers(i, &f)?,
             None => numbers(t, &f)?,
         };
-        if idx.len() != 3 || idx.iter().any(|&i| i < 0.0 || i.fract() != 0.0 || i as usize >= vertices_m.len()) {
+        if idx.len() != 3
+            || idx
+                .iter()
+                .any(|&i| i < 0.0 || i.fract() != 0.0 || i as usize >= vertices_m.len())
+        {
             return Err(SceneError::field(f, "expected 3 vertex indices"));
         }
         triangles.push([idx[0] as u32, idx[1] as u32, idx[2] as u32]);
@@ -304,7 +332,8 @@ impl MotionPlanRequest {
             .and_then(|s| get(s, "joint_state"))
             .ok_or_else(|| SceneError::field("start_state.joint_state", "missing"))?;
         let names = list(
-            get(js, "name").ok_or_else(|| SceneError::field("start_state.joint_state.name", "missing"))?,
+            get(js, "name")
+                .ok_or_else(|| SceneError::field("start_state.joint_state.name", "missing"))?,
             "start_state.joint_state.name",
         )?;
         let positions = numbers(
@@ -330,14 +359,21 @@ impl MotionPlanRequest {
             let gc = list(gc, "goal_constraints")?;
             if let Some(first) = gc.first() {
                 if let Some(jc) = get(first, "joint_constraints") {
-                    for (k, c) in list(jc, "goal_constraints[0].joint_constraints")?.iter().enumerate() {
+                    for (k, c) in list(jc, "goal_constraints[0].joint_constraints")?
+                        .iter()
+                        .enumerate()
+                    {
                         let f = format!("goal_constraints[0].joint_constraints[{k}]");
-                        let name = get(c, "joint_name")
-                            .and_then(Yaml::as_str)
-                            .ok_or_else(|| SceneError::field(format!("{f}.joint_name"), "missing or not a string"))?;
-                        let pos = get(c, "position")
-                            .and_then(num)
-                            .ok_or_else(|| SceneError::field(format!("{f}.position"), "missing or not a number"))?;
+                        let name =
+                            get(c, "joint_name").and_then(Yaml::as_str).ok_or_else(|| {
+                                SceneError::field(
+                                    format!("{f}.joint_name"),
+                                    "missing or not a string",
+                                )
+                            })?;
+                        let pos = get(c, "position").and_then(num).ok_or_else(|| {
+                            SceneError::field(format!("{f}.position"), "missing or not a number")
+                        })?;
                         goal.push((name.to_string(), pos));
                     }
                 }

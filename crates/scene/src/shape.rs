@@ -86,7 +86,9 @@ impl Shape {
                 if half_height_m.is_finite() && *half_height_m >= 0.0 {
                     Ok(())
                 } else {
-                    Err(format!("capsule height must be finite and >= 0, got {half_height_m}"))
+                    Err(format!(
+                        "capsule height must be finite and >= 0, got {half_height_m}"
+                    ))
                 }
             }
             Shape::Mesh(m) => {
@@ -187,8 +189,8 @@ impl Shape {
         Some(match self {
             Shape::Box { half_extents_m: h } => {
                 let q = [p.x.abs() - h[0], p.y.abs() - h[1], p.z.abs() - h[2]];
-                let outside = (q[0].max(0.0).powi(2) + q[1].max(0.0).powi(2) + q[2].max(0.0).powi(2))
-                    .sqrt();
+                let outside =
+                    (q[0].max(0.0).powi(2) + q[1].max(0.0).powi(2) + q[2].max(0.0).powi(2)).sqrt();
                 outside + q[0].max(q[1]).max(q[2]).min(0.0)
             }
             Shape::Sphere { radius_m } => p.coords.norm() - radius_m,

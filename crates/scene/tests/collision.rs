@@ -21,7 +21,10 @@ fn mbm() -> PathBuf {
 fn panda() -> (Robot, String) {
     let urdf = std::fs::read_to_string(mbm().join("robot/panda_spherized.urdf")).unwrap();
     let srdf = std::fs::read_to_string(mbm().join("robot/panda.srdf")).unwrap();
-    (Robot::from_urdf_str(&urdf, "panda_link0", "panda_link8").unwrap(), srdf)
+    (
+        Robot::from_urdf_str(&urdf, "panda_link0", "panda_link8").unwrap(),
+        srdf,
+    )
 }
 
 fn panda_model(scene: &Scene) -> CollisionModel {
@@ -83,15 +86,23 @@ fn closed_form_distances_match_parry() {
             let pp = at(&Isometry3::translation(p.x, p.y, p.z));
             let sp = at(&r);
             if d > 1e-3 {
-                let pd = parry3d::query::distance(&pp, &ball, &sp, parry.as_ref()).unwrap().distance as f64;
-                assert!((pd + tiny as f64 - d).abs() < 2e-5, "{shape:?} at {p}: {d} vs parry {pd}");
+                let pd = parry3d::query::distance(&pp, &ball, &sp, parry.as_ref())
+                    .unwrap()
+                    .distance as f64;
+                assert!(
+                    (pd + tiny as f64 - d).abs() < 2e-5,
+                    "{shape:?} at {p}: {d} vs parry {pd}"
+                );
             } else if d < -1e-3 {
                 inside += 1;
                 let c = parry3d::query::contact(&pp, &ball, &sp, parry.as_ref(), 0.0)
                     .unwrap()
                     .expect("penetrating");
                 let depth = c.dist as f64 + tiny as f64;
-                assert!((depth - d).abs() < 2e-5, "{shape:?} at {p}: {d} vs parry {depth}");
+                assert!(
+                    (depth - d).abs() < 2e-5,
+                    "{shape:?} at {p}: {d} vs parry {depth}"
+                );
             }
         }
         assert!(inside > 10, "{shape:?}: only {inside} points inside");
@@ -104,8 +115,25 @@ fn one_link_arm_distances_are_analytic() {
     let robot = one_link(r#"<sphere radius="0.1"/>"#);
     let scene = Scene::from_obstacles(vec![
         obstacle("ball", Shape::Sphere { radius_m: 0.1 }, 0.0, 0.8, 0.0),
-        obstacle("block", Shape::Box { half_extents_m: [0.05, 0.3, 0.3] }, 0.9, 0.0, 0.0),
-        obstacle("post", Shape::Cylinder { radius_m: 0.05, half_height_m: 0.2 }, -0.8, 0.0, 0.0),
+        obstacle(
+            "block",
+            Shape::Box {
+                half_extents_m: [0.05, 0.3, 0.3],
+            },
+            0.9,
+            0.0,
+            0.0,
+        ),
+        obstacle(
+            "post",
+            Shape::Cylinder {
+                radius_m: 0.05,
+                half_height_m: 0.2,
+            },
+            -0.8,
+            0.0,
+            0.0,
+        ),
     ]);
     let model = CollisionModel::new(&robot, &scene, &CollisionOptions::default()).unwrap();
     let mut ws = model.workspace();
@@ -124,7 +152,10 @@ fn one_link_arm_distances_are_analytic() {
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .unwrap();
         let got = model.min_distance(&mut ws, &[th]).unwrap();
-        assert!((got.distance_m - want).abs() < 1e-12, "θ {th}: {got:?} vs {want}");
+        assert!(
+            (got.distance_m - want).abs() < 1e-12,
+            "θ {th}: {got:?} vs {want}"
+        );
         assert_eq!(got.other, Closest::Obstacle(name.into()));
         assert_eq!(model.is_valid(&mut ws, &[th]).unwrap(), want > 0.0);
     }
@@ -136,7 +167,9 @@ fn parry_pairs_match_hand_computed_gaps() {
     let robot = one_link(r#"<cylinder radius="0.05" length="0.2"/>"#);
     let scene = Scene::from_obstacles(vec![obstacle(
         "block",
-        Shape::Box { half_extents_m: [0.05, 0.05, 0.05] },
+        Shape::Box {
+            half_extents_m: [0.05, 0.05, 0.05],
+        },
         0.7,
         0.0,
         0.0,
@@ -149,7 +182,9 @@ fn parry_pairs_match_hand_computed_gaps() {
     // Lift the box into the cylinder: penetration 0.02 along z (cylinder top z = 0.1).
     let scene = Scene::from_obstacles(vec![obstacle(
         "block",
-        Shape::Box { half_extents_m: [0.05, 0.05, 0.05] },
+        Shape::Box {
+            half_extents_m: [0.05, 0.05, 0.05],
+        },
         0.5,
         0.0,
         0.13,
@@ -161,13 +196,20 @@ fn parry_pairs_match_hand_computed_gaps() {
     // Padding: a 0.1 m gap is a contact with 0.11 m padding, not with 0.09 m.
     let scene = Scene::from_obstacles(vec![obstacle(
         "block",
-        Shape::Box { half_extents_m: [0.05, 0.05, 0.05] },
+        Shape::Box {
+            half_extents_m: [0.05, 0.05, 0.05],
+        },
         0.7,
         0.0,
         0.0,
     )]);
     for (pad, valid) in [(0.09, true), (0.11, false)] {
-        let m = CollisionModel::new(&robot, &scene, &CollisionOptions::default().with_padding(pad)).unwrap();
+        let m = CollisionModel::new(
+            &robot,
+            &scene,
+            &CollisionOptions::default().with_padding(pad),
+        )
+        .unwrap();
         let mut ws = m.workspace();
         assert_eq!(m.is_valid(&mut ws, &[0.0]).unwrap(), valid, "padding {pad}");
     }
@@ -179,7 +221,9 @@ fn a_contact_in_the_middle_of_a_motion_is_caught() {
     // A 1 cm wall across the sphere's circle at θ = 0.
     let scene = Scene::from_obstacles(vec![obstacle(
         "wall",
-        Shape::Box { half_extents_m: [0.2, 0.005, 0.2] },
+        Shape::Box {
+            half_extents_m: [0.2, 0.005, 0.2],
+        },
         0.5,
         0.0,
         0.0,
@@ -217,7 +261,11 @@ fn motion_checks_keep_every_point_within_the_resolution() {
                     let p = poses[l.chain_link] * l.offset;
                     l.shapes.iter().map(move |s| {
                         let w = p * s.origin;
-                        (w.translation.vector, w.rotation, s.shape.bounding_radius_m())
+                        (
+                            w.translation.vector,
+                            w.rotation,
+                            s.shape.bounding_radius_m(),
+                        )
                     })
                 })
                 .collect()
@@ -233,7 +281,10 @@ fn motion_checks_keep_every_point_within_the_resolution() {
             prev = cur;
         }
     }
-    assert!(worst <= 1.0, "a point moved {worst} resolutions between checks");
+    assert!(
+        worst <= 1.0,
+        "a point moved {worst} resolutions between checks"
+    );
     // The bound is not wildly loose either (else motion checks would waste time).
     assert!(worst > 0.2, "bound is {:.1}x loose", 1.0 / worst);
 }
@@ -241,14 +292,25 @@ fn motion_checks_keep_every_point_within_the_resolution() {
 #[test]
 fn srdf_pairs_are_honoured() {
     let (robot, srdf) = panda();
-    let with = CollisionModel::new(&robot, &Scene::new(), &CollisionOptions::default().with_srdf(&srdf).unwrap()).unwrap();
+    let with = CollisionModel::new(
+        &robot,
+        &Scene::new(),
+        &CollisionOptions::default().with_srdf(&srdf).unwrap(),
+    )
+    .unwrap();
     let without = CollisionModel::new(&robot, &Scene::new(), &CollisionOptions::default()).unwrap();
     let disabled = m2acd_scene::srdf_disabled_pairs(&srdf).unwrap();
-    let is_disabled = |a: &str, b: &str| disabled.iter().any(|(x, y)| (x == a && y == b) || (x == b && y == a));
+    let is_disabled = |a: &str, b: &str| {
+        disabled
+            .iter()
+            .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+    };
     assert!(with.self_pairs().iter().all(|(a, b)| !is_disabled(a, b)));
     assert!(without.self_pairs().len() > with.self_pairs().len());
     // Adjacent links are never tested, with or without the SRDF.
-    assert!(!without.self_pairs().contains(&("panda_link1", "panda_link2")));
+    assert!(!without
+        .self_pairs()
+        .contains(&("panda_link1", "panda_link2")));
     // Random configurations: every self contact the SRDF removes is one of its pairs.
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
@@ -261,7 +323,9 @@ fn srdf_pairs_are_honoured() {
         assert!(!a || b);
         if b && !a {
             let p = without.min_distance(&mut ws2, &q).unwrap();
-            let Closest::Link(other) = &p.other else { panic!("{p:?}") };
+            let Closest::Link(other) = &p.other else {
+                panic!("{p:?}")
+            };
             assert!(is_disabled(&p.link, other), "{p:?}");
             removed += 1;
         }
@@ -278,14 +342,19 @@ fn mbm_starts_and_goals_are_free_and_straight_lines_collide() {
         let dir = f.unwrap().path();
         for k in 1..=15 {
             let scene = Scene::from_file(dir.join(format!("scene{k:04}.yaml"))).unwrap();
-            let req = MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
+            let req =
+                MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
             let model = panda_model(&scene);
             let mut ws = model.workspace();
             let start = req.start_for(robot.joint_names()).unwrap();
             let goal = req.goal_for(robot.joint_names()).unwrap();
             for (what, q) in [("start", &start), ("goal", &goal)] {
                 let p = model.min_distance(&mut ws, q).unwrap();
-                assert!(model.is_valid(&mut ws, q).unwrap(), "{dir:?} {k} {what}: {p}, {} m", p.distance_m);
+                assert!(
+                    model.is_valid(&mut ws, q).unwrap(),
+                    "{dir:?} {k} {what}: {p}, {} m",
+                    p.distance_m
+                );
                 assert!(p.distance_m > 0.0);
             }
             blocked += !model.motion_valid(&mut ws, &start, &goal).unwrap() as usize;
@@ -293,7 +362,10 @@ fn mbm_starts_and_goals_are_free_and_straight_lines_collide() {
         }
     }
     // pybullet on the full set: the straight line collides in 88–100 % of every family.
-    assert!(blocked * 100 >= 85 * total, "{blocked} of {total} straight lines blocked");
+    assert!(
+        blocked * 100 >= 85 * total,
+        "{blocked} of {total} straight lines blocked"
+    );
 }
 
 #[test]
@@ -302,7 +374,10 @@ fn bad_query_input_is_an_error() {
     let mut ws = model.workspace();
     assert!(matches!(
         model.is_valid(&mut ws, &[0.0; 6]),
-        Err(CollisionError::WrongDof { expected: 7, got: 6 })
+        Err(CollisionError::WrongDof {
+            expected: 7,
+            got: 6
+        })
     ));
     assert!(matches!(
         model.min_distance(&mut ws, &[0.0, f64::NAN, 0.0, -1.0, 0.0, 1.0, 0.0]),
@@ -322,18 +397,26 @@ fn bad_query_input_is_an_error() {
         CollisionModel::new(&robot, &Scene::new(), &bad).unwrap_err(),
         CollisionError::MissingLink(l) if l == "no_such_link"
     ));
-    assert!(CollisionModel::new(&robot, &Scene::new(), &CollisionOptions::default().with_padding(-1.0)).is_err());
+    assert!(CollisionModel::new(
+        &robot,
+        &Scene::new(),
+        &CollisionOptions::default().with_padding(-1.0)
+    )
+    .is_err());
 }
 
 #[test]
 fn batches_equal_single_queries() {
-    let scene = Scene::from_file(mbm().join("problems/bookshelf_small_panda/scene0001.yaml")).unwrap();
+    let scene =
+        Scene::from_file(mbm().join("problems/bookshelf_small_panda/scene0001.yaml")).unwrap();
     let model = panda_model(&scene);
     let (robot, _) = panda();
     let mut ws = model.workspace();
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
-    let qs: Vec<f64> = (0..7 * 200).map(|k| rng.random_range(lo[k % 7]..hi[k % 7])).collect();
+    let qs: Vec<f64> = (0..7 * 200)
+        .map(|k| rng.random_range(lo[k % 7]..hi[k % 7]))
+        .collect();
     let mut out = vec![false; 200];
     model.are_valid(&mut ws, &qs, &mut out).unwrap();
     let d = model.min_distances(&mut ws, &qs).unwrap();

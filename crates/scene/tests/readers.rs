@@ -26,10 +26,14 @@ fn every_mbm_scene_and_request_reads() {
             let scene = Scene::from_file(dir.join(format!("scene{k:04}.yaml"))).unwrap();
             assert!(!scene.obstacles.is_empty(), "{dir:?} {k}");
             for o in &scene.obstacles {
-                assert!(matches!(o.shape, Shape::Box { .. } | Shape::Cylinder { .. }));
+                assert!(matches!(
+                    o.shape,
+                    Shape::Box { .. } | Shape::Cylinder { .. }
+                ));
                 assert!((o.pose.rotation.norm() - 1.0).abs() < 1e-12);
             }
-            let req = MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
+            let req =
+                MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
             let joints: Vec<String> = (1..=7).map(|i| format!("panda_joint{i}")).collect();
             assert_eq!(req.start_for(&joints).unwrap().len(), 7);
             assert_eq!(req.goal_for(&joints).unwrap().len(), 7);
@@ -51,15 +55,22 @@ fn cage_scene_values_match_the_file() {
         }
     );
     let t = cube.pose.translation.vector;
-    assert_eq!([t.x, t.y, t.z], [0.7444402652852363, -0.1411031622851692, 0.2599367587044526]);
+    assert_eq!(
+        [t.x, t.y, t.z],
+        [0.7444402652852363, -0.1411031622851692, 0.2599367587044526]
+    );
     // orientation [0, 0, -0.03996434360673529, 0.999201106504633] (x, y, z, w): a yaw.
     let (r, p, y) = cube.pose.rotation.euler_angles();
     assert!(r.abs() < 1e-12 && p.abs() < 1e-12);
     assert!((y - 2.0 * (-0.03996434360673529f64).atan2(0.999201106504633)).abs() < 1e-9);
-    let req = MotionPlanRequest::from_file(mbm().join("problems/cage_panda/request0001.yaml")).unwrap();
+    let req =
+        MotionPlanRequest::from_file(mbm().join("problems/cage_panda/request0001.yaml")).unwrap();
     assert_eq!(req.start.len(), 9);
     assert_eq!(req.start[3], ("panda_joint4".to_string(), -2.356));
-    assert_eq!(req.goal[0], ("panda_joint1".to_string(), -0.5545218656333819));
+    assert_eq!(
+        req.goal[0],
+        ("panda_joint1".to_string(), -0.5545218656333819)
+    );
 }
 
 #[test]
@@ -106,10 +117,19 @@ fn malformed_moveit_files_name_the_field() {
         Scene::from_moveit_yaml_str("world: [unclosed", "."),
         Err(SceneError::Syntax { .. })
     ));
-    let e = MotionPlanRequest::from_yaml_str("start_state:\n  joint_state:\n    name: [a, b]\n    position: [1]\n").unwrap_err();
+    let e = MotionPlanRequest::from_yaml_str(
+        "start_state:\n  joint_state:\n    name: [a, b]\n    position: [1]\n",
+    )
+    .unwrap_err();
     assert_eq!(field_of(e), "start_state.joint_state.position");
-    let r = MotionPlanRequest::from_yaml_str("start_state:\n  joint_state:\n    name: [a]\n    position: [1]\n").unwrap();
-    assert_eq!(field_of(r.goal_for(&["a".into()]).unwrap_err()), "goal_constraints[0].joint_constraints");
+    let r = MotionPlanRequest::from_yaml_str(
+        "start_state:\n  joint_state:\n    name: [a]\n    position: [1]\n",
+    )
+    .unwrap();
+    assert_eq!(
+        field_of(r.goal_for(&["a".into()]).unwrap_err()),
+        "goal_constraints[0].joint_constraints"
+    );
 }
 
 #[test]
@@ -136,17 +156,45 @@ fn json_round_trip_and_defaults() {
 fn malformed_json_names_the_field() {
     let bad = [
         (r#"{}"#, "obstacles"),
-        (r#"{"obstacles": [{"type": "box", "position_m": [0,0,0]}]}"#, "obstacles[0].size_m"),
-        (r#"{"obstacles": [{"type": "box", "size_m": [1, 1], "position_m": [0,0,0]}]}"#, "obstacles[0].size_m"),
-        (r#"{"obstacles": [{"type": "torus", "position_m": [0,0,0]}]}"#, "obstacles[0].type"),
-        (r#"{"obstacles": [{"type": "sphere", "radius_m": "big", "position_m": [0,0,0]}]}"#, "obstacles[0].radius_m"),
-        (r#"{"obstacles": [{"type": "sphere", "radius_m": 0.1}]}"#, "obstacles[0].position_m"),
-        (r#"{"obstacles": [{"type": "sphere", "radius_m": 0.0, "position_m": [0,0,0]}]}"#, "obstacles[0]"),
-        (r#"{"obstacles": [{"type": "sphere", "radius_m": 0.1, "position_m": [0,0,0]}, {"type": "box", "size_m": [1,1,1], "position_m": [0,0,0], "quaternion_xyzw": [0,0,0,0]}]}"#, "obstacles[1].quaternion_xyzw"),
-        (r#"{"obstacles": [{"type": "mesh", "vertices_m": [[0,0,0]], "triangles": [[0,1,2]], "position_m": [0,0,0]}]}"#, "obstacles[0].triangles[0]"),
+        (
+            r#"{"obstacles": [{"type": "box", "position_m": [0,0,0]}]}"#,
+            "obstacles[0].size_m",
+        ),
+        (
+            r#"{"obstacles": [{"type": "box", "size_m": [1, 1], "position_m": [0,0,0]}]}"#,
+            "obstacles[0].size_m",
+        ),
+        (
+            r#"{"obstacles": [{"type": "torus", "position_m": [0,0,0]}]}"#,
+            "obstacles[0].type",
+        ),
+        (
+            r#"{"obstacles": [{"type": "sphere", "radius_m": "big", "position_m": [0,0,0]}]}"#,
+            "obstacles[0].radius_m",
+        ),
+        (
+            r#"{"obstacles": [{"type": "sphere", "radius_m": 0.1}]}"#,
+            "obstacles[0].position_m",
+        ),
+        (
+            r#"{"obstacles": [{"type": "sphere", "radius_m": 0.0, "position_m": [0,0,0]}]}"#,
+            "obstacles[0]",
+        ),
+        (
+            r#"{"obstacles": [{"type": "sphere", "radius_m": 0.1, "position_m": [0,0,0]}, {"type": "box", "size_m": [1,1,1], "position_m": [0,0,0], "quaternion_xyzw": [0,0,0,0]}]}"#,
+            "obstacles[1].quaternion_xyzw",
+        ),
+        (
+            r#"{"obstacles": [{"type": "mesh", "vertices_m": [[0,0,0]], "triangles": [[0,1,2]], "position_m": [0,0,0]}]}"#,
+            "obstacles[0].triangles[0]",
+        ),
     ];
     for (text, field) in bad {
-        assert_eq!(field_of(Scene::from_json_str(text, ".").unwrap_err()), field, "{text}");
+        assert_eq!(
+            field_of(Scene::from_json_str(text, ".").unwrap_err()),
+            field,
+            "{text}"
+        );
     }
 }
 
@@ -179,7 +227,13 @@ fn stl_and_obj_meshes_load() {
         r#"{"obstacles": [{"type": "mesh", "path": "broken.stl", "position_m": [0,0,0]}]}"#,
     )
     .unwrap();
-    assert!(matches!(Scene::from_file(dir.join("b.json")), Err(SceneError::Mesh { .. })));
-    assert!(matches!(Scene::from_file(dir.join("missing.json")), Err(SceneError::Io { .. })));
+    assert!(matches!(
+        Scene::from_file(dir.join("b.json")),
+        Err(SceneError::Mesh { .. })
+    ));
+    assert!(matches!(
+        Scene::from_file(dir.join("missing.json")),
+        Err(SceneError::Io { .. })
+    ));
     std::fs::remove_dir_all(&dir).ok();
 }

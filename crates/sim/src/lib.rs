@@ -26,9 +26,9 @@ pub mod task;
 pub mod vec_env;
 pub mod world;
 
-pub use m2acd_scene::{CollisionModel, ContactSummary};
 pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, TaskConfig};
 pub use error::SimError;
+pub use m2acd_scene::{CollisionModel, ContactSummary};
 pub use observation::{ACTION_DIM, OBSERVATION_NAMES, OBS_DIM};
 pub use record::ros2::{
     read_ros2_recording, JointSampleRef, MarkerScene, ObstaclePrimitive, PathMarker,

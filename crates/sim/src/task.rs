@@ -29,8 +29,8 @@ use crate::config::{ControlMode, TaskConfig};
 use crate::observation::{self, OBS_DIM, OBS_JOINTS};
 use crate::reward::{RewardBreakdown, StepEvents};
 use crate::world::RobotWorld;
-use m2acd_scene::{CollisionModel, CollisionWorkspace, ContactSummary};
 use crate::SimError;
+use m2acd_scene::{CollisionModel, CollisionWorkspace, ContactSummary};
 
 /// A shareable IK solver.
 pub type SharedIk = Arc<dyn InverseKinematicsSolver + Send + Sync>;

@@ -27,10 +27,10 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use m2acd_kinematics::Robot;
 use m2acd_scene::{CollisionModel, CollisionOptions, Obstacle, Scene, Shape};
 
-pub use m2acd_scene::ContactSummary;
 use crate::config::{BoxObstacle, MotorGains};
 use crate::convert::{iso_from_pose, vec_from_array};
 use crate::SimError;
+pub use m2acd_scene::ContactSummary;
 
 /// Contacts closer than this (metres; negative is penetration) count as touching.
 const CONTACT_TOLERANCE_M: f32 = 1e-4;
@@ -94,7 +94,10 @@ pub fn task_scene(obstacles: &[BoxObstacle]) -> Scene {
 /// The collision model of the task (the one of `m2acd-scene`): `robot` among [`task_scene`],
 /// contacts within `CONTACT_TOLERANCE_M`, the base and the first moving link allowed on the
 /// table (they stand on it), as in the rapier world.
-pub fn collision_model(robot: &Robot, obstacles: &[BoxObstacle]) -> Result<CollisionModel, SimError> {
+pub fn collision_model(
+    robot: &Robot,
+    obstacles: &[BoxObstacle],
+) -> Result<CollisionModel, SimError> {
     let first_moving = robot.joint_child_links().first().copied().unwrap_or(0);
     let exempt = robot.link_names()[..=first_moving].to_vec();
     let options = CollisionOptions {

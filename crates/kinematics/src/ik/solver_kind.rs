@@ -158,15 +158,25 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_auto_resolves_per_robot() {
-        for k in [SolverKind::Auto, SolverKind::NewtonMp, SolverKind::Scr3Decoupled] {
+        for k in [
+            SolverKind::Auto,
+            SolverKind::NewtonMp,
+            SolverKind::Scr3Decoupled,
+        ] {
             assert_eq!(k.name().parse::<SolverKind>().unwrap(), k);
         }
         assert!("lm".parse::<SolverKind>().is_err());
         let scr3 = Robot::scr3();
         let panda = Robot::panda();
-        assert_eq!(SolverKind::Auto.resolve(&scr3, false), SolverKind::Scr3Decoupled);
+        assert_eq!(
+            SolverKind::Auto.resolve(&scr3, false),
+            SolverKind::Scr3Decoupled
+        );
         assert_eq!(SolverKind::Auto.resolve(&scr3, true), SolverKind::NewtonMp);
-        assert_eq!(SolverKind::Auto.resolve(&panda, false), SolverKind::NewtonMp);
+        assert_eq!(
+            SolverKind::Auto.resolve(&panda, false),
+            SolverKind::NewtonMp
+        );
         let bad = IkOptions {
             position_only: true,
             ..IkOptions::default()

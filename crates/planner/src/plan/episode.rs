@@ -144,4 +144,3 @@ pub(super) fn solve_pose(
         Err(_) => Err((f64::INFINITY, f64::INFINITY)),
     }
 }
-

@@ -87,7 +87,8 @@ pub(super) fn time_and_solve(
             q_rad: q_path[i].clone(),
             qd_rad_s: qd,
         });
-    }    Ok(Timed {
+    }
+    Ok(Timed {
         samples,
         joints,
         slowdowns,

@@ -349,7 +349,6 @@ fn finish(
     })
 }
 
-
 impl Plan {
     /// The rollout as MCAP frames (for `m2acd_sim::McapRecorder`).
     pub fn frames(&self) -> impl Iterator<Item = StepFrame<'_>> {

@@ -74,4 +74,3 @@ fn frame(
         collided,
     }
 }
-

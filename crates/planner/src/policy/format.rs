@@ -76,7 +76,11 @@ pub(super) fn read_file(path: &Path) -> Result<Vec<u8>, PolicyError> {
     })
 }
 
-pub(super) fn load_mlp(name: &str, net: &NetworkJson, tensors: &SafeTensors<'_>) -> Result<Mlp, PolicyError> {
+pub(super) fn load_mlp(
+    name: &str,
+    net: &NetworkJson,
+    tensors: &SafeTensors<'_>,
+) -> Result<Mlp, PolicyError> {
     if net.layers.is_empty() {
         return Err(PolicyError::Structure(format!(
             "network {name} has no layers"
@@ -113,7 +117,10 @@ pub(super) fn load_mlp(name: &str, net: &NetworkJson, tensors: &SafeTensors<'_>)
     Ok(Mlp { layers })
 }
 
-pub(super) fn load_f32(tensors: &SafeTensors<'_>, name: &str) -> Result<(Vec<f32>, Vec<usize>), PolicyError> {
+pub(super) fn load_f32(
+    tensors: &SafeTensors<'_>,
+    name: &str,
+) -> Result<(Vec<f32>, Vec<usize>), PolicyError> {
     let view = tensors.tensor(name).map_err(|e| PolicyError::Tensor {
         name: name.to_string(),
         problem: e.to_string(),
@@ -137,4 +144,3 @@ pub(super) fn load_f32(tensors: &SafeTensors<'_>, name: &str) -> Result<(Vec<f32
     }
     Ok((values, view.shape().to_vec()))
 }
-

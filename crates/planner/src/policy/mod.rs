@@ -33,8 +33,8 @@ use safetensors::SafeTensors;
 
 pub use acting::ActingRule;
 use acting::Scratch;
-use format::{load_mlp, read_file, PolicyJson};
 pub use format::urdf_sha256;
+use format::{load_mlp, read_file, PolicyJson};
 pub use mlp::{Activation, Mlp};
 
 /// Why a policy could not be loaded or used.
