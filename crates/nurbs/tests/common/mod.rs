@@ -56,8 +56,10 @@ pub fn check_limits_by_finite_differences<const D: usize>(
         assert!(dt > 0.0 && dt <= lim.period_s + 1e-12, "dt {dt}");
         let v = (w[1].position - w[0].position).norm() / dt;
         v_ratio = v_ratio.max(v / lim.max_speed);
+        // 1e-6 relative: the sampler's arc length is a numerical table, so a chord can come
+        // out ~1e-9 above the limit (seen in a proptest case); a real overspeed is far larger.
         assert!(
-            v <= lim.max_speed * (1.0 + 1e-9),
+            v <= lim.max_speed * (1.0 + 1e-6),
             "finite-difference speed {v} > {}",
             lim.max_speed
         );
