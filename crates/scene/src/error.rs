@@ -41,6 +41,14 @@ pub enum SceneError {
 }
 
 impl SceneError {
+    /// Reads a text file, an unreadable one being [`SceneError::Io`].
+    pub(crate) fn read_text(path: &std::path::Path) -> Result<String, Self> {
+        std::fs::read_to_string(path).map_err(|e| Self::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+
     pub(crate) fn field(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self::Field {
             field: field.into(),

@@ -26,8 +26,6 @@
 //! `motion_resolution_m` (default 3 mm) between two checks. The configurations are visited in
 //! bisection order (ends, middle, quarters, ...) so a colliding segment fails early.
 
-use std::sync::Arc;
-
 use m2acd_kinematics::Robot;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d::shape::SharedShape;
@@ -345,6 +343,7 @@ impl CollisionModel {
             .collect();
         let lo = robot.lower_limits_rad();
         let hi = robot.upper_limits_rad();
+        let kinds = robot.joint_kinds();
         let mut joint_reach_m = vec![0.0; robot.dof()];
         for (j, &cl) in child.iter().enumerate() {
             // Prismatic joints: the slide's travel can lengthen the lever of earlier joints.
@@ -357,7 +356,7 @@ impl CollisionModel {
                 let along: f64 = step[cl + 1..=l.chain_link].iter().sum();
                 r = r.max(along + s.local.translation.vector.norm() + s.radius);
             }
-            joint_reach_m[j] = if robot.joint_kinds()[j] == m2acd_kinematics::JointKind::Prismatic {
+            joint_reach_m[j] = if kinds[j] == m2acd_kinematics::JointKind::Prismatic {
                 r.max(1.0)
             } else {
                 r
@@ -365,8 +364,7 @@ impl CollisionModel {
         }
         // A prismatic joint's slide moves the points below it by up to its range, so it
         // lengthens the lever of every joint before it.
-        let travel: f64 = robot
-            .joint_kinds()
+        let travel: f64 = kinds
             .iter()
             .enumerate()
             .filter(|(_, k)| **k == m2acd_kinematics::JointKind::Prismatic)
@@ -895,6 +893,3 @@ fn parry_distance(
     }
     d
 }
-
-/// Shared, thread-safe handle of a model (clones are cheap).
-pub type SharedCollisionModel = Arc<CollisionModel>;

@@ -318,10 +318,7 @@ impl MotionPlanRequest {
     /// Reads a request file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = SceneError::read_text(path)?;
         Self::from_yaml_str(&text)
     }
 

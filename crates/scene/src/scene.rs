@@ -82,10 +82,7 @@ impl Scene {
     /// e.g. MotionBenchMaker's `sceneNNNN.yaml`). Mesh paths are relative to the file's folder.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = SceneError::read_text(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let ext = path
             .extension()
