@@ -1,5 +1,6 @@
 //! `m2acd`: the command-line planner. A small clap dispatcher with one module per subcommand in
-//! `src/cli/`. Errors print one line on stderr and exit with code 2.
+//! `src/cli/`. Errors print one line on stderr and exit with code 2 (bad input), 3 (no plan within the
+//! time limit) or 1 (an internal error).
 
 mod cli;
 
@@ -25,6 +26,10 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Replay one training-distribution episode (by seed) with a policy; same outputs as plan.
     Replay(cli::plan::ReplayArgs),
+    /// Plan a collision-free joint path among the obstacles of a scene (RRT-Connect).
+    MotionPlan(cli::motion::MotionPlanArgs),
+    /// Solve every MotionBenchMaker problem under a folder and summarise per family.
+    BenchMbm(cli::motion::BenchMbmArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,12 +39,14 @@ fn main() -> ExitCode {
         Command::Ik(args) => cli::ik::run(args),
         Command::Plan(args) => cli::plan::run_plan(args),
         Command::Replay(args) => cli::plan::run_replay(args),
+        Command::MotionPlan(args) => cli::motion::run_motion_plan(args),
+        Command::BenchMbm(args) => cli::motion::run_bench_mbm(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("m2acd: {}", e.to_string().replace('\n', " "));
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -306,3 +306,45 @@ pub fn write_plan(
     staged.committed = true;
     Ok(finals)
 }
+
+/// A CSV file to write with [`write_csv_files`]: its name, header and rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvFile {
+    /// File name inside the output directory.
+    pub name: String,
+    /// Column names.
+    pub columns: Vec<String>,
+    /// Rows of numbers (each as long as `columns`).
+    pub rows: Vec<Vec<f64>>,
+}
+
+/// Writes every file of `files` into `out_dir` (created if missing), all or nothing (each to
+/// `NAME.tmp` first, renamed when all were written). Returns the final paths in order.
+pub fn write_csv_files(out_dir: &Path, files: &[CsvFile]) -> Result<Vec<PathBuf>, OutputError> {
+    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
+    let mut staged = Staged {
+        files: Vec::new(),
+        committed: false,
+    };
+    for f in files {
+        let text = Table {
+            columns: f.columns.clone(),
+            rows: f.rows.clone(),
+        }
+        .render(Format::Csv);
+        let path = out_dir.join(&f.name);
+        let tmp = tmp_path(&path);
+        let mut file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+        staged.files.push((tmp.clone(), path));
+        file.write_all(text.as_bytes())
+            .and_then(|_| file.sync_all())
+            .map_err(io_err(&tmp))?;
+    }
+    let mut finals = Vec::with_capacity(staged.files.len());
+    for (tmp, path) in &staged.files {
+        std::fs::rename(tmp, path).map_err(io_err(path))?;
+        finals.push(path.clone());
+    }
+    staged.committed = true;
+    Ok(finals)
+}

@@ -2,13 +2,14 @@
 
 pub mod fk;
 pub mod ik;
+pub mod motion;
 pub mod plan;
 
 use clap::Args;
 use m2acd_kinematics::{KinematicsError, Robot};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
-/// An error of a subcommand: printed as one line, exit code 2.
+/// An error of a subcommand: printed as one line; exit code [`CliError::exit_code`].
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     /// From the kinematics crate.
@@ -26,6 +27,31 @@ pub enum CliError {
     /// Output files that cannot be written.
     #[error(transparent)]
     Output(#[from] m2acd::output::OutputError),
+    /// A scene or request file that cannot be read.
+    #[error(transparent)]
+    Scene(#[from] m2acd_scene::SceneError),
+    /// A collision model that cannot be built.
+    #[error(transparent)]
+    Collision(#[from] m2acd_scene::CollisionError),
+    /// A motion plan that cannot be made.
+    #[error(transparent)]
+    Motion(m2acd_planner::motion::MotionError),
+}
+
+impl CliError {
+    /// 3 when a planner ran out of its budget without a plan, 1 for an internal error, 2 for
+    /// everything else (bad input).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Motion(e)
+                if matches!(e, m2acd_planner::motion::MotionError::NoPlan { .. }) =>
+            {
+                3
+            }
+            CliError::Motion(m2acd_planner::motion::MotionError::Internal(_)) => 1,
+            _ => 2,
+        }
+    }
 }
 
 /// Which robot: `scr3`, `panda`, or a URDF file with `--base`/`--tip`.

@@ -5,15 +5,19 @@
 //!   ([`policy::ActingRule`]).
 //! - [`plan`]: the plan pipeline by its documented steps — episode, rollout, smoothing,
 //!   timing, joints — shared by the CLI, the Python bindings and the tests.
+//! - [`motion`]: motion planning among obstacles — RRT-Connect, simplification, corner
+//!   rounding, every returned segment checked against the scene's collision model.
 //!
 //! Every front end (the `m2acd` binary, `m2acd.plan` in Python) calls this crate; none holds
 //! planning logic of its own.
 
 #![warn(missing_docs)]
 
+pub mod motion;
 pub mod plan;
 pub mod policy;
 
+pub use motion::{motion_plan, Goal, MotionError, MotionOptions, MotionPlan, MotionRequest};
 pub use plan::{plan, replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 pub use policy::{Policy, PolicyError};
 

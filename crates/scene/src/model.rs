@@ -189,6 +189,8 @@ pub struct CollisionWorkspace {
     /// Shapes of link `l` placed for the current configuration when `placed[l]`.
     placed: Vec<bool>,
     q: Vec<f64>,
+    /// `sweep[c]`: Σ rᵢ|Δqᵢ| over the joints above chain link `c` ([`CollisionModel::safe_step`]).
+    sweep: Vec<f64>,
 }
 
 /// The collision model of a robot in a scene; see the module docs.
@@ -203,6 +205,8 @@ pub struct CollisionModel {
     motion_resolution_m: f64,
     /// `rᵢ` of the module docs, m per rad (m per m for prismatic joints).
     joint_reach_m: Vec<f64>,
+    /// The chain link each joint moves (its child).
+    joint_child: Vec<usize>,
 }
 
 fn to_parry_pose(iso: &Isometry3<f64>) -> parry3d::math::Pose {
@@ -390,6 +394,7 @@ impl CollisionModel {
             padding_m: options.padding_m,
             motion_resolution_m: options.motion_resolution_m,
             joint_reach_m,
+            joint_child: child,
         })
     }
 
@@ -403,6 +408,7 @@ impl CollisionModel {
             shape_center: vec![Vector3::zeros(); self.shapes.len()],
             placed: vec![false; self.links.len()],
             q: vec![0.0; self.robot.dof()],
+            sweep: vec![0.0; n],
         }
     }
 
@@ -709,6 +715,96 @@ impl CollisionModel {
                 Ok(o) => Closest::Obstacle(self.obstacles[o].name.clone()),
                 Err(b) => Closest::Link(self.links[b].name.clone()),
             };
+        }
+        Ok(best)
+    }
+
+    /// Conservative advancement: the largest `t*` such that every configuration `q + t·dq`,
+    /// `0 ≤ t ≤ t*`, is certified free, from the clearances at `q` alone; `0` when `q` itself
+    /// is in contact, `+∞` when nothing can come closer (`dq = 0`, or no pair at all).
+    ///
+    /// A point of link `l` moves at most `S_l t` with `S_l = Σ_{i above l} rᵢ |dqᵢ|` (the `rᵢ`
+    /// of the module docs), so its pair with an obstacle, at clearance `c = d − padding`,
+    /// stays apart while `t < c / S_l`. A robot–robot pair `(a, b)` changes only through the
+    /// joints between its links (the joints above both move them rigidly together):
+    /// `S_ab = Σ_{i between a and b} rᵢ |dqᵢ|`. `t* = min over pairs of c / S`; the pairs are
+    /// culled by their bounding spheres against the running minimum.
+    pub fn safe_step(
+        &self,
+        ws: &mut CollisionWorkspace,
+        q: &[f64],
+        dq: &[f64],
+    ) -> Result<f64, CollisionError> {
+        self.check_q(dq)?;
+        self.place(ws, q)?;
+        // Cumulative sweep per chain link.
+        ws.sweep.iter_mut().for_each(|v| *v = 0.0);
+        for (j, &c) in self.joint_child.iter().enumerate() {
+            ws.sweep[c] += self.joint_reach_m[j] * dq[j].abs();
+        }
+        for c in 1..ws.sweep.len() {
+            ws.sweep[c] += ws.sweep[c - 1];
+        }
+        let pad = self.padding_m;
+        let mut best = f64::INFINITY;
+        for l in 0..self.links.len() {
+            let link = &self.links[l];
+            let sl = ws.sweep[link.chain_link];
+            for o in 0..self.obstacles.len() {
+                let ob = &self.obstacles[o];
+                if ob.support && link.support_exempt {
+                    continue;
+                }
+                let bound = self.link_obstacle_bound(ws, l, o) - pad;
+                if bound > 0.0 && bound >= best * sl {
+                    continue;
+                }
+                self.place_link(ws, l);
+                for k in link.shapes.clone() {
+                    if !matches!(self.shapes[k].shape, Shape::Sphere { .. })
+                        && ob
+                            .sdf(&ws.shape_center[k])
+                            .is_some_and(|d| d - self.shapes[k].radius - pad >= best * sl)
+                    {
+                        continue;
+                    }
+                    let c = self.shape_obstacle(ws, k, o, true) - pad;
+                    if c <= 0.0 {
+                        return Ok(0.0);
+                    }
+                    best = best.min(c / sl);
+                }
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            let (la, lb) = (&self.links[a], &self.links[b]);
+            let (ca, cb) = (la.chain_link, lb.chain_link);
+            let s = (ws.sweep[ca.max(cb)] - ws.sweep[ca.min(cb)]).max(0.0);
+            let bound =
+                (ws.link_center[a] - ws.link_center[b]).norm() - la.radius - lb.radius - pad;
+            if bound > 0.0 && bound >= best * s {
+                continue;
+            }
+            self.place_link(ws, a);
+            self.place_link(ws, b);
+            for i in la.shapes.clone() {
+                let (ci, ri) = (ws.shape_center[i], self.shapes[i].radius);
+                if (ci - ws.link_center[b]).norm() - ri - lb.radius - pad >= best * s {
+                    continue;
+                }
+                for j in lb.shapes.clone() {
+                    if (ci - ws.shape_center[j]).norm() - ri - self.shapes[j].radius - pad
+                        >= best * s
+                    {
+                        continue;
+                    }
+                    let c = self.shape_shape(ws, i, j, true) - pad;
+                    if c <= 0.0 {
+                        return Ok(0.0);
+                    }
+                    best = best.min(c / s);
+                }
+            }
         }
         Ok(best)
     }

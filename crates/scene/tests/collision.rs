@@ -431,3 +431,58 @@ fn batches_equal_single_queries() {
     assert!(valid > 20 && valid < 180, "{valid} valid of 200");
     let _ = Translation3::new(0.0, 0.0, 0.0);
 }
+
+#[test]
+fn safe_steps_are_free_all_the_way_and_zero_in_contact() {
+    // Conservative advancement: every configuration q + t·dq with t ≤ safe_step must be free,
+    // checked on a dense grid; a configuration in contact gets 0.
+    let dir = mbm().join("problems/cage_panda");
+    let model = panda_model(&Scene::from_file(dir.join("scene0001.yaml")).unwrap());
+    let mut ws = model.workspace();
+    let robot = model.robot().clone();
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut free_tested, mut zero, mut positive) = (0, 0, 0);
+    while free_tested < 150 {
+        let q: Vec<f64> = (0..7).map(|i| rng.random_range(lo[i]..hi[i])).collect();
+        let dq: Vec<f64> = (0..7).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let t = model.safe_step(&mut ws, &q, &dq).unwrap();
+        if !model.is_valid(&mut ws, &q).unwrap() {
+            assert_eq!(t, 0.0, "a configuration in contact must get a zero step");
+            zero += 1;
+            continue;
+        }
+        assert!(t > 0.0);
+        positive += 1;
+        free_tested += 1;
+        let t_max = t.min(2.0);
+        for k in 0..=200 {
+            let s = t_max * k as f64 / 200.0;
+            let qs: Vec<f64> = q.iter().zip(&dq).map(|(a, d)| a + d * s).collect();
+            if !robot.within_limits(&qs) {
+                break;
+            }
+            assert!(
+                model.is_valid(&mut ws, &qs).unwrap(),
+                "q + {s}·dq collides within the safe step {t}"
+            );
+        }
+    }
+    assert!(
+        zero > 10 && positive >= 150,
+        "zero {zero}, positive {positive}"
+    );
+    // A motion of the last joint alone leaves every pair above it unchanged: its safe step is
+    // set by the links that joint moves only, so it is longer than a whole-arm motion's.
+    let req = MotionPlanRequest::from_file(dir.join("request0001.yaml")).unwrap();
+    let q = req.start_for(robot.joint_names()).unwrap();
+    let wrist = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let all = [1.0; 7];
+    let t_wrist = model.safe_step(&mut ws, &q, &wrist).unwrap();
+    let t_all = model.safe_step(&mut ws, &q, &all).unwrap();
+    assert!(t_wrist > t_all, "{t_wrist} vs {t_all}");
+    assert!(model
+        .safe_step(&mut ws, &q, &[0.0; 7])
+        .unwrap()
+        .is_infinite());
+}

@@ -1,0 +1,258 @@
+//! RRT-Connect (Kuffner & LaValle, "RRT-Connect: An efficient approach to single-query path
+//! planning", ICRA 2000) in joint space.
+//!
+//! Two trees grow towards each other: one rooted at the start, one at the goal configurations
+//! (several roots when the goal is a pose with several IK solutions). Each iteration
+//!
+//! 1. draws `q_rand` uniformly within the joint limits (a seeded ChaCha8 stream),
+//! 2. **extends** tree A from its nearest node towards `q_rand` by at most `range_rad`
+//!    (Euclidean joint distance), keeping the new node if the motion is free (the segment
+//!    check of [`super::checker`]),
+//! 3. **connects** tree B to that new node: repeated extensions until it is reached (a path)
+//!    or a motion collides,
+//! 4. swaps the trees.
+//!
+//! Nearest neighbours are found by a linear scan over a flat, row-major node array — exact,
+//! allocation-free and faster than a k-d tree at the few thousand nodes these problems need.
+
+use std::time::Instant;
+
+use m2acd_scene::{CollisionModel, CollisionWorkspace};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::checker::Checker;
+use super::{Budget, MotionError, MotionPlanner, SearchStats};
+
+/// The RRT-Connect planner and its one parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RrtConnect {
+    /// Longest extension, rad (Euclidean norm of the joint step; default 1.0).
+    pub range_rad: f64,
+}
+
+impl Default for RrtConnect {
+    fn default() -> Self {
+        Self { range_rad: 1.0 }
+    }
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+/// A tree: nodes as rows of a flat array, each with its parent's index.
+struct Tree {
+    dof: usize,
+    q: Vec<f64>,
+    parent: Vec<u32>,
+}
+
+impl Tree {
+    fn new(dof: usize) -> Self {
+        Self {
+            dof,
+            q: Vec::with_capacity(dof * 1024),
+            parent: Vec::with_capacity(1024),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.parent.len()
+    }
+
+    fn node(&self, i: usize) -> &[f64] {
+        &self.q[i * self.dof..(i + 1) * self.dof]
+    }
+
+    fn push(&mut self, q: &[f64], parent: u32) -> usize {
+        self.q.extend_from_slice(q);
+        self.parent.push(parent);
+        self.parent.len() - 1
+    }
+
+    /// Index of the node nearest to `x` (squared Euclidean distance; the first on ties).
+    fn nearest(&self, x: &[f64]) -> usize {
+        let mut best = 0;
+        let mut best_d = f64::INFINITY;
+        for (i, row) in self.q.chunks_exact(self.dof).enumerate() {
+            let d: f64 = row.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
+            if d < best_d {
+                best_d = d;
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// The nodes from node `i` up to its root.
+    fn branch(&self, mut i: usize) -> Vec<Vec<f64>> {
+        let mut out = Vec::new();
+        loop {
+            out.push(self.node(i).to_vec());
+            let p = self.parent[i];
+            if p == NO_PARENT {
+                return out;
+            }
+            i = p as usize;
+        }
+    }
+}
+
+#[derive(Debug, PartialEq, Eq)]
+enum Extend {
+    /// The target itself was added.
+    Reached(usize),
+    /// A node `range_rad` towards the target was added.
+    Advanced(usize),
+    /// The motion collides.
+    Trapped,
+}
+
+/// Scratch of one search.
+struct Search<'a> {
+    model: &'a CollisionModel,
+    ws: &'a mut CollisionWorkspace,
+    range_rad: f64,
+    q_new: Vec<f64>,
+    ck: Checker,
+    stats: SearchStats,
+}
+
+impl Search<'_> {
+    /// One extension of `tree` towards `target` (paper: EXTEND).
+    fn extend(&mut self, tree: &mut Tree, target: &[f64]) -> Result<Extend, MotionError> {
+        let near = tree.nearest(target);
+        let q_near = tree.node(near);
+        let dist = q_near
+            .iter()
+            .zip(target)
+            .map(|(a, b)| (b - a) * (b - a))
+            .sum::<f64>()
+            .sqrt();
+        let reached = dist <= self.range_rad;
+        if reached {
+            self.q_new.copy_from_slice(target);
+        } else {
+            let s = self.range_rad / dist;
+            for ((v, a), b) in self.q_new.iter_mut().zip(q_near).zip(target) {
+                *v = a + (b - a) * s;
+            }
+        }
+        self.stats.motion_checks += 1;
+        if !self
+            .ck
+            .segment_free(self.model, self.ws, q_near, &self.q_new)?
+        {
+            return Ok(Extend::Trapped);
+        }
+        let i = tree.push(&self.q_new, near as u32);
+        Ok(if reached {
+            Extend::Reached(i)
+        } else {
+            Extend::Advanced(i)
+        })
+    }
+
+    /// Extensions of `tree` towards `target` until reached or trapped (paper: CONNECT).
+    fn connect(&mut self, tree: &mut Tree, target: &[f64]) -> Result<Extend, MotionError> {
+        loop {
+            match self.extend(tree, target)? {
+                Extend::Advanced(_) => continue,
+                other => return Ok(other),
+            }
+        }
+    }
+}
+
+impl MotionPlanner for RrtConnect {
+    fn name(&self) -> &'static str {
+        "rrt-connect"
+    }
+
+    fn solve(
+        &self,
+        model: &CollisionModel,
+        ws: &mut CollisionWorkspace,
+        start: &[f64],
+        goals: &[Vec<f64>],
+        budget: &Budget,
+        seed: u64,
+    ) -> Result<(Vec<Vec<f64>>, SearchStats), MotionError> {
+        if !(self.range_rad.is_finite() && self.range_rad > 0.0) {
+            return Err(MotionError::InvalidInput(format!(
+                "range_rad must be finite and > 0, got {}",
+                self.range_rad
+            )));
+        }
+        let t0 = Instant::now();
+        let dof = model.dof();
+        let robot = model.robot();
+        // Sampling box: the joint limits (±π for unlimited joints).
+        let (lo, hi): (Vec<f64>, Vec<f64>) = robot
+            .lower_limits_rad()
+            .iter()
+            .zip(robot.upper_limits_rad())
+            .map(|(&l, &h)| {
+                if l.is_finite() && h.is_finite() {
+                    (l, h)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                }
+            })
+            .unzip();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut a = Tree::new(dof);
+        let mut b = Tree::new(dof);
+        a.push(start, NO_PARENT);
+        for g in goals {
+            b.push(g, NO_PARENT);
+        }
+        // `a` is the start tree while `a_is_start`.
+        let mut a_is_start = true;
+        let mut search = Search {
+            model,
+            ws,
+            range_rad: self.range_rad,
+            q_new: vec![0.0; dof],
+            ck: Checker::new(dof),
+            stats: SearchStats::default(),
+        };
+        let mut q_rand = vec![0.0; dof];
+        loop {
+            if search.stats.iterations >= budget.max_iterations
+                || t0.elapsed().as_secs_f64() >= budget.time_limit_s
+            {
+                return Err(MotionError::NoPlan {
+                    queries: search.ck.queries,
+                    elapsed_s: t0.elapsed().as_secs_f64(),
+                    iterations: search.stats.iterations,
+                });
+            }
+            search.stats.iterations += 1;
+            for ((v, l), h) in q_rand.iter_mut().zip(&lo).zip(&hi) {
+                *v = rng.random_range(*l..=*h);
+            }
+            let new = match search.extend(&mut a, &q_rand)? {
+                Extend::Trapped => None,
+                Extend::Reached(i) | Extend::Advanced(i) => Some(i),
+            };
+            if let Some(i) = new {
+                let q = a.node(i).to_vec();
+                if let Extend::Reached(j) = search.connect(&mut b, &q)? {
+                    // `a` node `i` and `b` node `j` hold the same configuration.
+                    let mut from_a = a.branch(i);
+                    let from_b = b.branch(j);
+                    from_a.reverse();
+                    from_a.extend(from_b.into_iter().skip(1));
+                    if !a_is_start {
+                        from_a.reverse();
+                    }
+                    search.stats.nodes = a.len() + b.len();
+                    search.stats.collision_queries = search.ck.queries;
+                    return Ok((from_a, search.stats));
+                }
+            }
+            std::mem::swap(&mut a, &mut b);
+            a_is_start = !a_is_start;
+        }
+    }
+}

@@ -1,0 +1,212 @@
+//! Motion planning among obstacles on MotionBenchMaker problems (the spherized Panda), and the
+//! planner's contracts: determinism, bad input, collision-free output re-checked densely.
+
+use std::path::PathBuf;
+
+use m2acd_kinematics::Robot;
+use m2acd_planner::motion::{self, Goal, MotionError, MotionOptions, MotionRequest};
+use m2acd_scene::{CollisionModel, CollisionOptions, MotionPlanRequest, Scene};
+
+fn mbm() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/mbm")
+}
+
+fn panda() -> (Robot, CollisionOptions) {
+    let urdf = std::fs::read_to_string(mbm().join("robot/panda_spherized.urdf")).unwrap();
+    let srdf = std::fs::read_to_string(mbm().join("robot/panda.srdf")).unwrap();
+    let robot = Robot::from_urdf_str(&urdf, "panda_link0", "panda_link8").unwrap();
+    (robot, CollisionOptions::default().with_srdf(&srdf).unwrap())
+}
+
+fn problem(family: &str, k: usize) -> (CollisionModel, MotionRequest) {
+    let (robot, options) = panda();
+    let dir = mbm().join("problems").join(format!("{family}_panda"));
+    let scene = Scene::from_file(dir.join(format!("scene{k:04}.yaml"))).unwrap();
+    let req = MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
+    let joints = robot.joint_names().to_vec();
+    let request = MotionRequest {
+        start_rad: req.start_for(&joints).unwrap(),
+        goal: Goal::Joints(req.goal_for(&joints).unwrap()),
+    };
+    (
+        CollisionModel::new(&robot, &scene, &options).unwrap(),
+        request,
+    )
+}
+
+/// Independent re-check: every segment sampled so that no joint moves more than `step_rad`
+/// between two samples, each sample tested on its own.
+fn dense_free(model: &CollisionModel, path: &[Vec<f64>], step_rad: f64) -> bool {
+    let mut ws = model.workspace();
+    for w in path.windows(2) {
+        let max = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(a, b)| (b - a).abs())
+            .fold(0.0, f64::max);
+        let n = ((max / step_rad).ceil() as usize).max(1);
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let q: Vec<f64> = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| a + (b - a) * t)
+                .collect();
+            if !model.is_valid(&mut ws, &q).unwrap() {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+#[test]
+fn mbm_problems_are_solved_and_every_path_is_free_when_rechecked() {
+    let families = [
+        "table_pick",
+        "table_under_pick",
+        "box",
+        "bookshelf_small",
+        "bookshelf_tall",
+        "bookshelf_thin",
+        "cage",
+    ];
+    let options = MotionOptions {
+        budget: motion::Budget {
+            time_limit_s: 10.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    for family in families {
+        for k in 1..=3 {
+            let (model, request) = problem(family, k);
+            let plan = motion::motion_plan(&model, &request, &options)
+                .unwrap_or_else(|e| panic!("{family} {k}: {e}"));
+            let Goal::Joints(goal) = &request.goal else {
+                unreachable!()
+            };
+            assert_eq!(&plan.path_rad[0], &request.start_rad);
+            assert_eq!(plan.path_rad.last().unwrap(), goal);
+            assert!(
+                dense_free(&model, &plan.path_rad, 0.005),
+                "{family} {k}: the returned path collides when re-checked at 0.005 rad"
+            );
+            assert!(plan.min_clearance_m.unwrap() > 0.0, "{family} {k}");
+            // The straight line collides on these problems (the README of the data), so the
+            // search must have run, and simplification must not lengthen the path.
+            assert!(
+                plan.path_length_rad() <= motion::path_length_rad(&plan.raw_path_rad) + 1e-9,
+                "{family} {k}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_path_bit_for_bit_and_another_seed_another() {
+    let (model, request) = problem("bookshelf_small", 2);
+    let options = MotionOptions::default();
+    let a = motion::motion_plan(&model, &request, &options).unwrap();
+    let b = motion::motion_plan(&model, &request, &options).unwrap();
+    assert_eq!(a.planner, "rrt-connect");
+    let bits = |p: &[Vec<f64>]| -> Vec<u64> { p.iter().flatten().map(|v| v.to_bits()).collect() };
+    assert_eq!(bits(&a.raw_path_rad), bits(&b.raw_path_rad));
+    assert_eq!(bits(&a.path_rad), bits(&b.path_rad));
+    let c = motion::motion_plan(&model, &request, &MotionOptions { seed: 7, ..options }).unwrap();
+    assert_ne!(bits(&a.raw_path_rad), bits(&c.raw_path_rad));
+}
+
+#[test]
+fn bad_requests_are_typed_errors() {
+    let (model, request) = problem("box", 1);
+    let opts = MotionOptions::default();
+    let mut r = request.clone();
+    r.start_rad.pop();
+    assert!(matches!(
+        motion::motion_plan(&model, &r, &opts),
+        Err(MotionError::InvalidInput(_))
+    ));
+    let mut r = request.clone();
+    r.start_rad[3] = f64::NAN;
+    assert!(matches!(
+        motion::motion_plan(&model, &r, &opts),
+        Err(MotionError::InvalidInput(_))
+    ));
+    let mut r = request.clone();
+    r.start_rad[0] = 5.0;
+    match motion::motion_plan(&model, &r, &opts) {
+        Err(MotionError::OutOfLimits { joint, .. }) => assert_eq!(joint, "panda_joint1"),
+        other => panic!("{other:?}"),
+    }
+    let bad = MotionOptions {
+        budget: motion::Budget {
+            time_limit_s: 0.0,
+            ..Default::default()
+        },
+        ..opts
+    };
+    assert!(matches!(
+        motion::motion_plan(&model, &request, &bad),
+        Err(MotionError::InvalidInput(_))
+    ));
+    // An iteration budget of one sample cannot solve a problem whose straight line collides.
+    let tiny = MotionOptions {
+        budget: motion::Budget {
+            max_iterations: 1,
+            ..Default::default()
+        },
+        ..opts
+    };
+    match motion::motion_plan(&model, &request, &tiny) {
+        Err(e @ MotionError::NoPlan { .. }) => assert!(!e.is_bad_input()),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_goal_in_collision_names_the_link_and_the_obstacle() {
+    // (table_pick 41 of the full set has its goal 3 mm inside `Object3`; the dev subset has no
+    // such problem, so one is made: a ball around the goal's flange.)
+    let (model, request) = problem("table_pick", 1);
+    let Goal::Joints(goal) = &request.goal else {
+        unreachable!()
+    };
+    let mut ws = model.workspace();
+    let tip = model.robot().fk(goal).unwrap().translation.vector;
+    // A sphere obstacle around the tip: the goal collides with it, the start does not.
+    let scene = Scene::from_json_str(&format!(
+        r#"{{"obstacles": [{{"type": "sphere", "name": "ball", "radius_m": 0.05, "position_m": [{}, {}, {}]}}]}}"#,
+        tip.x, tip.y, tip.z
+    ), ".")
+    .unwrap();
+    let model = model.with_scene(&scene).unwrap();
+    assert!(model.is_valid(&mut ws, &request.start_rad).unwrap());
+    match motion::motion_plan(&model, &request, &MotionOptions::default()) {
+        Err(e @ MotionError::GoalInCollision(_)) => {
+            let msg = e.to_string();
+            assert!(msg.contains("obstacle `ball`"), "{msg}");
+            assert!(msg.contains("panda_"), "{msg}");
+            assert!(e.is_bad_input());
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_pose_goal_is_reached_by_a_collision_free_ik_solution() {
+    let (model, request) = problem("bookshelf_tall", 1);
+    let Goal::Joints(goal) = &request.goal else {
+        unreachable!()
+    };
+    let target = model.robot().fk(goal).unwrap();
+    let pose_request = MotionRequest {
+        start_rad: request.start_rad.clone(),
+        goal: Goal::Pose(target),
+    };
+    let plan = motion::motion_plan(&model, &pose_request, &MotionOptions::default()).unwrap();
+    let reached = model.robot().fk(&plan.goal_rad).unwrap();
+    assert!((reached.translation.vector - target.translation.vector).norm() < 1e-6);
+    assert!(reached.rotation.angle_to(&target.rotation) < 1e-6);
+    assert!(dense_free(&model, &plan.path_rad, 0.005));
+}

@@ -1,0 +1,526 @@
+//! `m2acd motion-plan` and `m2acd bench-mbm`: RRT-Connect among the obstacles of a scene
+//! (`m2acd_planner::motion`), written to files.
+//!
+//! Exit codes: 0 planned; 2 bad input (a malformed file, a start or goal in collision, an
+//! unreachable goal pose, joint values out of limits); 3 no plan within the time limit. Files
+//! are written all or nothing.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use m2acd::output::{write_csv_files, CsvFile};
+use m2acd_kinematics::Robot;
+use m2acd_planner::motion::{self, Budget, Goal, MotionError, MotionOptions, MotionRequest};
+use m2acd_scene::{CollisionModel, CollisionOptions, MotionPlanRequest, Scene};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+use super::{parse_list, CliError};
+
+/// The robot of a motion planning command.
+#[derive(Debug, Clone, Args)]
+pub struct MotionRobotArgs {
+    /// `scr3`, `panda`, or the path of a URDF file (its chain: `--base`/`--tip`, by default the
+    /// root link and the child of the last movable joint).
+    #[arg(long, default_value = "scr3")]
+    pub robot: String,
+    /// Base link of a URDF file's chain.
+    #[arg(long)]
+    pub base: Option<String>,
+    /// Tip link of a URDF file's chain (the frame of `--goal-pose`).
+    #[arg(long)]
+    pub tip: Option<String>,
+    /// SRDF whose `disable_collisions` pairs are not checked.
+    #[arg(long)]
+    pub srdf: Option<PathBuf>,
+    /// Safety margin around the robot's collision shapes, m.
+    #[arg(long, default_value_t = 0.0)]
+    pub padding: f64,
+}
+
+impl MotionRobotArgs {
+    fn robot(&self) -> Result<Robot, CliError> {
+        match self.robot.as_str() {
+            "scr3" => Ok(Robot::scr3()),
+            "panda" => Ok(Robot::panda()),
+            path => {
+                let xml = std::fs::read_to_string(path)
+                    .map_err(|e| CliError::Argument(format!("--robot {path}: {e}")))?;
+                let (base, tip) = match (&self.base, &self.tip) {
+                    (Some(b), Some(t)) => (b.clone(), t.clone()),
+                    (b, t) => {
+                        let (db, dt) = Robot::default_chain(&xml)?;
+                        (b.clone().unwrap_or(db), t.clone().unwrap_or(dt))
+                    }
+                };
+                Ok(Robot::from_urdf_str(&xml, &base, &tip)?)
+            }
+        }
+    }
+
+    fn options(&self) -> Result<CollisionOptions, CliError> {
+        let mut options = CollisionOptions::default().with_padding(self.padding);
+        if let Some(p) = &self.srdf {
+            let xml = std::fs::read_to_string(p)
+                .map_err(|e| CliError::Argument(format!("--srdf {}: {e}", p.display())))?;
+            options = options.with_srdf(&xml)?;
+        }
+        // Relative mesh paths of a URDF file are resolved against its folder.
+        if !matches!(self.robot.as_str(), "scr3" | "panda") {
+            options.mesh_dir = Path::new(&self.robot).parent().map(Path::to_path_buf);
+        }
+        Ok(options)
+    }
+
+    /// The robot and its collision model in `scene`.
+    pub fn model(&self, scene: &Scene) -> Result<CollisionModel, CliError> {
+        let robot = self.robot()?;
+        Ok(CollisionModel::new(&robot, scene, &self.options()?)?)
+    }
+}
+
+/// Arguments of `m2acd motion-plan`.
+#[derive(Debug, Clone, Args)]
+pub struct MotionPlanArgs {
+    #[command(flatten)]
+    pub robot: MotionRobotArgs,
+    /// Scene file: our JSON, or a MoveIt PlanningScene YAML (`.yaml`/`.yml`). The scene is
+    /// taken as given: include the table if the robot stands on one.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Start configuration `q1,..,qn`, rad.
+    #[arg(long, conflicts_with = "request")]
+    pub start: Option<String>,
+    /// MoveIt MotionPlanRequest YAML: its start state (and its joint goal, unless `--goal` or
+    /// `--goal-pose` is given).
+    #[arg(long)]
+    pub request: Option<PathBuf>,
+    /// Goal configuration `q1,..,qn`, rad.
+    #[arg(long, conflicts_with = "goal_pose")]
+    pub goal: Option<String>,
+    /// Goal pose of the tip in the `base` frame: `x,y,z` (m; orientation free) or
+    /// `x,y,z,roll,pitch,yaw` (rad, URDF convention).
+    #[arg(long, allow_hyphen_values = true)]
+    pub goal_pose: Option<String>,
+    /// Seed of the planner's random streams.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Search time limit, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub time_limit: f64,
+    /// Output directory (`joint_path.csv`).
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn motion_err(e: MotionError) -> CliError {
+    CliError::Motion(e)
+}
+
+fn read_scene(path: &Path) -> Result<Scene, CliError> {
+    Ok(Scene::from_file(path)?)
+}
+
+fn request_of(args: &MotionPlanArgs, robot: &Robot) -> Result<MotionRequest, CliError> {
+    let joints = robot.joint_names().to_vec();
+    let file = match &args.request {
+        Some(p) => Some(MotionPlanRequest::from_file(p)?),
+        None => None,
+    };
+    let start_rad = match (&args.start, &file) {
+        (Some(s), _) => parse_list(s, "--start")?,
+        (None, Some(r)) => r.start_for(&joints)?,
+        (None, None) => {
+            return Err(CliError::Argument(
+                "give the start: --start q1,..,qn or --request FILE".into(),
+            ))
+        }
+    };
+    let goal = match (&args.goal, &args.goal_pose, &file) {
+        (Some(g), _, _) => Goal::Joints(parse_list(g, "--goal")?),
+        (None, Some(p), _) => {
+            let v = parse_list(p, "--goal-pose")?;
+            let rotation = match v.len() {
+                3 => UnitQuaternion::identity(),
+                6 => UnitQuaternion::from_euler_angles(v[3], v[4], v[5]),
+                n => {
+                    return Err(CliError::Argument(format!(
+                        "--goal-pose: expected x,y,z or x,y,z,roll,pitch,yaw, got {n} values"
+                    )))
+                }
+            };
+            Goal::Pose(Isometry3::from_parts(
+                Translation3::new(v[0], v[1], v[2]),
+                rotation,
+            ))
+        }
+        (None, None, Some(r)) if !r.goal.is_empty() => Goal::Joints(r.goal_for(&joints)?),
+        _ => {
+            return Err(CliError::Argument(
+                "give the goal: --goal q1,..,qn, --goal-pose x,y,z[,r,p,y] or a --request with joint goal constraints".into(),
+            ))
+        }
+    };
+    Ok(MotionRequest { start_rad, goal })
+}
+
+/// The `joint_path.csv` of a path: a header of joint names (rad), one waypoint per row.
+fn joint_path_file(robot: &Robot, path: &[Vec<f64>]) -> CsvFile {
+    CsvFile {
+        name: "joint_path.csv".into(),
+        columns: robot.joint_names().to_vec(),
+        rows: path.to_vec(),
+    }
+}
+
+/// Runs `m2acd motion-plan`.
+pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
+    let scene = read_scene(&args.scene)?;
+    let model = args.robot.model(&scene)?;
+    let robot = model.robot().clone();
+    let request = request_of(args, &robot)?;
+    let position_only = matches!(&args.goal_pose, Some(p) if p.split(',').count() == 3);
+    let mut options = MotionOptions {
+        seed: args.seed,
+        budget: Budget {
+            time_limit_s: args.time_limit,
+            ..Budget::default()
+        },
+        ..MotionOptions::default()
+    };
+    options.goal.position_only = position_only;
+    let result = motion::motion_plan(&model, &request, &options);
+    let plan = match result {
+        Ok(p) => p,
+        Err(e) => {
+            if args.json {
+                println!(
+                    "{}",
+                    serde_json::json!({"success": false, "error": e.to_string()})
+                );
+            }
+            return Err(motion_err(e));
+        }
+    };
+    let files = write_csv_files(&args.out, &[joint_path_file(&robot, &plan.path_rad)])?;
+    let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "success": true,
+                "planner": plan.planner,
+                "planning_time_s": plan.planning_time_s,
+                "simplify_time_s": plan.simplify_time_s,
+                "waypoints": plan.path_rad.len(),
+                "path_length_rad": plan.path_length_rad(),
+                "min_clearance_m": plan.min_clearance_m,
+                "files": files,
+            })
+        );
+    } else {
+        println!(
+            "planned by {}: {} waypoints, path length {:.3} rad, min clearance {:.4} m",
+            plan.planner,
+            plan.path_rad.len(),
+            plan.path_length_rad(),
+            plan.min_clearance_m.unwrap_or(f64::NAN)
+        );
+        println!(
+            "planning {:.2} ms, simplification {:.2} ms",
+            plan.planning_time_s * 1e3,
+            plan.simplify_time_s * 1e3
+        );
+        for f in &files {
+            println!("wrote {f}");
+        }
+    }
+    Ok(())
+}
+
+/// Arguments of `m2acd bench-mbm`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchMbmArgs {
+    /// Folder with MotionBenchMaker problems (`sceneNNNN.yaml` + `requestNNNN.yaml`), searched
+    /// recursively; the family is the problem folder's name without its `_ROBOT` suffix.
+    pub dir: PathBuf,
+    #[command(flatten)]
+    pub robot: MotionRobotArgs,
+    /// Search time limit per problem, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub time_limit: f64,
+    /// Seed of the planner's random streams (the same for every problem).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Longest RRT-Connect extension, rad.
+    #[arg(long, default_value_t = m2acd_planner::motion::RrtConnect::default().range_rad)]
+    pub range: f64,
+    /// Joint step of the independent re-check of every returned path, rad.
+    #[arg(long, default_value_t = 0.005)]
+    pub recheck_step: f64,
+    /// Output directory: `FAMILY/NNNN/joint_path.csv` per solved problem.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// One JSON line per problem, then one per family.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A MotionBenchMaker problem on disk.
+struct Problem {
+    family: String,
+    index: String,
+    scene: PathBuf,
+    request: PathBuf,
+}
+
+fn find_problems(dir: &Path, robot_name: &str, out: &mut Vec<Problem>) -> Result<(), CliError> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| CliError::Argument(format!("{}: {e}", dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            find_problems(&p, robot_name, out)?;
+            continue;
+        }
+        let Some(name) = p.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        let Some(index) = name
+            .strip_prefix("scene")
+            .and_then(|n| n.strip_suffix(".yaml"))
+        else {
+            continue;
+        };
+        let request = p.with_file_name(format!("request{index}.yaml"));
+        if !request.is_file() {
+            return Err(CliError::Argument(format!(
+                "{}: no {} beside it",
+                p.display(),
+                request.display()
+            )));
+        }
+        let folder = dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let family = folder
+            .strip_suffix(&format!("_{robot_name}"))
+            .unwrap_or(folder)
+            .to_string();
+        out.push(Problem {
+            family,
+            index: index.to_string(),
+            scene: p.clone(),
+            request,
+        });
+    }
+    Ok(())
+}
+
+/// Whether every segment of `path`, sampled so that no joint moves more than `step_rad`
+/// between samples, has every sample free.
+fn recheck(model: &CollisionModel, path: &[Vec<f64>], step_rad: f64) -> Result<bool, CliError> {
+    let mut ws = model.workspace();
+    let mut q = vec![0.0; model.dof()];
+    for w in path.windows(2) {
+        let max = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(a, b)| (b - a).abs())
+            .fold(0.0, f64::max);
+        let n = ((max / step_rad).ceil() as usize).max(1);
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            for ((v, a), b) in q.iter_mut().zip(&w[0]).zip(&w[1]) {
+                *v = a + (b - a) * t;
+            }
+            if !model.is_valid(&mut ws, &q)? {
+                return Ok(false);
+            }
+        }
+    }
+    Ok(true)
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    // Nearest rank.
+    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
+    sorted[k]
+}
+
+/// Runs `m2acd bench-mbm`.
+pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
+    if !(args.recheck_step.is_finite() && args.recheck_step > 0.0) {
+        return Err(CliError::Argument(format!(
+            "--recheck-step must be > 0, got {}",
+            args.recheck_step
+        )));
+    }
+    let robot = args.robot.robot()?;
+    let options = args.robot.options()?;
+    let mut problems = Vec::new();
+    find_problems(&args.dir, robot.name(), &mut problems)?;
+    if problems.is_empty() {
+        return Err(CliError::Argument(format!(
+            "{}: no sceneNNNN.yaml + requestNNNN.yaml problems found",
+            args.dir.display()
+        )));
+    }
+    let joints = robot.joint_names().to_vec();
+    // The model is built once; each problem swaps its scene in.
+    let base_model = CollisionModel::new(&robot, &Scene::new(), &options)?;
+    let plan_options = MotionOptions {
+        seed: args.seed,
+        budget: Budget {
+            time_limit_s: args.time_limit,
+            ..Budget::default()
+        },
+        measure_clearance: false,
+        planner: motion::RrtConnect {
+            range_rad: args.range,
+        },
+        ..MotionOptions::default()
+    };
+    // Per family: (problems, solvable, solved, planning times, simplification times, rechecks failed).
+    type Family = (usize, usize, usize, Vec<f64>, Vec<f64>, usize);
+    let mut families: Vec<(String, Family)> = Vec::new();
+    for p in &problems {
+        let scene = Scene::from_file(&p.scene)?;
+        let req = MotionPlanRequest::from_file(&p.request)?;
+        let model = base_model.with_scene(&scene)?;
+        let request = MotionRequest {
+            start_rad: req.start_for(&joints)?,
+            goal: Goal::Joints(req.goal_for(&joints)?),
+        };
+        let result = motion::motion_plan(&model, &request, &plan_options);
+        let slot = match families.iter().position(|(f, _)| *f == p.family) {
+            Some(i) => i,
+            None => {
+                families.push((p.family.clone(), (0, 0, 0, Vec::new(), Vec::new(), 0)));
+                families.len() - 1
+            }
+        };
+        let fam = &mut families[slot].1;
+        fam.0 += 1;
+        let mut line = serde_json::json!({
+            "family": p.family,
+            "index": p.index,
+        });
+        match result {
+            Ok(plan) => {
+                let free = recheck(&model, &plan.path_rad, args.recheck_step)?;
+                let file = match &args.out {
+                    Some(out) => {
+                        let dir = out.join(&p.family).join(&p.index);
+                        let f = write_csv_files(&dir, &[joint_path_file(&robot, &plan.path_rad)])?;
+                        serde_json::json!(f[0].display().to_string())
+                    }
+                    None => serde_json::Value::Null,
+                };
+                fam.1 += 1;
+                fam.2 += 1;
+                fam.3.push(plan.planning_time_s);
+                fam.4.push(plan.simplify_time_s);
+                if !free {
+                    fam.5 += 1;
+                }
+                line["success"] = true.into();
+                line["solvable"] = true.into();
+                line["planner"] = plan.planner.into();
+                line["planning_time_s"] = plan.planning_time_s.into();
+                line["simplify_time_s"] = plan.simplify_time_s.into();
+                line["iterations"] = plan.stats.iterations.into();
+                line["waypoints"] = plan.path_rad.len().into();
+                line["path_length_rad"] = plan.path_length_rad().into();
+                line["recheck_free"] = free.into();
+                line["joint_path"] = file;
+            }
+            Err(e) => {
+                let unsolvable = matches!(
+                    e,
+                    MotionError::StartInCollision(_) | MotionError::GoalInCollision(_)
+                );
+                if !unsolvable {
+                    fam.1 += 1;
+                }
+                line["success"] = false.into();
+                line["solvable"] = (!unsolvable).into();
+                line["error"] = e.to_string().into();
+                if let MotionError::NoPlan { elapsed_s, .. } = e {
+                    line["planning_time_s"] = elapsed_s.into();
+                }
+                line["joint_path"] = serde_json::Value::Null;
+            }
+        }
+        if args.json {
+            println!("{line}");
+        } else if line["success"] != true || line["recheck_free"] == false {
+            println!(
+                "{} {}: {}",
+                p.family,
+                p.index,
+                line.get("error")
+                    .and_then(|e| e.as_str())
+                    .unwrap_or("path fails the re-check")
+            );
+        }
+    }
+    if !args.json {
+        println!(
+            "{:<18} {:>8} {:>8} {:>8} {:>12} {:>12} {:>12} {:>12} {:>9}",
+            "family",
+            "problems",
+            "solvable",
+            "solved%",
+            "plan_med_ms",
+            "plan_p95_ms",
+            "simp_med_ms",
+            "simp_p95_ms",
+            "recheck_x"
+        );
+    }
+    for (name, (n, solvable, solved, mut plan_t, mut simp_t, bad)) in families {
+        plan_t.sort_by(f64::total_cmp);
+        simp_t.sort_by(f64::total_cmp);
+        let pct = if solvable > 0 {
+            100.0 * solved as f64 / solvable as f64
+        } else {
+            f64::NAN
+        };
+        if args.json {
+            println!(
+                "{}",
+                serde_json::json!({
+                    "summary": true,
+                    "family": name,
+                    "problems": n,
+                    "solvable": solvable,
+                    "solved": solved,
+                    "success_pct": pct,
+                    "planning_time_s": {"median": quantile(&plan_t, 0.5), "p95": quantile(&plan_t, 0.95)},
+                    "simplify_time_s": {"median": quantile(&simp_t, 0.5), "p95": quantile(&simp_t, 0.95)},
+                    "recheck_failed": bad,
+                })
+            );
+        } else {
+            println!(
+                "{:<18} {:>8} {:>8} {:>8.1} {:>12.3} {:>12.3} {:>12.3} {:>12.3} {:>9}",
+                name,
+                n,
+                solvable,
+                pct,
+                quantile(&plan_t, 0.5) * 1e3,
+                quantile(&plan_t, 0.95) * 1e3,
+                quantile(&simp_t, 0.5) * 1e3,
+                quantile(&simp_t, 0.95) * 1e3,
+                bad
+            );
+        }
+    }
+    Ok(())
+}
