@@ -36,6 +36,9 @@ pub enum CliError {
     /// A motion plan that cannot be made.
     #[error(transparent)]
     Motion(m2acd_planner::motion::MotionError),
+    /// A plan among obstacles that cannot be made.
+    #[error(transparent)]
+    ScenePlan(#[from] m2acd_planner::auto::ScenePlanError),
 }
 
 impl CliError {
@@ -49,6 +52,8 @@ impl CliError {
                 3
             }
             CliError::Motion(m2acd_planner::motion::MotionError::Internal(_)) => 1,
+            CliError::ScenePlan(m2acd_planner::auto::ScenePlanError::Internal(_)) => 1,
+            CliError::ScenePlan(e) if !e.is_bad_input() => 3,
             _ => 2,
         }
     }

@@ -435,6 +435,8 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
                 line["planning_time_s"] = plan.planning_time_s.into();
                 line["simplify_time_s"] = plan.simplify_time_s.into();
                 line["iterations"] = plan.stats.iterations.into();
+                line["collision_queries"] = plan.stats.collision_queries.into();
+                line["nodes"] = plan.stats.nodes.into();
                 line["waypoints"] = plan.path_rad.len().into();
                 line["path_length_rad"] = plan.path_length_rad().into();
                 line["recheck_free"] = free.into();

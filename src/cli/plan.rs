@@ -7,6 +7,8 @@ use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
 use m2acd::plan::{plan, replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
+use m2acd_planner::auto::{plan_in_scene, PlannerChoice, SceneOptions};
+use m2acd_scene::Scene;
 use m2acd_sim::{ObstaclePrimitive, PrimitiveShape, TaskConfig};
 use nalgebra::Isometry3;
 
@@ -94,6 +96,19 @@ pub struct PlanArgs {
     /// Start tool orientation roll pitch yaw, rad (default: suction cup pointing down).
     #[arg(long, num_args = 3, value_names = ["R", "P", "Y"], allow_hyphen_values = true)]
     pub start_rpy: Option<Vec<f64>>,
+    /// Obstacles (our JSON or a MoveIt PlanningScene YAML), in addition to the table.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// `auto` (the policy, RRT-Connect when its plan fails or collides), `policy` or
+    /// `rrt-connect`.
+    #[arg(long, default_value = "auto")]
+    pub planner: String,
+    /// RRT-Connect's search time limit, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub time_limit: f64,
+    /// Seed of RRT-Connect's random streams.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -106,6 +121,13 @@ pub struct ReplayArgs {
     pub seed: u64,
     #[command(flatten)]
     pub output: OutputArgs,
+}
+
+/// What `plan` adds to the report: which planner made the plan, and its clearance.
+struct SceneReport<'a> {
+    planner: &'static str,
+    min_clearance_m: f64,
+    policy_rejected: Option<&'a str>,
 }
 
 fn three(v: &[f64]) -> [f64; 3] {
@@ -138,7 +160,12 @@ impl OutputArgs {
         }
     }
 
-    fn report(&self, policy: &Policy, plan: &Plan) -> Result<(), CliError> {
+    fn report(
+        &self,
+        policy: &Policy,
+        plan: &Plan,
+        scene: Option<&SceneReport<'_>>,
+    ) -> Result<(), CliError> {
         let format = match self.format {
             FormatArg::Csv => Format::Csv,
             FormatArg::Json => Format::Json,
@@ -197,6 +224,12 @@ impl OutputArgs {
                 "planning_time_s": d.planning_time_s,
                 "files": names,
             });
+            let mut out = out;
+            if let Some(r) = scene {
+                out["planner"] = r.planner.into();
+                out["min_clearance_m"] = r.min_clearance_m.into();
+                out["policy_rejected"] = r.policy_rejected.into();
+            }
             println!("{out}");
         } else {
             let verdict = if d.success {
@@ -204,11 +237,30 @@ impl OutputArgs {
             } else {
                 "did NOT reach"
             };
-            println!(
-                "{verdict} the target in {} policy steps (final error {:.2} mm)",
-                d.steps,
-                d.final_error_m * 1e3
-            );
+            match scene {
+                Some(r) if r.planner != "policy" => {
+                    if let Some(why) = r.policy_rejected {
+                        println!("policy not used: {why}");
+                    }
+                    println!(
+                        "planned by {} (final error {:.2} mm)",
+                        r.planner,
+                        d.final_error_m * 1e3
+                    );
+                }
+                _ => println!(
+                    "{verdict} the target in {} policy steps (final error {:.2} mm)",
+                    d.steps,
+                    d.final_error_m * 1e3
+                ),
+            }
+            if let Some(r) = scene {
+                println!(
+                    "planner {}, min clearance {:.1} mm",
+                    r.planner,
+                    r.min_clearance_m * 1e3
+                );
+            }
             println!(
                 "path {:.3} m (raw {:.3} m), G1 variation raw {:.4} -> smoothed {:.4}",
                 d.path_length_m, d.raw_path_length_m, d.g1_raw, d.g1_smoothed
@@ -238,8 +290,27 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
         smoothing: args.output.smoothing(),
         limits: args.output.limits(),
     };
-    let plan = plan(&policy, &request)?;
-    args.output.report(&policy, &plan)
+    let planner: PlannerChoice = args.planner.parse().map_err(CliError::Argument)?;
+    let scene = match &args.scene {
+        Some(p) => Scene::from_file(p)?,
+        None => Scene::new(),
+    };
+    let mut options = SceneOptions {
+        planner,
+        ..SceneOptions::default()
+    };
+    options.motion.seed = args.seed;
+    options.motion.budget.time_limit_s = args.time_limit;
+    let result = plan_in_scene(&policy, &request, &scene, &options)?;
+    args.output.report(
+        &policy,
+        &result.plan,
+        Some(&SceneReport {
+            planner: result.planner,
+            min_clearance_m: result.min_clearance_m,
+            policy_rejected: result.policy_rejected.as_deref(),
+        }),
+    )
 }
 
 /// Runs `m2acd replay`.
@@ -251,5 +322,5 @@ pub fn run_replay(args: &ReplayArgs) -> Result<(), CliError> {
         &args.output.smoothing(),
         &args.output.limits(),
     )?;
-    args.output.report(&policy, &plan)
+    args.output.report(&policy, &plan, None)
 }

@@ -13,6 +13,7 @@
 
 #![warn(missing_docs)]
 
+pub mod auto;
 pub mod motion;
 pub mod plan;
 pub mod policy;

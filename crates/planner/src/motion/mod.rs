@@ -424,6 +424,17 @@ pub fn motion_plan_with(
     })
 }
 
+/// Whether the segment `q0 → q1` is free by the planners' segment check (conservative
+/// advancement, see the module docs).
+pub fn segment_free(
+    model: &CollisionModel,
+    ws: &mut CollisionWorkspace,
+    q0: &[f64],
+    q1: &[f64],
+) -> Result<bool, MotionError> {
+    checker::Checker::new(model.dof()).segment_free(model, ws, q0, q1)
+}
+
 /// The smallest signed distance over the configurations [`CollisionModel::motion_valid`]
 /// checks along every segment of `path`, m.
 pub fn min_clearance(

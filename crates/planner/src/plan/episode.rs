@@ -95,8 +95,31 @@ pub fn start_episode(policy: &Policy, request: &PlanRequest) -> Result<Episode, 
             max_m: ws.max_m,
         });
     }
-    // A task that has not been reset stands at its home configuration, with the tool
-    // orientation of every sampled training episode (the suction cup pointing down).
+    let (start_q, rotation) = start_joints(&task, request)?;
+    let solver = Scr3Decoupled::default();
+    // The target must be reachable with the held orientation, or no policy can get there.
+    solve_pose(
+        &solver,
+        task.robot(),
+        &pose(request.target_m, rotation),
+        &start_q,
+    )
+    .map_err(|best| PlanError::TargetUnreachable {
+        position_error_m: best.0,
+    })?;
+    task.reset_to(&start_q, request.target_m)?;
+    Ok(Episode { task, rotation })
+}
+
+/// The start joints of a request in `task` (which has not been reset: it stands at its home
+/// configuration, with the tool orientation of every sampled training episode, the suction
+/// cup pointing down): IK of the start pose from home, and the tool orientation held along
+/// the path. No workspace check: the motion planners accept any reachable start.
+pub fn start_joints(
+    task: &ReachTask,
+    request: &PlanRequest,
+) -> Result<(Vec<f64>, UnitQuaternion<f64>), PlanError> {
+    validate(request)?;
     let home = task.joint_positions_rad().to_vec();
     let rotation = match request.start_rpy_rad {
         Some([r, p, y]) => UnitQuaternion::from_euler_angles(r, p, y),
@@ -110,18 +133,7 @@ pub fn start_episode(policy: &Policy, request: &PlanRequest) -> Result<Episode, 
             rotation_error_rad: best.1,
         }
     })?;
-    // The target must be reachable with the held orientation, or no policy can get there.
-    solve_pose(
-        &solver,
-        task.robot(),
-        &pose(request.target_m, rotation),
-        &start_q,
-    )
-    .map_err(|best| PlanError::TargetUnreachable {
-        position_error_m: best.0,
-    })?;
-    task.reset_to(&start_q, request.target_m)?;
-    Ok(Episode { task, rotation })
+    Ok((start_q, rotation))
 }
 
 pub(super) fn pose(p: [f64; 3], rotation: UnitQuaternion<f64>) -> Isometry3<f64> {

@@ -33,7 +33,7 @@ use m2acd_nurbs::NurbsError;
 use m2acd_sim::{ReachTask, SimError, StepFrame};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
-pub use episode::{start_episode, task_for, Episode};
+pub use episode::{start_episode, start_joints, task_for, Episode};
 
 use crate::policy::{Policy, PolicyError};
 

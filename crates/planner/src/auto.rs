@@ -1,0 +1,421 @@
+//! Planning among obstacles, the way `m2acd plan` does it: the policy first, its result
+//! checked against the scene, RRT-Connect when it does not do.
+//!
+//! [`plan_in_scene`] with [`PlannerChoice`]:
+//!
+//! - `policy`: the policy pipeline of [`crate::plan`] (rollout, NURBS smoothing, timing,
+//!   joints), then the **check**: the rollout reached the target, and every segment between
+//!   consecutive rollout configurations and between consecutive samples of the output joint
+//!   trajectory is free in the scene (the segment check of [`crate::motion`]). The policy
+//!   never saw the scene's obstacles, so this check is what makes its output safe.
+//! - `rrt-connect`: [`crate::motion::motion_plan`] from the start joints (IK of the start pose,
+//!   as for the policy) to the target pose (the start's tool orientation held) by
+//!   collision-free IK, then [`crate::timing::time_optimal`] under the joint velocity and
+//!   acceleration limits; the timed samples are checked again (the timing spline may leave
+//!   the checked polyline by up to its `polyline_tolerance_rad`, tightened if needed).
+//! - `auto` (default): `policy`; if it fails — the target not reached, a collision, a path
+//!   point without joint solution, a start or target outside the policy's training
+//!   workspace — `rrt-connect`. [`ScenePlan::policy_rejected`] says why.
+//!
+//! The collision model is the simulator's (the table, with the base and first link allowed on
+//! it, and the task's own box obstacles) plus every obstacle of the scene.
+//!
+//! The RRT-Connect trajectory is limited in joint space (URDF velocity limits, the timing
+//! module's acceleration defaults), not by the TCP speed limit of [`crate::plan::TrajectoryLimits`], which
+//! only the policy pipeline uses; its TCP velocity is `J(q) q̇` (linear part) and its TCP
+//! acceleration the central difference of that.
+
+use std::str::FromStr;
+use std::time::Instant;
+
+use m2acd_nurbs::metrics::g1_variation;
+use m2acd_scene::{CollisionError, CollisionModel, Scene};
+use m2acd_sim::task_scene;
+use nalgebra::{Isometry3, Translation3, Vector3};
+
+use crate::motion::{self, Goal, MotionError, MotionOptions, MotionRequest};
+use crate::plan::{
+    self, JointSample, Plan, PlanDiagnostics, PlanError, PlanRequest, RolloutFrame, TcpSample,
+};
+use crate::policy::Policy;
+use crate::timing::{time_optimal, JointLimits, JointTrajectory, TimingError, TimingOptions};
+
+/// Which planner `m2acd plan` uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlannerChoice {
+    /// The policy, RRT-Connect when the policy's plan does not do (default).
+    #[default]
+    Auto,
+    /// The policy only; its plan must pass the scene check.
+    Policy,
+    /// RRT-Connect only.
+    RrtConnect,
+}
+
+impl PlannerChoice {
+    /// The names accepted by [`FromStr`].
+    pub const NAMES: &'static str = "\"auto\", \"policy\" or \"rrt-connect\"";
+}
+
+impl FromStr for PlannerChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "policy" => Ok(Self::Policy),
+            "rrt-connect" | "rrt" => Ok(Self::RrtConnect),
+            other => Err(format!(
+                "planner: expected {}, got {other:?}",
+                PlannerChoice::NAMES
+            )),
+        }
+    }
+}
+
+/// Options of [`plan_in_scene`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneOptions {
+    /// Which planner (default `auto`).
+    pub planner: PlannerChoice,
+    /// RRT-Connect's options (default: [`MotionOptions::default`], a 1 s search).
+    pub motion: MotionOptions,
+    /// Timing of the RRT-Connect path (default: the 16 ms period, and the spline kept within
+    /// 0.01 rad of the checked polyline).
+    pub timing: TimingOptions,
+    /// Joint limits of the RRT-Connect trajectory (`None`: [`JointLimits::from_robot`]).
+    pub joint_limits: Option<JointLimits>,
+}
+
+impl Default for SceneOptions {
+    fn default() -> Self {
+        Self {
+            planner: PlannerChoice::Auto,
+            motion: MotionOptions::default(),
+            timing: TimingOptions {
+                polyline_tolerance_rad: Some(0.01),
+                ..TimingOptions::default()
+            },
+            joint_limits: None,
+        }
+    }
+}
+
+/// A plan among obstacles and who made it.
+#[derive(Debug, Clone)]
+pub struct ScenePlan {
+    /// The plan (for RRT-Connect: the raw path is the planner's joint path through FK, one
+    /// rollout frame per waypoint).
+    pub plan: Plan,
+    /// `"policy"`, `"rrt-connect"` or `"direct"` (the straight joint motion was free).
+    pub planner: &'static str,
+    /// Smallest signed distance to the scene over the output joint trajectory's samples, m.
+    pub min_clearance_m: f64,
+    /// Why the policy's plan was not used (`auto` only).
+    pub policy_rejected: Option<String>,
+}
+
+/// Why [`plan_in_scene`] gave no plan.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenePlanError {
+    /// The request or the policy (the policy pipeline's errors).
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The motion planner.
+    #[error(transparent)]
+    Motion(#[from] MotionError),
+    /// The timing of the RRT-Connect path.
+    #[error(transparent)]
+    Timing(#[from] TimingError),
+    /// The scene cannot be combined with the task.
+    #[error(transparent)]
+    Collision(#[from] CollisionError),
+    /// `--planner policy`: the policy's plan failed the check.
+    #[error("the policy's plan is rejected: {0}")]
+    PolicyRejected(String),
+    /// A result that must not happen (a bug; please report).
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl ScenePlanError {
+    /// The request itself is at fault (CLI exit code 2); `false` when the planners ran out of
+    /// budget or rejected their own result (exit code 3) or on an internal error.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            ScenePlanError::Motion(e) => e.is_bad_input(),
+            ScenePlanError::PolicyRejected(_) | ScenePlanError::Internal(_) => false,
+            ScenePlanError::Timing(TimingError::Solver(_)) => false,
+            _ => true,
+        }
+    }
+}
+
+/// The collision model of `policy`'s task among the obstacles of `scene` too.
+pub fn scene_model(policy: &Policy, scene: &Scene) -> Result<CollisionModel, ScenePlanError> {
+    let task = plan::task_for(policy)?;
+    let mut combined = task_scene(&task.config().obstacles);
+    combined.obstacles.extend(scene.obstacles.iter().cloned());
+    Ok(task.collision_model().with_scene(&combined)?)
+}
+
+/// Errors of the policy pipeline after which `auto` tries RRT-Connect (the others are the
+/// request's fault and are returned).
+fn policy_may_fall_back(e: &PlanError) -> bool {
+    matches!(
+        e,
+        PlanError::StartOutsideWorkspace { .. }
+            | PlanError::TargetOutsideWorkspace { .. }
+            | PlanError::TargetUnreachable { .. }
+            | PlanError::Nurbs(_)
+            | PlanError::Kinematics(_)
+            | PlanError::Sim(_)
+    )
+}
+
+/// The first colliding segment of a joint path, if any.
+fn first_collision(
+    model: &CollisionModel,
+    path: &[Vec<f64>],
+) -> Result<Option<usize>, MotionError> {
+    let mut ws = model.workspace();
+    for (k, w) in path.windows(2).enumerate() {
+        if !motion::segment_free(model, &mut ws, &w[0], &w[1])? {
+            return Ok(Some(k));
+        }
+    }
+    if let [only] = path {
+        if !model.is_valid(&mut ws, only)? {
+            return Ok(Some(0));
+        }
+    }
+    Ok(None)
+}
+
+/// Why the policy's plan cannot be used in the scene, if it cannot.
+fn check_policy_plan(model: &CollisionModel, p: &Plan) -> Result<Option<String>, MotionError> {
+    if !p.diagnostics.success {
+        return Ok(Some(format!(
+            "the policy did not reach the target (final distance {:.4} m after {} steps)",
+            p.diagnostics.final_error_m, p.diagnostics.steps
+        )));
+    }
+    let rollout: Vec<Vec<f64>> = p.rollout.iter().map(|f| f.q_rad.clone()).collect();
+    if let Some(k) = first_collision(model, &rollout)? {
+        return Ok(Some(format!("the policy's rollout collides at step {k}")));
+    }
+    let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
+    if let Some(k) = first_collision(model, &joints)? {
+        return Ok(Some(format!(
+            "the smoothed trajectory collides at sample {k} (t = {:.3} s)",
+            p.joints[k].time_s
+        )));
+    }
+    Ok(None)
+}
+
+/// Plans `request` among the obstacles of `scene` (see the module docs).
+pub fn plan_in_scene(
+    policy: &Policy,
+    request: &PlanRequest,
+    scene: &Scene,
+    options: &SceneOptions,
+) -> Result<ScenePlan, ScenePlanError> {
+    let clock = Instant::now();
+    let model = scene_model(policy, scene)?;
+    let mut policy_rejected = None;
+    if options.planner != PlannerChoice::RrtConnect {
+        let reason = match plan::plan(policy, request) {
+            Ok(p) => match check_policy_plan(&model, &p)? {
+                None => {
+                    let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
+                    let mut ws = model.workspace();
+                    let min_clearance_m = motion::min_clearance(&model, &mut ws, &joints)?;
+                    return Ok(ScenePlan {
+                        plan: p,
+                        planner: "policy",
+                        min_clearance_m,
+                        policy_rejected: None,
+                    });
+                }
+                Some(reason) => reason,
+            },
+            Err(e) if options.planner == PlannerChoice::Auto && policy_may_fall_back(&e) => {
+                e.to_string()
+            }
+            Err(e) => return Err(e.into()),
+        };
+        if options.planner == PlannerChoice::Policy {
+            return Err(ScenePlanError::PolicyRejected(reason));
+        }
+        policy_rejected = Some(reason);
+    }
+
+    // RRT-Connect from the start joints to the target pose.
+    let task = plan::task_for(policy)?;
+    let (start_q, rotation) = plan::start_joints(&task, request)?;
+    let robot = task.robot().clone();
+    let target = Isometry3::from_parts(
+        Translation3::new(request.target_m[0], request.target_m[1], request.target_m[2]),
+        rotation,
+    );
+    let mplan = motion::motion_plan(
+        &model,
+        &MotionRequest {
+            start_rad: start_q,
+            goal: Goal::Pose(target),
+        },
+        &options.motion,
+    )?;
+    let limits = options
+        .joint_limits
+        .clone()
+        .unwrap_or_else(|| JointLimits::from_robot(&robot));
+    // The timed samples lie on a spline near the checked polyline: checked again, with the
+    // spline pulled closer to the polyline until they pass.
+    let mut timing = options.timing.clone();
+    let mut traj = None;
+    for _ in 0..4 {
+        let t = time_optimal(&mplan.path_rad, &limits, &timing)?;
+        if first_collision(&model, &t.q_rad)?.is_none() {
+            traj = Some(t);
+            break;
+        }
+        let tol = timing.polyline_tolerance_rad.unwrap_or(0.04);
+        timing.polyline_tolerance_rad = Some(tol / 4.0);
+    }
+    let Some(traj) = traj else {
+        return Err(ScenePlanError::Internal(
+            "the timed RRT-Connect trajectory collides even close to its checked path".into(),
+        ));
+    };
+    let mut ws = model.workspace();
+    let min_clearance_m = motion::min_clearance(&model, &mut ws, &traj.q_rad)?;
+    let plan = plan_from_joints(
+        &robot,
+        request.target_m,
+        &mplan.path_rad,
+        &traj,
+        clock.elapsed().as_secs_f64(),
+    )?;
+    Ok(ScenePlan {
+        plan,
+        planner: mplan.planner,
+        min_clearance_m,
+        policy_rejected,
+    })
+}
+
+/// A [`Plan`] from a joint path and its timed trajectory (the RRT-Connect branch).
+fn plan_from_joints(
+    robot: &m2acd_kinematics::Robot,
+    target_m: [f64; 3],
+    path: &[Vec<f64>],
+    traj: &JointTrajectory,
+    planning_time_s: f64,
+) -> Result<Plan, ScenePlanError> {
+    let kin = |e: m2acd_kinematics::KinematicsError| ScenePlanError::Plan(PlanError::from(e));
+    let target = Vector3::from(target_m);
+    let raw_tcp: Vec<[f64; 3]> = path
+        .iter()
+        .map(|q| robot.fk(q).map(|t| t.translation.vector.into()))
+        .collect::<Result<_, _>>()
+        .map_err(kin)?;
+    // Waypoint times: by their share of the joint path's length (the trajectory passes them
+    // in that order; the exact instant is the timing's).
+    let total = motion::path_length_rad(path).max(f64::MIN_POSITIVE);
+    let mut along = 0.0;
+    let mut rollout = Vec::with_capacity(path.len());
+    for (k, q) in path.iter().enumerate() {
+        if k > 0 {
+            along += path[k - 1]
+                .iter()
+                .zip(q)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+        }
+        let tcp = robot.fk(q).map_err(kin)?;
+        let distance_m = (tcp.translation.vector - target).norm();
+        rollout.push(RolloutFrame {
+            time_s: traj.duration_s * along / total,
+            q_rad: q.clone(),
+            qd_rad_s: vec![0.0; q.len()],
+            link_poses: robot.link_poses(q).map_err(kin)?,
+            tcp,
+            reward: 0.0,
+            action: [0.0; 3],
+            distance_m,
+            success: k + 1 == path.len(),
+            collided: false,
+        });
+    }
+    let mut tcp_path: Vec<TcpSample> = Vec::with_capacity(traj.time_s.len());
+    let mut joints = Vec::with_capacity(traj.time_s.len());
+    let mut max_joint_speed_rad_s: f64 = 0.0;
+    for ((t, q), qd) in traj.time_s.iter().zip(&traj.q_rad).zip(&traj.qd_rad_s) {
+        let p = robot.fk(q).map_err(kin)?.translation.vector;
+        let j = robot.jacobian(q).map_err(kin)?;
+        let v = j.fixed_rows::<3>(0) * nalgebra::DVector::from_column_slice(qd);
+        tcp_path.push(TcpSample {
+            time_s: *t,
+            position_m: p.into(),
+            velocity_m_s: [v[0], v[1], v[2]],
+            acceleration_m_s2: [0.0; 3],
+        });
+        max_joint_speed_rad_s = qd.iter().fold(max_joint_speed_rad_s, |m, v| m.max(v.abs()));
+        joints.push(JointSample {
+            time_s: *t,
+            q_rad: q.clone(),
+            qd_rad_s: qd.clone(),
+        });
+    }
+    // TCP acceleration: central differences of the velocity (one-sided at the ends).
+    let n = tcp_path.len();
+    for i in 0..n {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        let dt = tcp_path[b].time_s - tcp_path[a].time_s;
+        if dt > 0.0 {
+            for c in 0..3 {
+                tcp_path[i].acceleration_m_s2[c] =
+                    (tcp_path[b].velocity_m_s[c] - tcp_path[a].velocity_m_s[c]) / dt;
+            }
+        }
+    }
+    let to_v = |p: &[[f64; 3]]| -> Vec<Vector3<f64>> { p.iter().map(|x| Vector3::from(*x)).collect() };
+    let smoothed: Vec<[f64; 3]> = tcp_path.iter().map(|s| s.position_m).collect();
+    let length = |p: &[[f64; 3]]| -> f64 {
+        p.windows(2)
+            .map(|w| (Vector3::from(w[1]) - Vector3::from(w[0])).norm())
+            .sum()
+    };
+    let final_error_m = rollout.last().map_or(f64::INFINITY, |f| f.distance_m);
+    if final_error_m > 1e-4 {
+        return Err(ScenePlanError::Internal(format!(
+            "the RRT-Connect path ends {final_error_m:.2e} m from the target"
+        )));
+    }
+    let diagnostics = PlanDiagnostics {
+        success: true,
+        steps: 0,
+        final_error_m,
+        raw_path_length_m: length(&raw_tcp),
+        path_length_m: length(&smoothed),
+        g1_raw: g1_variation(&to_v(&raw_tcp)),
+        g1_smoothed: g1_variation(&to_v(&smoothed)),
+        max_joint_speed_rad_s,
+        duration_s: traj.duration_s,
+        slowdowns: 0,
+        planning_time_s,
+    };
+    Ok(Plan {
+        target_m,
+        raw_tcp_m: raw_tcp,
+        rollout,
+        tcp_path,
+        joints,
+        joint_names: robot.joint_names().to_vec(),
+        link_names: robot.link_names().to_vec(),
+        diagnostics,
+    })
+}
