@@ -5,6 +5,8 @@
 //!   ([`policy::ActingRule`]).
 //! - [`plan`]: the plan pipeline by its documented steps — episode, rollout, smoothing,
 //!   timing, joints — shared by the CLI, the Python bindings and the tests.
+//! - [`timing`]: time-optimal parametrisation of a joint path under per-joint velocity and
+//!   acceleration limits (TOPP-RA, [`timing::time_optimal`]).
 //!
 //! Every front end (the `m2acd` binary, `m2acd.plan` in Python) calls this crate; none holds
 //! planning logic of its own.
@@ -13,6 +15,7 @@
 
 pub mod plan;
 pub mod policy;
+pub mod timing;
 
 pub use plan::{plan, replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 pub use policy::{Policy, PolicyError};

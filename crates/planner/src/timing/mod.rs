@@ -1,0 +1,742 @@
+//! Time-optimal parametrisation of a joint-space path under per-joint velocity and
+//! acceleration limits (TOPP), by reachability analysis (TOPP-RA) from the [`copp`] crate.
+//!
+//! # The problem
+//!
+//! Given waypoints `p_0 … p_m ∈ ℝⁿ` (rad), [`time_optimal`] builds a geometric path `q(s)`,
+//! `s ∈ [0, L]`, and finds the fastest time law `s(t)` from rest to rest such that for every
+//! joint `j` and every instant
+//!
+//! ```text
+//! |q̇_j|  = |q'_j(s) ṡ|                 ≤ v_j
+//! |q̈_j|  = |q''_j(s) ṡ² + q'_j(s) s̈|   ≤ a_j
+//! ```
+//!
+//! With the state `x = ṡ²` and the control `u = s̈` (so `dx/ds = 2u`) both constraints are
+//! linear in `(x, u)` at a fixed `s`: `x ≤ min_j (v_j / q'_j(s))²` and
+//! `−a_j ≤ q''_j(s) x + q'_j(s) u ≤ a_j`. TOPP-RA discretises `s` on a grid
+//! `0 = s_0 < … < s_N = L`, holds `u_i` constant on `[s_i, s_{i+1}]`
+//! (`x_{i+1} = x_i + 2 u_i Δ_i`), imposes the constraints at the grid points
+//! (collocation), computes the backward reachable sets of `x_i` from `x_N = 0` and then picks
+//! the largest reachable `x_i` forward from `x_0 = 0`. The time is
+//! `t_{i+1} − t_i = 2 Δ_i / (√x_i + √x_{i+1})`, exact for the constant `u_i`.
+//!
+//! # The path
+//!
+//! Consecutive duplicate waypoints (closer than [`DUPLICATE_TOLERANCE_RAD`]) are dropped. The
+//! path is the **natural cubic spline** (C², `q'' = 0` at both ends) through the remaining
+//! *knots* over the cumulative chord length `s_k = Σ_{i<k} ‖p_{i+1} − p_i‖₂`, i.e. exactly
+//! `scipy.interpolate.CubicSpline(knots_s, knots_rad, bc_type="natural")`; two knots give the
+//! straight segment. [`JointTrajectory::knots_s`] and [`JointTrajectory::knots_rad`] return the
+//! knots so that the path can be rebuilt elsewhere (`benches/compare_timing.py` hands it to
+//! `toppra`).
+//!
+//! A spline through the waypoints is not the polyline between them: it overshoots at corners.
+//! Callers that checked the straight segments (for collisions) set
+//! [`TimingOptions::polyline_tolerance_rad`]: the straight segments are then subdivided
+//! uniformly (all knots stay on the polyline) until the spline stays within that distance of
+//! the polyline, at the price of slowing down more at the corners (a polyline corner itself
+//! can only be passed at rest). Either way [`JointTrajectory::max_deviation_from_polyline_rad`]
+//! reports the deviation, and the returned samples lie on the spline, so they can be checked
+//! again directly.
+//!
+//! # Limits between grid points
+//!
+//! Collocation enforces the limits at the grid points only; in between they can be exceeded
+//! by `O(Δs)`. After the solve the continuous trajectory is checked on every grid interval
+//! (the acceleration exactly: within an interval it is a quadratic in `s`; the velocity at six
+//! points per interval), and if the largest ratio `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` exceeds
+//! one the time is stretched by `ρ` (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the
+//! path and brings every joint within its limits. [`JointTrajectory::limit_stretch`] reports
+//! `ρ` (typically `1 + 10⁻⁴`).
+//!
+//! # Sampling
+//!
+//! The result is sampled every [`TimingOptions::period_s`] from `t = 0` (at rest at the first
+//! waypoint) to the exact end `t = T` (at rest at the last one, an extra final sample unless
+//! `T` is a multiple of the period). Positions are `q(s(t))` on the spline, velocities and
+//! accelerations the analytic `q̇`, `q̈` of the piecewise-constant-`s̈` time law.
+//!
+//! Everything is deterministic: the same input gives bit-identical output.
+
+mod spline;
+
+use copp::robot::Robot as CoppRobot;
+use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
+use nalgebra::DMatrix;
+
+use spline::CubicSpline;
+
+/// Consecutive waypoints closer than this (Euclidean norm in joint space, rad) are the same
+/// waypoint: the later one is dropped.
+pub const DUPLICATE_TOLERANCE_RAD: f64 = 1e-9;
+
+/// Default acceleration limit of a joint without a datasheet value, as a multiple of its
+/// velocity limit (1/s): full speed is reached in 0.5 s. URDF has no acceleration limits.
+pub const DEFAULT_ACCELERATION_PER_VELOCITY_PER_S: f64 = 2.0;
+
+/// Franka Emika Panda joint acceleration limits, rad/s², from Franka's datasheet ("Robot and
+/// interface specifications", `q̈_max`), the values MoveIt's `panda_moveit_config` uses.
+pub const PANDA_MAX_ACCELERATION_RAD_S2: [f64; 7] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
+
+/// Most knots the densification for [`TimingOptions::polyline_tolerance_rad`] may create.
+pub const MAX_KNOTS: usize = 20_000;
+
+/// Per-joint limits, symmetric (`|q̇_j| ≤ v_j`, `|q̈_j| ≤ a_j`), all finite and positive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointLimits {
+    /// `v_j`, rad/s (m/s for a prismatic joint).
+    pub max_velocity_rad_s: Vec<f64>,
+    /// `a_j`, rad/s² (m/s²).
+    pub max_acceleration_rad_s2: Vec<f64>,
+}
+
+impl JointLimits {
+    /// The robot's limits: velocities from its URDF ([`m2acd_kinematics::Robot::velocity_limits_rad_s`]);
+    /// accelerations, which URDF does not carry, are [`PANDA_MAX_ACCELERATION_RAD_S2`] for the
+    /// 7-joint robot named `panda` and [`DEFAULT_ACCELERATION_PER_VELOCITY_PER_S`] times the
+    /// velocity limit for any other robot. Override them with
+    /// [`JointLimits::with_max_acceleration`] (or by setting the field).
+    pub fn from_robot(robot: &m2acd_kinematics::Robot) -> JointLimits {
+        let v = robot.velocity_limits_rad_s().to_vec();
+        let a = if robot.name() == "panda" && robot.dof() == PANDA_MAX_ACCELERATION_RAD_S2.len() {
+            PANDA_MAX_ACCELERATION_RAD_S2.to_vec()
+        } else {
+            v.iter()
+                .map(|v| v * DEFAULT_ACCELERATION_PER_VELOCITY_PER_S)
+                .collect()
+        };
+        JointLimits {
+            max_velocity_rad_s: v,
+            max_acceleration_rad_s2: a,
+        }
+    }
+
+    /// The same limits with other acceleration limits, rad/s².
+    pub fn with_max_acceleration(mut self, max_acceleration_rad_s2: Vec<f64>) -> JointLimits {
+        self.max_acceleration_rad_s2 = max_acceleration_rad_s2;
+        self
+    }
+
+    /// Number of joints (the length of the velocity limits).
+    pub fn dof(&self) -> usize {
+        self.max_velocity_rad_s.len()
+    }
+}
+
+/// How the path is built, discretised and sampled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimingOptions {
+    /// Sample period of the output, s (default 0.016).
+    pub period_s: f64,
+    /// Number of TOPP-RA grid intervals `N` (default 1,000): every spline piece `k` of
+    /// parameter length `h_k` gets `max(4, ⌈N h_k / L⌉)` equal intervals, so the grid holds
+    /// every knot and has at least `N` intervals. More is closer to the continuous optimum
+    /// (the duration converges like `O(1/N)`) and slower (time `O(N n)`).
+    pub grid_intervals: usize,
+    /// `Some(ε)`: subdivide the straight segments between the waypoints until the spline is
+    /// within `ε` rad (Euclidean, joint space) of the polyline, measured at 16 points per
+    /// spline piece. `None` (default): the spline through the waypoints as they are.
+    pub polyline_tolerance_rad: Option<f64>,
+}
+
+impl Default for TimingOptions {
+    fn default() -> Self {
+        TimingOptions {
+            period_s: 0.016,
+            grid_intervals: 1000,
+            polyline_tolerance_rad: None,
+        }
+    }
+}
+
+/// A timed joint trajectory from rest to rest, sampled every `period_s` plus the exact end.
+///
+/// `time_s[k] = k · period_s` for all samples but the last, which is at
+/// `duration_s` (`duration_s − time_s[K−1] ∈ (0, period_s]`). The vectors are parallel:
+/// `q_rad[k][j]` is joint `j` at `time_s[k]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointTrajectory {
+    /// Sample times, s.
+    pub time_s: Vec<f64>,
+    /// Joint positions `q(s(t))`, rad.
+    pub q_rad: Vec<Vec<f64>>,
+    /// Joint velocities `q'(s) ṡ`, rad/s; zero at the first and last sample.
+    pub qd_rad_s: Vec<Vec<f64>>,
+    /// Joint accelerations `q''(s) ṡ² + q'(s) s̈`, rad/s² (`s̈` is piecewise constant, the
+    /// value of the grid interval the sample falls in; at the end, the last interval's).
+    pub qdd_rad_s2: Vec<Vec<f64>>,
+    /// Total time `T`, s; 0 for a path that does not move.
+    pub duration_s: f64,
+    /// The spline's knot parameters `s_k` (cumulative chord length, rad).
+    pub knots_s: Vec<f64>,
+    /// The spline's knots, rad: the waypoints without duplicates, plus the subdivision points
+    /// of [`TimingOptions::polyline_tolerance_rad`].
+    pub knots_rad: Vec<Vec<f64>>,
+    /// The TOPP-RA grid `s_0 … s_N`.
+    pub grid_s: Vec<f64>,
+    /// `ṡ²` at the grid points, in the solver's time before the stretch (`ṡ²/ρ²` after it).
+    pub grid_sd_squared: Vec<f64>,
+    /// The time stretch `ρ ≥ 1` applied to keep the limits between grid points.
+    pub limit_stretch: f64,
+    /// Largest Euclidean distance (rad) of the path from the polyline through the waypoints,
+    /// measured at 16 points per spline piece, at every grid point and at every sample; each
+    /// point is compared with the straight segment its spline piece spans, which bounds its
+    /// distance to the whole polyline from above. 0 for a straight segment.
+    pub max_deviation_from_polyline_rad: f64,
+}
+
+/// Why [`time_optimal`] failed: the input was invalid, or the calculation failed on valid
+/// input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TimingError {
+    /// Fewer than two waypoints.
+    #[error("a path needs at least 2 waypoints, got {0}")]
+    TooFewWaypoints(usize),
+    /// A waypoint or a limit vector has another length than the limits' velocity vector.
+    #[error("{what} has {got} values, the limits are for {expected} joints")]
+    WrongDof {
+        /// Which input (`"waypoint 3"`, `"max_acceleration_rad_s2"`).
+        what: String,
+        /// Its length.
+        got: usize,
+        /// The number of joints of [`JointLimits::max_velocity_rad_s`].
+        expected: usize,
+    },
+    /// A waypoint value is NaN or infinite.
+    #[error("waypoint {waypoint} joint {joint} is not finite ({value})")]
+    NotFinite {
+        /// Waypoint index.
+        waypoint: usize,
+        /// Joint index.
+        joint: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A velocity or acceleration limit is not finite and positive.
+    #[error("{what}[{joint}] = {value} is not a finite positive limit")]
+    InvalidLimit {
+        /// `"max_velocity_rad_s"` or `"max_acceleration_rad_s2"`.
+        what: &'static str,
+        /// Joint index.
+        joint: usize,
+        /// The value.
+        value: f64,
+    },
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    /// The calculation failed on valid input (solver infeasibility or numerical failure, or
+    /// a polyline tolerance that needs more than [`MAX_KNOTS`] knots).
+    #[error("time parametrisation failed: {0}")]
+    Solver(String),
+}
+
+/// The time-optimal trajectory along the spline through `path` (waypoints, rad) from rest to
+/// rest under `limits`, sampled every `options.period_s`. See the [module docs](self) for the
+/// path, the discretisation and the guarantees.
+///
+/// A path whose waypoints are all the same gives a single sample at `t = 0`.
+///
+/// # Errors
+/// [`TimingError::TooFewWaypoints`], [`TimingError::WrongDof`], [`TimingError::NotFinite`],
+/// [`TimingError::InvalidLimit`] and [`TimingError::InvalidOption`] for invalid input;
+/// [`TimingError::Solver`] when the calculation fails.
+pub fn time_optimal(
+    path: &[Vec<f64>],
+    limits: &JointLimits,
+    options: &TimingOptions,
+) -> Result<JointTrajectory, TimingError> {
+    validate(path, limits, options)?;
+    let dof = limits.dof();
+    let v_max = &limits.max_velocity_rad_s;
+    let a_max = &limits.max_acceleration_rad_s2;
+
+    // 1. Waypoints without consecutive duplicates: the polyline.
+    let mut poly: Vec<Vec<f64>> = vec![path[0].clone()];
+    for p in &path[1..] {
+        if distance(p, poly.last().expect("non-empty")) > DUPLICATE_TOLERANCE_RAD {
+            poly.push(p.clone());
+        }
+    }
+    if poly.len() < 2 {
+        return Ok(JointTrajectory {
+            time_s: vec![0.0],
+            q_rad: vec![poly[0].clone()],
+            qd_rad_s: vec![vec![0.0; dof]],
+            qdd_rad_s2: vec![vec![0.0; dof]],
+            duration_s: 0.0,
+            knots_s: vec![0.0],
+            knots_rad: poly,
+            grid_s: vec![0.0],
+            grid_sd_squared: vec![0.0],
+            limit_stretch: 1.0,
+            max_deviation_from_polyline_rad: 0.0,
+        });
+    }
+
+    // 2. The spline, densified until it is within the tolerance of the polyline.
+    let (spline, piece_segment) = fit_path(&poly, options.polyline_tolerance_rad)?;
+
+    // 3. The grid: every knot, each piece cut into equal intervals.
+    let length = spline.length();
+    let mut grid_s = vec![0.0];
+    let mut interval_piece = Vec::new();
+    for k in 0..spline.pieces() {
+        let (s0, s1) = (spline.s[k], spline.s[k + 1]);
+        let n = ((options.grid_intervals as f64 * (s1 - s0) / length).ceil() as usize).max(4);
+        for i in 1..=n {
+            grid_s.push(if i == n {
+                s1
+            } else {
+                s0 + (s1 - s0) * i as f64 / n as f64
+            });
+            interval_piece.push(k);
+        }
+    }
+    let n_grid = grid_s.len();
+
+    // 4. Path derivatives at the grid points and the TOPP-RA solve.
+    let mut q_g = DMatrix::<f64>::zeros(dof, n_grid);
+    let mut d1_g = DMatrix::<f64>::zeros(dof, n_grid);
+    let mut d2_g = DMatrix::<f64>::zeros(dof, n_grid);
+    let (mut q, mut d1, mut d2) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+    for (i, &s) in grid_s.iter().enumerate() {
+        // A grid point is evaluated on the piece of the interval starting there (the last
+        // point on the last piece); the spline is C², so either side gives the same values.
+        let k = if i < interval_piece.len() {
+            interval_piece[i]
+        } else {
+            spline.pieces() - 1
+        };
+        spline.eval_on_piece(k, s, &mut q, &mut d1, &mut d2);
+        for j in 0..dof {
+            q_g[(j, i)] = q[j];
+            d1_g[(j, i)] = d1[j];
+            d2_g[(j, i)] = d2[j];
+        }
+    }
+    let x = solve_topp2(&grid_s, &q_g, &d1_g, &d2_g, v_max, a_max)?;
+
+    // 5. Controls u_i, times t_i, and the stretch that keeps the limits between grid points.
+    let u: Vec<f64> = (0..n_grid - 1)
+        .map(|i| (x[i + 1] - x[i]) / (2.0 * (grid_s[i + 1] - grid_s[i])))
+        .collect();
+    let mut t = vec![0.0; n_grid];
+    for i in 0..n_grid - 1 {
+        let denom = x[i].sqrt() + x[i + 1].sqrt();
+        if !(denom > 0.0) {
+            return Err(TimingError::Solver(format!(
+                "the solver stopped on the path at s = {} (ṡ = 0 at two consecutive grid points)",
+                grid_s[i]
+            )));
+        }
+        t[i + 1] = t[i] + 2.0 * (grid_s[i + 1] - grid_s[i]) / denom;
+    }
+    let solver_duration = t[n_grid - 1];
+    if !solver_duration.is_finite() || !(solver_duration > 0.0) {
+        return Err(TimingError::Solver(format!(
+            "non-finite or zero duration {solver_duration}"
+        )));
+    }
+    let ratio = peak_limit_ratio(&spline, &grid_s, &interval_piece, &x, &u, v_max, a_max);
+    let stretch = ratio.max(1.0);
+    let duration = solver_duration * stretch;
+
+    // 6. Samples every period (in the stretched clock) and the exact end.
+    let mut times: Vec<f64> = Vec::new();
+    let mut k = 0usize;
+    loop {
+        let tk = k as f64 * options.period_s;
+        // A sample within 1e-9 s of the end is the end.
+        if tk >= duration - 1e-9 {
+            break;
+        }
+        times.push(tk);
+        k += 1;
+    }
+    times.push(duration);
+    let mut traj_q = Vec::with_capacity(times.len());
+    let mut traj_qd = Vec::with_capacity(times.len());
+    let mut traj_qdd = Vec::with_capacity(times.len());
+    let mut seg = 0usize;
+    let mut sample_deviation: f64 = 0.0;
+    for (idx, &tk) in times.iter().enumerate() {
+        let last = idx + 1 == times.len();
+        let (s, sd, sdd, piece) = if last {
+            (length, 0.0, u[n_grid - 2], spline.pieces() - 1)
+        } else {
+            let tau_total = tk / stretch;
+            while seg + 1 < n_grid - 1 && t[seg + 1] <= tau_total {
+                seg += 1;
+            }
+            let tau = tau_total - t[seg];
+            let v0 = x[seg].sqrt();
+            let sd = (v0 + u[seg] * tau).max(0.0);
+            let s =
+                (grid_s[seg] + tau * (v0 + 0.5 * u[seg] * tau)).clamp(grid_s[seg], grid_s[seg + 1]);
+            (s, sd, u[seg], interval_piece[seg])
+        };
+        spline.eval_on_piece(piece, s, &mut q, &mut d1, &mut d2);
+        let seg_k = piece_segment[piece];
+        sample_deviation =
+            sample_deviation.max(segment_distance(&q, &poly[seg_k], &poly[seg_k + 1]));
+        let (sd, sdd) = (sd / stretch, sdd / (stretch * stretch));
+        traj_q.push(q.clone());
+        traj_qd.push(d1.iter().map(|d| d * sd).collect::<Vec<f64>>());
+        traj_qdd.push(
+            d1.iter()
+                .zip(&d2)
+                .map(|(d1, d2)| d2 * sd * sd + d1 * sdd)
+                .collect::<Vec<f64>>(),
+        );
+    }
+    // Rest at both ends, exactly.
+    traj_qd[0] = vec![0.0; dof];
+    *traj_qd.last_mut().expect("two samples") = vec![0.0; dof];
+
+    // 7. Deviation from the polyline: spline pieces, grid points, samples.
+    let mut deviation = spline_deviation(&spline, &piece_segment, &poly, 16);
+    for (i, &s) in grid_s.iter().enumerate() {
+        let k = interval_piece[i.min(interval_piece.len() - 1)];
+        spline.position_on_piece(k, s, &mut q);
+        deviation = deviation.max(segment_distance(
+            &q,
+            &poly[piece_segment[k]],
+            &poly[piece_segment[k] + 1],
+        ));
+    }
+    deviation = deviation.max(sample_deviation);
+
+    Ok(JointTrajectory {
+        time_s: times,
+        q_rad: traj_q,
+        qd_rad_s: traj_qd,
+        qdd_rad_s2: traj_qdd,
+        duration_s: duration,
+        knots_s: spline.s.clone(),
+        knots_rad: spline.q.clone(),
+        grid_s,
+        grid_sd_squared: x,
+        limit_stretch: stretch,
+        max_deviation_from_polyline_rad: deviation,
+    })
+}
+
+fn validate(
+    path: &[Vec<f64>],
+    limits: &JointLimits,
+    options: &TimingOptions,
+) -> Result<(), TimingError> {
+    let dof = limits.dof();
+    if path.len() < 2 {
+        return Err(TimingError::TooFewWaypoints(path.len()));
+    }
+    if dof == 0 {
+        return Err(TimingError::InvalidOption(
+            "the limits are for 0 joints".into(),
+        ));
+    }
+    if limits.max_acceleration_rad_s2.len() != dof {
+        return Err(TimingError::WrongDof {
+            what: "max_acceleration_rad_s2".into(),
+            got: limits.max_acceleration_rad_s2.len(),
+            expected: dof,
+        });
+    }
+    for (what, values) in [
+        ("max_velocity_rad_s", &limits.max_velocity_rad_s),
+        ("max_acceleration_rad_s2", &limits.max_acceleration_rad_s2),
+    ] {
+        for (joint, &value) in values.iter().enumerate() {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(TimingError::InvalidLimit { what, joint, value });
+            }
+        }
+    }
+    for (waypoint, p) in path.iter().enumerate() {
+        if p.len() != dof {
+            return Err(TimingError::WrongDof {
+                what: format!("waypoint {waypoint}"),
+                got: p.len(),
+                expected: dof,
+            });
+        }
+        for (joint, &value) in p.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(TimingError::NotFinite {
+                    waypoint,
+                    joint,
+                    value,
+                });
+            }
+        }
+    }
+    if !(options.period_s.is_finite() && options.period_s > 0.0) {
+        return Err(TimingError::InvalidOption(format!(
+            "period_s = {} is not finite and positive",
+            options.period_s
+        )));
+    }
+    if options.grid_intervals == 0 {
+        return Err(TimingError::InvalidOption("grid_intervals = 0".into()));
+    }
+    if let Some(tol) = options.polyline_tolerance_rad {
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(TimingError::InvalidOption(format!(
+                "polyline_tolerance_rad = {tol} is not finite and positive"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Euclidean distance of two joint vectors.
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Euclidean distance of `q` from the segment `a`–`b`.
+fn segment_distance(q: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    let (mut dd, mut qd) = (0.0, 0.0);
+    for j in 0..q.len() {
+        let d = b[j] - a[j];
+        dd += d * d;
+        qd += (q[j] - a[j]) * d;
+    }
+    let lambda = if dd > 0.0 {
+        (qd / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut sum = 0.0;
+    for j in 0..q.len() {
+        let e = q[j] - (a[j] + lambda * (b[j] - a[j]));
+        sum += e * e;
+    }
+    sum.sqrt()
+}
+
+/// The spline through `poly` (no duplicates), each straight segment cut into equal parts no
+/// longer than `h` (`h = ∞`: not cut), and for every spline piece the polyline segment it
+/// spans.
+fn spline_through(poly: &[Vec<f64>], h: f64) -> (CubicSpline, Vec<usize>) {
+    let mut s = vec![0.0];
+    let mut q = vec![poly[0].clone()];
+    let mut piece_segment = Vec::new();
+    for (seg, w) in poly.windows(2).enumerate() {
+        let len = distance(&w[0], &w[1]);
+        let parts = if h.is_finite() {
+            ((len / h).ceil() as usize).max(1)
+        } else {
+            1
+        };
+        let s0 = *s.last().expect("non-empty");
+        for i in 1..=parts {
+            if i == parts {
+                q.push(w[1].clone());
+                s.push(s0 + len);
+            } else {
+                let f = i as f64 / parts as f64;
+                q.push(
+                    w[0].iter()
+                        .zip(&w[1])
+                        .map(|(a, b)| a + f * (b - a))
+                        .collect(),
+                );
+                s.push(s0 + f * len);
+            }
+            piece_segment.push(seg);
+        }
+    }
+    (CubicSpline::natural(s, q), piece_segment)
+}
+
+/// Largest distance of the spline from the polyline segment each piece spans, at
+/// `per_piece` evenly spaced points per piece (ends excluded: they are knots on the polyline).
+fn spline_deviation(
+    spline: &CubicSpline,
+    piece_segment: &[usize],
+    poly: &[Vec<f64>],
+    per_piece: usize,
+) -> f64 {
+    let mut q = vec![0.0; spline.dof()];
+    let mut worst: f64 = 0.0;
+    for k in 0..spline.pieces() {
+        let (s0, s1) = (spline.s[k], spline.s[k + 1]);
+        let seg = piece_segment[k];
+        for i in 1..=per_piece {
+            let s = s0 + (s1 - s0) * i as f64 / (per_piece + 1) as f64;
+            spline.position_on_piece(k, s, &mut q);
+            worst = worst.max(segment_distance(&q, &poly[seg], &poly[seg + 1]));
+        }
+    }
+    worst
+}
+
+/// The spline through the polyline, densified until within `tolerance` of it.
+fn fit_path(
+    poly: &[Vec<f64>],
+    tolerance: Option<f64>,
+) -> Result<(CubicSpline, Vec<usize>), TimingError> {
+    let (mut spline, mut piece_segment) = spline_through(poly, f64::INFINITY);
+    let Some(tol) = tolerance else {
+        return Ok((spline, piece_segment));
+    };
+    let mut h = poly
+        .windows(2)
+        .map(|w| distance(&w[0], &w[1]))
+        .fold(0.0, f64::max);
+    loop {
+        let dev = spline_deviation(&spline, &piece_segment, poly, 16);
+        if dev <= tol {
+            return Ok((spline, piece_segment));
+        }
+        // The overshoot at a corner shrinks about in proportion to the knot spacing.
+        h *= (0.7 * tol / dev).clamp(0.05, 0.5);
+        let knots: f64 = poly
+            .windows(2)
+            .map(|w| (distance(&w[0], &w[1]) / h).ceil().max(1.0))
+            .sum::<f64>()
+            + 1.0;
+        if knots > MAX_KNOTS as f64 {
+            return Err(TimingError::Solver(format!(
+                "keeping the spline within {tol} rad of the polyline needs more than {MAX_KNOTS} knots (deviation {dev:.3e} rad with {} knots)",
+                spline.s.len()
+            )));
+        }
+        (spline, piece_segment) = spline_through(poly, h);
+    }
+}
+
+/// TOPP-RA by `copp`: `ṡ²` at the grid points, 0 at both ends.
+fn solve_topp2(
+    grid_s: &[f64],
+    q: &DMatrix<f64>,
+    d1: &DMatrix<f64>,
+    d2: &DMatrix<f64>,
+    v_max: &[f64],
+    a_max: &[f64],
+) -> Result<Vec<f64>, TimingError> {
+    let n = grid_s.len();
+    let dof = v_max.len();
+    let solver = |e: copp::diag::CoppError| TimingError::Solver(e.to_string());
+    let constraint = |e: copp::diag::ConstraintError| TimingError::Solver(e.to_string());
+    let v_min: Vec<f64> = v_max.iter().map(|v| -v).collect();
+    let a_min: Vec<f64> = a_max.iter().map(|a| -a).collect();
+    let mut robot = CoppRobot::with_capacity(dof, n);
+    robot
+        .with_s(grid_s)
+        .map_err(constraint)?
+        .with_q(&q.as_view(), &d1.as_view(), &d2.as_view(), None, 0)
+        .map_err(constraint)?
+        .with_axial_velocity((v_max, n), (v_min.as_slice(), n), 0)
+        .map_err(constraint)?
+        .with_axial_acceleration((a_max, n), (a_min.as_slice(), n), 0)
+        .map_err(constraint)?;
+    let problem = Topp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0))
+        .build()
+        .map_err(solver)?;
+    let options = ReachSet2OptionsBuilder::new().build().map_err(solver)?;
+    let x = topp2_ra(&problem, &options).map_err(solver)?;
+    if x.len() != n || x.iter().any(|v| !v.is_finite() || *v < 0.0) {
+        return Err(TimingError::Solver(
+            "TOPP-RA returned an invalid profile".into(),
+        ));
+    }
+    Ok(x)
+}
+
+/// `max_j max(|q̇_j|/v_j, √(|q̈_j|/a_j))` of the continuous trajectory over every grid interval.
+///
+/// On interval `i` (inside spline piece `k`), `x(s) = x_i + 2 u_i (s − s_i)` and
+/// `q̈_j(s) = q''_j(s) x(s) + q'_j(s) u_i` is a quadratic in `s` (`q''` linear, `q'`
+/// quadratic): its extreme is found exactly from three values. Since
+/// `d(q̇_j²)/ds = 2 q'_j (q''_j x + q'_j u_i) = 2 q'_j q̈_j`, `|q̇_j|` is extreme where `q̈_j = 0`
+/// (or `q'_j = 0`, a minimum): the roots of that quadratic and the interval ends give the
+/// velocity maximum exactly as well.
+fn peak_limit_ratio(
+    spline: &CubicSpline,
+    grid_s: &[f64],
+    interval_piece: &[usize],
+    x: &[f64],
+    u: &[f64],
+    v_max: &[f64],
+    a_max: &[f64],
+) -> f64 {
+    let dof = spline.dof();
+    let mut q = vec![0.0; dof];
+    let mut d1 = [vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]];
+    let mut d2 = [vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]];
+    let (mut e1, mut e2) = (vec![0.0; dof], vec![0.0; dof]);
+    let mut worst: f64 = 0.0;
+    for i in 0..grid_s.len() - 1 {
+        let k = interval_piece[i];
+        let (s0, s1) = (grid_s[i], grid_s[i + 1]);
+        let ds = s1 - s0;
+        let xs = [x[i], x[i] + u[i] * ds, x[i + 1]];
+        for p in 0..3 {
+            let s = s0 + 0.5 * p as f64 * ds;
+            spline.eval_on_piece(k, s, &mut q, &mut d1[p], &mut d2[p]);
+        }
+        for j in 0..dof {
+            let f: [f64; 3] = std::array::from_fn(|p| d2[p][j] * xs[p].max(0.0) + d1[p][j] * u[i]);
+            // q̈_j(τ) = A τ² + B τ + f0 on τ ∈ [0, 1].
+            let a = 2.0 * f[2] - 4.0 * f[1] + 2.0 * f[0];
+            let b = f[2] - f[0] - a;
+            let at = |tau: f64| f[0] + tau * (b + tau * a);
+            let mut acc_peak = f[0].abs().max(f[2].abs());
+            let mut vel_peak = (d1[0][j] * xs[0].max(0.0).sqrt())
+                .abs()
+                .max((d1[2][j] * xs[2].max(0.0).sqrt()).abs());
+            if a != 0.0 {
+                let vertex = -b / (2.0 * a);
+                if vertex > 0.0 && vertex < 1.0 {
+                    acc_peak = acc_peak.max(at(vertex).abs());
+                }
+            }
+            for tau in quadratic_roots_in_unit(a, b, f[0]) {
+                let s = s0 + tau * ds;
+                spline.eval_on_piece(k, s, &mut q, &mut e1, &mut e2);
+                let xt = (x[i] + 2.0 * u[i] * (s - s0)).max(0.0);
+                vel_peak = vel_peak.max((e1[j] * xt.sqrt()).abs());
+            }
+            worst = worst
+                .max(vel_peak / v_max[j])
+                .max((acc_peak / a_max[j]).sqrt());
+        }
+    }
+    worst
+}
+
+/// The roots of `a τ² + b τ + c` in the open interval (0, 1).
+fn quadratic_roots_in_unit(a: f64, b: f64, c: f64) -> Vec<f64> {
+    let mut roots = Vec::new();
+    let scale = a.abs().max(b.abs()).max(c.abs());
+    if scale == 0.0 {
+        return roots;
+    }
+    if a.abs() <= 1e-12 * scale {
+        if b != 0.0 {
+            roots.push(-c / b);
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            // The numerically stable pair.
+            let qq = -0.5 * (b + b.signum() * disc.sqrt());
+            if qq != 0.0 {
+                roots.push(qq / a);
+                roots.push(c / qq);
+            } else {
+                roots.push(0.0);
+            }
+        }
+    }
+    roots.retain(|t| *t > 0.0 && *t < 1.0);
+    roots
+}

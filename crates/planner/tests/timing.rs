@@ -1,0 +1,467 @@
+//! Independent checks of `m2acd_planner::timing`: limits recomputed from the sampled positions
+//! by finite differences, the analytic trapezoid / bang-bang durations, rest at both ends,
+//! sampling, determinism, the polyline tolerance and the input errors.
+
+use m2acd_kinematics::Robot;
+use m2acd_planner::timing::{
+    time_optimal, JointLimits, JointTrajectory, TimingError, TimingOptions,
+    PANDA_MAX_ACCELERATION_RAD_S2,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn panda_limits() -> JointLimits {
+    JointLimits::from_robot(&Robot::panda())
+}
+
+/// `n` random waypoints within the Panda's joint limits (ChaCha8, `seed`).
+fn random_path(seed: u64, n: usize) -> Vec<Vec<f64>> {
+    let robot = Robot::panda();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            robot
+                .lower_limits_rad()
+                .iter()
+                .zip(robot.upper_limits_rad())
+                .map(|(lo, hi)| rng.random_range(*lo..*hi))
+                .collect()
+        })
+        .collect()
+}
+
+/// Largest `|Δq/Δt| / v_j` and `|second divided difference| / a_j` of the samples. The first
+/// divided difference is the mean velocity over the step and twice the second one a weighted
+/// mean of `q̈` (Peano kernel ≥ 0), so neither can exceed the continuous maximum.
+fn finite_difference_ratios(traj: &JointTrajectory, limits: &JointLimits) -> (f64, f64) {
+    let (t, q) = (&traj.time_s, &traj.q_rad);
+    let mut worst_v: f64 = 0.0;
+    let mut worst_a: f64 = 0.0;
+    for k in 0..t.len() - 1 {
+        let h = t[k + 1] - t[k];
+        for j in 0..q[k].len() {
+            let v = (q[k + 1][j] - q[k][j]) / h;
+            worst_v = worst_v.max(v.abs() / limits.max_velocity_rad_s[j]);
+        }
+    }
+    for k in 1..t.len() - 1 {
+        let (h1, h2) = (t[k] - t[k - 1], t[k + 1] - t[k]);
+        // A very short last step makes the divided difference all rounding noise.
+        if h1.min(h2) < 1e-3 {
+            continue;
+        }
+        for j in 0..q[k].len() {
+            let d2 =
+                2.0 * ((q[k + 1][j] - q[k][j]) / h2 - (q[k][j] - q[k - 1][j]) / h1) / (h1 + h2);
+            worst_a = worst_a.max(d2.abs() / limits.max_acceleration_rad_s2[j]);
+        }
+    }
+    (worst_v, worst_a)
+}
+
+/// Time of the fastest rest-to-rest move over `d` with speed `v` and acceleration `a`.
+fn trapezoid(d: f64, v: f64, a: f64) -> f64 {
+    if d > v * v / a {
+        d / v + v / a
+    } else {
+        2.0 * (d / a).sqrt()
+    }
+}
+
+fn check_sampling(traj: &JointTrajectory, period: f64) {
+    let n = traj.time_s.len();
+    assert!(n >= 2);
+    for (k, &t) in traj.time_s[..n - 1].iter().enumerate() {
+        assert_eq!(t, k as f64 * period);
+    }
+    assert_eq!(traj.time_s[n - 1], traj.duration_s);
+    let last_step = traj.duration_s - traj.time_s[n - 2];
+    assert!(last_step > 0.0 && last_step <= period + 1e-9, "{last_step}");
+    assert_eq!(traj.q_rad.len(), n);
+    assert_eq!(traj.qd_rad_s.len(), n);
+    assert_eq!(traj.qdd_rad_s2.len(), n);
+}
+
+#[test]
+fn random_paths_respect_the_limits_by_finite_differences() {
+    let limits = panda_limits();
+    let options = TimingOptions::default();
+    for seed in 0..20u64 {
+        let path = random_path(seed, 5 + (seed as usize % 11));
+        let traj = time_optimal(&path, &limits, &options).unwrap();
+        check_sampling(&traj, options.period_s);
+        let (rv, ra) = finite_difference_ratios(&traj, &limits);
+        assert!(rv <= 1.0 + 1e-9, "seed {seed}: velocity ratio {rv}");
+        assert!(ra <= 1.0 + 1e-6, "seed {seed}: acceleration ratio {ra}");
+        // Time-optimal: some joint is at (or close to) a limit. 16 ms finite differences
+        // average, so "close" is loose here.
+        assert!(
+            rv.max(ra) > 0.9,
+            "seed {seed}: far from every limit ({rv}, {ra})"
+        );
+        // The reported velocities and accelerations are within the limits too.
+        for (qd, qdd) in traj.qd_rad_s.iter().zip(&traj.qdd_rad_s2) {
+            for j in 0..7 {
+                let (rv, ra) = (
+                    qd[j].abs() / limits.max_velocity_rad_s[j],
+                    qdd[j].abs() / limits.max_acceleration_rad_s2[j],
+                );
+                assert!(
+                    rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-9,
+                    "seed {seed} joint {j}: {rv} {ra} stretch {}",
+                    traj.limit_stretch
+                );
+            }
+        }
+        assert!(traj.limit_stretch >= 1.0 && traj.limit_stretch < 1.01);
+    }
+}
+
+#[test]
+fn starts_and_ends_at_rest_at_the_first_and_last_waypoint() {
+    let limits = panda_limits();
+    let path = random_path(7, 9);
+    let traj = time_optimal(&path, &limits, &TimingOptions::default()).unwrap();
+    let (first, last) = (&traj.q_rad[0], traj.q_rad.last().unwrap());
+    for j in 0..7 {
+        assert!((first[j] - path[0][j]).abs() < 1e-12);
+        assert!((last[j] - path[8][j]).abs() < 1e-12);
+    }
+    assert!(traj.qd_rad_s[0].iter().all(|v| *v == 0.0));
+    assert!(traj.qd_rad_s.last().unwrap().iter().all(|v| *v == 0.0));
+    // Just after the start and before the end the speed is small (it grows from 0 at a
+    // bounded acceleration).
+    let n = traj.time_s.len();
+    for j in 0..7 {
+        let a = limits.max_acceleration_rad_s2[j];
+        assert!(traj.qd_rad_s[1][j].abs() <= a * traj.time_s[1] * (1.0 + 1e-9));
+        let dt_end = traj.time_s[n - 1] - traj.time_s[n - 2];
+        assert!(traj.qd_rad_s[n - 2][j].abs() <= a * dt_end * (1.0 + 1e-9));
+    }
+}
+
+#[test]
+fn the_samples_reported_velocity_matches_the_positions() {
+    // Mean of the reported velocity over a step (trapezoidal rule) against Δq/Δt.
+    let limits = panda_limits();
+    let traj = time_optimal(&random_path(3, 6), &limits, &TimingOptions::default()).unwrap();
+    for k in 0..traj.time_s.len() - 1 {
+        let h = traj.time_s[k + 1] - traj.time_s[k];
+        for j in 0..7 {
+            let fd = (traj.q_rad[k + 1][j] - traj.q_rad[k][j]) / h;
+            let mean = 0.5 * (traj.qd_rad_s[k][j] + traj.qd_rad_s[k + 1][j]);
+            // The trapezoidal rule is exact up to h²/12 · max|q⃛|.
+            assert!((fd - mean).abs() < 0.05, "k {k} j {j}: {fd} vs {mean}");
+        }
+    }
+}
+
+#[test]
+fn one_joint_straight_segment_has_the_trapezoid_duration() {
+    let limits = panda_limits();
+    for (joint, d) in [(0usize, 2.0f64), (1, 0.2), (3, 1.0), (6, 3.0), (5, 0.05)] {
+        let mut a = vec![0.1; 7];
+        let mut b = a.clone();
+        a[joint] = -d / 2.0;
+        b[joint] = d / 2.0;
+        let traj = time_optimal(&[a, b], &limits, &TimingOptions::default()).unwrap();
+        let expected = trapezoid(
+            d,
+            limits.max_velocity_rad_s[joint],
+            limits.max_acceleration_rad_s2[joint],
+        );
+        let rel = (traj.duration_s - expected).abs() / expected;
+        assert!(
+            rel < 1e-5,
+            "joint {joint} d {d}: {} s vs {expected} s ({rel:.2e})",
+            traj.duration_s
+        );
+        assert!(traj.duration_s >= expected * (1.0 - 1e-12));
+        assert!(traj.max_deviation_from_polyline_rad < 1e-12);
+        // The other joints do not move at all.
+        for q in &traj.q_rad {
+            for (j, v) in q.iter().enumerate() {
+                if j != joint {
+                    assert_eq!(*v, 0.1);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn multi_joint_straight_segment_is_the_trapezoid_of_the_slowest_joint_ratio() {
+    // Along q0 + σ d (σ the arc length), |q̇_j| = |d_j| σ̇ / ‖d‖: the path speed is capped by
+    // min_j v_j ‖d‖/|d_j| and the path acceleration by min_j a_j ‖d‖/|d_j|.
+    let limits = panda_limits();
+    let a = vec![0.0, -0.5, 0.3, -2.0, 0.0, 1.0, -1.0];
+    let b = vec![1.5, 0.5, -0.3, -0.5, 2.0, 2.5, 1.5];
+    let d: Vec<f64> = a.iter().zip(&b).map(|(x, y)| y - x).collect();
+    let len = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let vs = (0..7)
+        .map(|j| limits.max_velocity_rad_s[j] * len / d[j].abs())
+        .fold(f64::INFINITY, f64::min);
+    let as_ = (0..7)
+        .map(|j| limits.max_acceleration_rad_s2[j] * len / d[j].abs())
+        .fold(f64::INFINITY, f64::min);
+    let expected = trapezoid(len, vs, as_);
+    let traj = time_optimal(&[a, b], &limits, &TimingOptions::default()).unwrap();
+    let rel = (traj.duration_s - expected).abs() / expected;
+    assert!(rel < 1e-5, "{} vs {expected} ({rel:.2e})", traj.duration_s);
+}
+
+#[test]
+fn bang_bang_when_the_speed_limit_is_not_reached() {
+    let limits = JointLimits {
+        max_velocity_rad_s: vec![10.0, 10.0],
+        max_acceleration_rad_s2: vec![2.0, 4.0],
+    };
+    let traj = time_optimal(
+        &[vec![0.0, 0.0], vec![1.0, 0.0]],
+        &limits,
+        &TimingOptions::default(),
+    )
+    .unwrap();
+    let expected = 2.0 * (1.0f64 / 2.0).sqrt();
+    assert!((traj.duration_s - expected).abs() < 1e-9 * expected);
+}
+
+#[test]
+fn deterministic_bit_for_bit() {
+    let limits = panda_limits();
+    let path = random_path(11, 12);
+    for options in [
+        TimingOptions::default(),
+        TimingOptions {
+            polyline_tolerance_rad: Some(0.02),
+            ..TimingOptions::default()
+        },
+    ] {
+        let a = time_optimal(&path, &limits, &options).unwrap();
+        let b = time_optimal(&path, &limits, &options).unwrap();
+        let bits = |t: &JointTrajectory| {
+            let mut v: Vec<u64> = vec![t.duration_s.to_bits(), t.limit_stretch.to_bits()];
+            for rows in [&t.q_rad, &t.qd_rad_s, &t.qdd_rad_s2] {
+                v.extend(rows.iter().flatten().map(|x| x.to_bits()));
+            }
+            v.extend(t.time_s.iter().map(|x| x.to_bits()));
+            v
+        };
+        assert_eq!(bits(&a), bits(&b));
+    }
+}
+
+#[test]
+fn duplicate_waypoints_are_dropped() {
+    let limits = panda_limits();
+    let path = random_path(5, 5);
+    let mut doubled = Vec::new();
+    for p in &path {
+        doubled.push(p.clone());
+        doubled.push(p.clone());
+    }
+    let a = time_optimal(&path, &limits, &TimingOptions::default()).unwrap();
+    let b = time_optimal(&doubled, &limits, &TimingOptions::default()).unwrap();
+    assert_eq!(a, b);
+    // All the same: no motion, one sample.
+    let still = time_optimal(
+        &[path[0].clone(), path[0].clone()],
+        &limits,
+        &TimingOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(still.duration_s, 0.0);
+    assert_eq!(still.time_s, vec![0.0]);
+    assert_eq!(still.q_rad, vec![path[0].clone()]);
+}
+
+#[test]
+fn polyline_tolerance_bounds_the_deviation() {
+    let limits = panda_limits();
+    let path = random_path(2, 8);
+    let free = time_optimal(&path, &limits, &TimingOptions::default()).unwrap();
+    assert!(free.max_deviation_from_polyline_rad > 0.05);
+    for tol in [0.05, 0.01] {
+        let options = TimingOptions {
+            polyline_tolerance_rad: Some(tol),
+            ..TimingOptions::default()
+        };
+        let traj = time_optimal(&path, &limits, &options).unwrap();
+        assert!(
+            traj.max_deviation_from_polyline_rad <= tol * 1.01,
+            "tol {tol}: {}",
+            traj.max_deviation_from_polyline_rad
+        );
+        // Independent check of every sample against the whole polyline.
+        for q in &traj.q_rad {
+            let d = path
+                .windows(2)
+                .map(|w| segment_distance(q, &w[0], &w[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= traj.max_deviation_from_polyline_rad + 1e-12);
+        }
+        let (rv, ra) = finite_difference_ratios(&traj, &limits);
+        assert!(rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-6, "{rv} {ra}");
+        // Closer to the corners is slower.
+        assert!(traj.duration_s > free.duration_s);
+        // Every knot is on the polyline.
+        for k in &traj.knots_rad {
+            let d = path
+                .windows(2)
+                .map(|w| segment_distance(k, &w[0], &w[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 1e-12);
+        }
+    }
+}
+
+fn segment_distance(q: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+    let dd: f64 = d.iter().map(|x| x * x).sum();
+    let l = (q
+        .iter()
+        .zip(a)
+        .zip(&d)
+        .map(|((q, a), d)| (q - a) * d)
+        .sum::<f64>()
+        / dd)
+        .clamp(0.0, 1.0);
+    q.iter()
+        .zip(a)
+        .zip(&d)
+        .map(|((q, a), d)| (q - a - l * d).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+#[test]
+fn limits_from_robots() {
+    let panda = panda_limits();
+    assert_eq!(
+        panda.max_acceleration_rad_s2,
+        PANDA_MAX_ACCELERATION_RAD_S2.to_vec()
+    );
+    assert_eq!(
+        panda.max_velocity_rad_s,
+        vec![2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]
+    );
+    let scr3 = JointLimits::from_robot(&Robot::scr3());
+    assert_eq!(scr3.dof(), 7);
+    for (v, a) in scr3
+        .max_velocity_rad_s
+        .iter()
+        .zip(&scr3.max_acceleration_rad_s2)
+    {
+        assert_eq!(*a, 2.0 * v);
+    }
+    let custom = scr3.clone().with_max_acceleration(vec![1.0; 7]);
+    assert_eq!(custom.max_acceleration_rad_s2, vec![1.0; 7]);
+    assert_eq!(custom.max_velocity_rad_s, scr3.max_velocity_rad_s);
+}
+
+#[test]
+fn bad_input_is_an_input_error() {
+    let limits = panda_limits();
+    let ok = random_path(1, 3);
+    let options = TimingOptions::default();
+    let err = |path: &[Vec<f64>], limits: &JointLimits, options: &TimingOptions| {
+        time_optimal(path, limits, options).unwrap_err()
+    };
+    assert_eq!(
+        err(&ok[..1], &limits, &options),
+        TimingError::TooFewWaypoints(1)
+    );
+    assert_eq!(err(&[], &limits, &options), TimingError::TooFewWaypoints(0));
+    let mut short = ok.clone();
+    short[1].pop();
+    assert!(matches!(
+        err(&short, &limits, &options),
+        TimingError::WrongDof {
+            got: 6,
+            expected: 7,
+            ..
+        }
+    ));
+    let mut nan = ok.clone();
+    nan[2][4] = f64::NAN;
+    assert!(matches!(
+        err(&nan, &limits, &options),
+        TimingError::NotFinite {
+            waypoint: 2,
+            joint: 4,
+            ..
+        }
+    ));
+    let mut inf = ok.clone();
+    inf[0][0] = f64::INFINITY;
+    assert!(matches!(
+        err(&inf, &limits, &options),
+        TimingError::NotFinite { .. }
+    ));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut l = limits.clone();
+        l.max_velocity_rad_s[3] = bad;
+        assert!(matches!(
+            err(&ok, &l, &options),
+            TimingError::InvalidLimit {
+                what: "max_velocity_rad_s",
+                joint: 3,
+                ..
+            }
+        ));
+        let mut l = limits.clone();
+        l.max_acceleration_rad_s2[6] = bad;
+        assert!(matches!(
+            err(&ok, &l, &options),
+            TimingError::InvalidLimit {
+                what: "max_acceleration_rad_s2",
+                joint: 6,
+                ..
+            }
+        ));
+    }
+    let mut l = limits.clone();
+    l.max_acceleration_rad_s2.pop();
+    assert!(matches!(
+        err(&ok, &l, &options),
+        TimingError::WrongDof { .. }
+    ));
+    for o in [
+        TimingOptions {
+            period_s: 0.0,
+            ..TimingOptions::default()
+        },
+        TimingOptions {
+            period_s: f64::NAN,
+            ..TimingOptions::default()
+        },
+        TimingOptions {
+            grid_intervals: 0,
+            ..TimingOptions::default()
+        },
+        TimingOptions {
+            polyline_tolerance_rad: Some(-0.1),
+            ..TimingOptions::default()
+        },
+    ] {
+        assert!(matches!(
+            err(&ok, &limits, &o),
+            TimingError::InvalidOption(_)
+        ));
+    }
+}
+
+#[test]
+fn solver_failure_is_not_an_input_error() {
+    // A tolerance that needs far more knots than allowed: the input is valid, the
+    // calculation gives up.
+    let limits = panda_limits();
+    let options = TimingOptions {
+        polyline_tolerance_rad: Some(1e-9),
+        ..TimingOptions::default()
+    };
+    assert!(matches!(
+        time_optimal(&random_path(4, 6), &limits, &options),
+        Err(TimingError::Solver(_))
+    ));
+}
