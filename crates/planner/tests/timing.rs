@@ -39,9 +39,9 @@ fn finite_difference_ratios(traj: &JointTrajectory, limits: &JointLimits) -> (f6
     let mut worst_a: f64 = 0.0;
     for k in 0..t.len() - 1 {
         let h = t[k + 1] - t[k];
-        for j in 0..q[k].len() {
+        for (j, v_max) in limits.max_velocity_rad_s.iter().enumerate() {
             let v = (q[k + 1][j] - q[k][j]) / h;
-            worst_v = worst_v.max(v.abs() / limits.max_velocity_rad_s[j]);
+            worst_v = worst_v.max(v.abs() / v_max);
         }
     }
     for k in 1..t.len() - 1 {
@@ -50,10 +50,10 @@ fn finite_difference_ratios(traj: &JointTrajectory, limits: &JointLimits) -> (f6
         if h1.min(h2) < 1e-3 {
             continue;
         }
-        for j in 0..q[k].len() {
+        for (j, a_max) in limits.max_acceleration_rad_s2.iter().enumerate() {
             let d2 =
                 2.0 * ((q[k + 1][j] - q[k][j]) / h2 - (q[k][j] - q[k - 1][j]) / h1) / (h1 + h2);
-            worst_a = worst_a.max(d2.abs() / limits.max_acceleration_rad_s2[j]);
+            worst_a = worst_a.max(d2.abs() / a_max);
         }
     }
     (worst_v, worst_a)
@@ -464,4 +464,30 @@ fn solver_failure_is_not_an_input_error() {
         time_optimal(&random_path(4, 6), &limits, &options),
         Err(TimingError::Solver(_))
     ));
+}
+
+#[test]
+fn local_refinement_is_shorter_than_the_stretch_alone_and_both_keep_the_limits() {
+    let limits = panda_limits();
+    let stretch_only = TimingOptions {
+        refine_rounds: 0,
+        ..TimingOptions::default()
+    };
+    for seed in 20..25u64 {
+        let path = random_path(seed, 8);
+        let refined = time_optimal(&path, &limits, &TimingOptions::default()).unwrap();
+        let stretched = time_optimal(&path, &limits, &stretch_only).unwrap();
+        for traj in [&refined, &stretched] {
+            let (rv, ra) = finite_difference_ratios(traj, &limits);
+            assert!(
+                rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-6,
+                "seed {seed}: {rv} {ra}"
+            );
+        }
+        // Between grid points the unrefined solution exceeds some limit, by well under 1 %.
+        assert!(stretched.limit_stretch > 1.0 && stretched.limit_stretch < 1.01);
+        assert!(refined.limit_stretch < stretched.limit_stretch);
+        assert!(refined.duration_s < stretched.duration_s);
+        assert!(refined.duration_s > stretched.duration_s * 0.99);
+    }
 }

@@ -14,12 +14,14 @@
 //!
 //! With the state `x = ṡ²` and the control `u = s̈` (so `dx/ds = 2u`) both constraints are
 //! linear in `(x, u)` at a fixed `s`: `x ≤ min_j (v_j / q'_j(s))²` and
-//! `−a_j ≤ q''_j(s) x + q'_j(s) u ≤ a_j`. TOPP-RA discretises `s` on a grid
+//! `−a_j ≤ q''_j(s) x + q'_j(s) u ≤ a_j`. TOPP-RA (Pham & Pham 2018) discretises `s` on a grid
 //! `0 = s_0 < … < s_N = L`, holds `u_i` constant on `[s_i, s_{i+1}]`
-//! (`x_{i+1} = x_i + 2 u_i Δ_i`), imposes the constraints at the grid points
-//! (collocation), computes the backward reachable sets of `x_i` from `x_N = 0` and then picks
-//! the largest reachable `x_i` forward from `x_0 = 0`. The time is
-//! `t_{i+1} − t_i = 2 Δ_i / (√x_i + √x_{i+1})`, exact for the constant `u_i`.
+//! (`x_{i+1} = x_i + 2 u_i Δ_i`), computes the backward reachable sets of `x_i` from
+//! `x_N = 0` and then picks the largest reachable `x_i` forward from `x_0 = 0`. copp imposes
+//! the velocity bound at every grid point and the acceleration rows of both ends of every
+//! interval on its control (`q''(s_i) x_i + q'(s_i) u_i` and
+//! `q''(s_{i+1}) x_{i+1} + q'(s_{i+1}) u_i`, toppra's "interpolation" discretisation). The
+//! time is `t_{i+1} − t_i = 2 Δ_i / (√x_i + √x_{i+1})`, exact for the constant `u_i`.
 //!
 //! # The path
 //!
@@ -42,13 +44,18 @@
 //!
 //! # Limits between grid points
 //!
-//! Collocation enforces the limits at the grid points only; in between they can be exceeded
-//! by `O(Δs)`. After the solve the continuous trajectory is checked on every grid interval
-//! (the acceleration exactly: within an interval it is a quadratic in `s`; the velocity at six
-//! points per interval), and if the largest ratio `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` exceeds
-//! one the time is stretched by `ρ` (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the
-//! path and brings every joint within its limits. [`JointTrajectory::limit_stretch`] reports
-//! `ρ` (typically `1 + 10⁻⁴`).
+//! The discretisation enforces the limits at the grid points only; in between, with `x`
+//! linear in `s` while the path bends, a joint can exceed its limit by `O(Δs²)` (about 0.2 %
+//! of the velocity limit with the default grid on random Panda paths). After each solve the
+//! continuous trajectory is checked on every grid interval, exactly: there
+//! `q̈_j(s) = q''_j(s) x(s) + q'_j(s) u_i` is a quadratic in `s`, and `|q̇_j|` peaks where
+//! `q̈_j = 0` (`d(q̇_j²)/ds = 2 q'_j q̈_j`), i.e. at the ends or at a root of that quadratic.
+//! Where a limit is exceeded it is lowered at both grid points of the interval by the excess
+//! and the problem is solved again ([`TimingOptions::refine_rounds`] times, default once). If
+//! the largest ratio `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is
+//! stretched by `ρ` (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings
+//! every joint within its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ`
+//! (about `1 + 10⁻⁵` after one round, `1.001`–`1.003` without).
 //!
 //! # Sampling
 //!
@@ -78,6 +85,9 @@ pub const DEFAULT_ACCELERATION_PER_VELOCITY_PER_S: f64 = 2.0;
 /// Franka Emika Panda joint acceleration limits, rad/s², from Franka's datasheet ("Robot and
 /// interface specifications", `q̈_max`), the values MoveIt's `panda_moveit_config` uses.
 pub const PANDA_MAX_ACCELERATION_RAD_S2: [f64; 7] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
+
+/// Relative excess over a limit that counts as within it (rounding).
+const LIMIT_SLACK: f64 = 1e-9;
 
 /// Most knots the densification for [`TimingOptions::polyline_tolerance_rad`] may create.
 pub const MAX_KNOTS: usize = 20_000;
@@ -138,6 +148,12 @@ pub struct TimingOptions {
     /// within `ε` rad (Euclidean, joint space) of the polyline, measured at 16 points per
     /// spline piece. `None` (default): the spline through the waypoints as they are.
     pub polyline_tolerance_rad: Option<f64>,
+    /// Rounds of local tightening after the first solve (default 1): where the continuous
+    /// trajectory exceeds a limit between two grid points, that limit is lowered at both
+    /// points by the excess and the problem solved again. What is left after the last round
+    /// is removed by the global time stretch. 0: one solve, stretch only (about twice as fast,
+    /// 0.1–0.4 % longer on the paths of `benches/compare_timing.py`).
+    pub refine_rounds: usize,
 }
 
 impl Default for TimingOptions {
@@ -146,6 +162,7 @@ impl Default for TimingOptions {
             period_s: 0.016,
             grid_intervals: 1000,
             polyline_tolerance_rad: None,
+            refine_rounds: 1,
         }
     }
 }
@@ -316,16 +333,62 @@ pub fn time_optimal(
             d2_g[(j, i)] = d2[j];
         }
     }
-    let x = solve_topp2(&grid_s, &q_g, &d1_g, &d2_g, v_max, a_max)?;
-
-    // 5. Controls u_i, times t_i, and the stretch that keeps the limits between grid points.
-    let u: Vec<f64> = (0..n_grid - 1)
-        .map(|i| (x[i + 1] - x[i]) / (2.0 * (grid_s[i + 1] - grid_s[i])))
-        .collect();
+    let mut problem = Topp2::new(&grid_s, &q_g, &d1_g, &d2_g, v_max, a_max)?;
+    let mut ratios = vec![[0.0f64; 2]; (n_grid - 1) * dof];
+    // The station limits of the last round (the original ones at first).
+    let mut v_station = DMatrix::from_fn(dof, n_grid, |j, _| v_max[j]);
+    let mut a_station = DMatrix::from_fn(dof, n_grid, |j, _| a_max[j]);
+    let mut round = 0;
+    let (x, u, ratio) = loop {
+        let x = problem.solve()?;
+        // 5. Controls u_i and the peak limit ratios between the grid points.
+        let u: Vec<f64> = (0..n_grid - 1)
+            .map(|i| (x[i + 1] - x[i]) / (2.0 * (grid_s[i + 1] - grid_s[i])))
+            .collect();
+        interval_limit_ratios(
+            &spline,
+            &grid_s,
+            &interval_piece,
+            &x,
+            &u,
+            v_max,
+            a_max,
+            &mut ratios,
+        );
+        let ratio = ratios.iter().map(|r| r[0].max(r[1])).fold(0.0, f64::max);
+        if ratio <= 1.0 + LIMIT_SLACK || round == options.refine_rounds {
+            break (x, u, ratio);
+        }
+        // Tighten the limits at both ends of every offending interval by its excess (the
+        // larger of its two intervals' at a grid point): x is linear in s on an interval, so
+        // the peak inside comes down with the ends.
+        let mut acc_rows = false;
+        let mut a_new = DMatrix::from_element(dof, n_grid, f64::INFINITY);
+        for node in 0..n_grid {
+            for j in 0..dof {
+                let mut rv: f64 = 1.0;
+                let mut ra: f64 = 1.0;
+                for i in [node.wrapping_sub(1), node] {
+                    if i < n_grid - 1 {
+                        rv = rv.max(ratios[i * dof + j][0]);
+                        ra = ra.max(ratios[i * dof + j][1]);
+                    }
+                }
+                v_station[(j, node)] /= rv;
+                if ra > 1.0 + LIMIT_SLACK {
+                    a_station[(j, node)] /= ra * ra;
+                    a_new[(j, node)] = a_station[(j, node)];
+                    acc_rows = true;
+                }
+            }
+        }
+        problem.tighten(&v_station, acc_rows.then_some(&a_new))?;
+        round += 1;
+    };
     let mut t = vec![0.0; n_grid];
     for i in 0..n_grid - 1 {
         let denom = x[i].sqrt() + x[i + 1].sqrt();
-        if !(denom > 0.0) {
+        if denom.is_nan() || denom <= 0.0 {
             return Err(TimingError::Solver(format!(
                 "the solver stopped on the path at s = {} (ṡ = 0 at two consecutive grid points)",
                 grid_s[i]
@@ -334,12 +397,11 @@ pub fn time_optimal(
         t[i + 1] = t[i] + 2.0 * (grid_s[i + 1] - grid_s[i]) / denom;
     }
     let solver_duration = t[n_grid - 1];
-    if !solver_duration.is_finite() || !(solver_duration > 0.0) {
+    if !solver_duration.is_finite() || solver_duration <= 0.0 {
         return Err(TimingError::Solver(format!(
             "non-finite or zero duration {solver_duration}"
         )));
     }
-    let ratio = peak_limit_ratio(&spline, &grid_s, &interval_piece, &x, &u, v_max, a_max);
     let stretch = ratio.max(1.0);
     let duration = solver_duration * stretch;
 
@@ -566,9 +628,8 @@ fn spline_deviation(
 ) -> f64 {
     let mut q = vec![0.0; spline.dof()];
     let mut worst: f64 = 0.0;
-    for k in 0..spline.pieces() {
+    for (k, &seg) in piece_segment.iter().enumerate() {
         let (s0, s1) = (spline.s[k], spline.s[k + 1]);
-        let seg = piece_segment[k];
         for i in 1..=per_piece {
             let s = s0 + (s1 - s0) * i as f64 / (per_piece + 1) as f64;
             spline.position_on_piece(k, s, &mut q);
@@ -613,45 +674,84 @@ fn fit_path(
     }
 }
 
-/// TOPP-RA by `copp`: `ṡ²` at the grid points, 0 at both ends.
-fn solve_topp2(
-    grid_s: &[f64],
-    q: &DMatrix<f64>,
-    d1: &DMatrix<f64>,
-    d2: &DMatrix<f64>,
-    v_max: &[f64],
-    a_max: &[f64],
-) -> Result<Vec<f64>, TimingError> {
-    let n = grid_s.len();
-    let dof = v_max.len();
-    let solver = |e: copp::diag::CoppError| TimingError::Solver(e.to_string());
-    let constraint = |e: copp::diag::ConstraintError| TimingError::Solver(e.to_string());
-    let v_min: Vec<f64> = v_max.iter().map(|v| -v).collect();
-    let a_min: Vec<f64> = a_max.iter().map(|a| -a).collect();
-    let mut robot = CoppRobot::with_capacity(dof, n);
-    robot
-        .with_s(grid_s)
-        .map_err(constraint)?
-        .with_q(&q.as_view(), &d1.as_view(), &d2.as_view(), None, 0)
-        .map_err(constraint)?
-        .with_axial_velocity((v_max, n), (v_min.as_slice(), n), 0)
-        .map_err(constraint)?
-        .with_axial_acceleration((a_max, n), (a_min.as_slice(), n), 0)
-        .map_err(constraint)?;
-    let problem = Topp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0))
-        .build()
-        .map_err(solver)?;
-    let options = ReachSet2OptionsBuilder::new().build().map_err(solver)?;
-    let x = topp2_ra(&problem, &options).map_err(solver)?;
-    if x.len() != n || x.iter().any(|v| !v.is_finite() || *v < 0.0) {
-        return Err(TimingError::Solver(
-            "TOPP-RA returned an invalid profile".into(),
-        ));
-    }
-    Ok(x)
+/// copp's TOPP-RA problem on the grid: the path derivatives and the limits per station.
+struct Topp2 {
+    robot: CoppRobot<usize>,
+    n: usize,
 }
 
-/// `max_j max(|q̇_j|/v_j, √(|q̈_j|/a_j))` of the continuous trajectory over every grid interval.
+fn constraint_error(e: copp::diag::ConstraintError) -> TimingError {
+    TimingError::Solver(e.to_string())
+}
+
+impl Topp2 {
+    /// The problem with the limits `v_max`, `a_max` at every station.
+    fn new(
+        grid_s: &[f64],
+        q: &DMatrix<f64>,
+        d1: &DMatrix<f64>,
+        d2: &DMatrix<f64>,
+        v_max: &[f64],
+        a_max: &[f64],
+    ) -> Result<Topp2, TimingError> {
+        let n = grid_s.len();
+        let dof = v_max.len();
+        let v_min: Vec<f64> = v_max.iter().map(|v| -v).collect();
+        let a_min: Vec<f64> = a_max.iter().map(|a| -a).collect();
+        // copp's `with_s` reserves twice the stations it appends; reserving that up front
+        // saves a reallocation of every buffer.
+        let mut robot = CoppRobot::with_capacity(dof, 2 * n);
+        robot
+            .with_s(grid_s)
+            .map_err(constraint_error)?
+            .with_q(&q.as_view(), &d1.as_view(), &d2.as_view(), None, 0)
+            .map_err(constraint_error)?
+            .with_axial_velocity((v_max, n), (v_min.as_slice(), n), 0)
+            .map_err(constraint_error)?
+            .with_axial_acceleration((a_max, n), (a_min.as_slice(), n), 0)
+            .map_err(constraint_error)?;
+        Ok(Topp2 { robot, n })
+    }
+
+    /// Adds tighter per-station velocity limits (`dof × n`; copp keeps the smaller bound on
+    /// `ṡ²`) and, if given, acceleration limits (extra rows; `+∞` entries are no constraint).
+    fn tighten(
+        &mut self,
+        v_station: &DMatrix<f64>,
+        a_station: Option<&DMatrix<f64>>,
+    ) -> Result<(), TimingError> {
+        let v_min = -v_station;
+        self.robot
+            .with_axial_velocity(&v_station.as_view(), &v_min.as_view(), 0)
+            .map_err(constraint_error)?;
+        if let Some(a) = a_station {
+            let a_min = -a;
+            self.robot
+                .with_axial_acceleration(&a.as_view(), &a_min.as_view(), 0)
+                .map_err(constraint_error)?;
+        }
+        Ok(())
+    }
+
+    /// `ṡ²` at the grid points, 0 at both ends.
+    fn solve(&self) -> Result<Vec<f64>, TimingError> {
+        let solver = |e: copp::diag::CoppError| TimingError::Solver(e.to_string());
+        let problem = Topp2ProblemBuilder::new(&self.robot, (0, self.n - 1), (0.0, 0.0))
+            .build()
+            .map_err(solver)?;
+        let options = ReachSet2OptionsBuilder::new().build().map_err(solver)?;
+        let x = topp2_ra(&problem, &options).map_err(solver)?;
+        if x.len() != self.n || x.iter().any(|v| !v.is_finite() || *v < 0.0) {
+            return Err(TimingError::Solver(
+                "TOPP-RA returned an invalid profile".into(),
+            ));
+        }
+        Ok(x)
+    }
+}
+
+/// For every grid interval `i` and joint `j`, `ratios[i · dof + j] = [max |q̇_j|/v_j,
+/// √(max |q̈_j|/a_j)]` of the continuous trajectory on the interval.
 ///
 /// On interval `i` (inside spline piece `k`), `x(s) = x_i + 2 u_i (s − s_i)` and
 /// `q̈_j(s) = q''_j(s) x(s) + q'_j(s) u_i` is a quadratic in `s` (`q''` linear, `q'`
@@ -659,7 +759,8 @@ fn solve_topp2(
 /// `d(q̇_j²)/ds = 2 q'_j (q''_j x + q'_j u_i) = 2 q'_j q̈_j`, `|q̇_j|` is extreme where `q̈_j = 0`
 /// (or `q'_j = 0`, a minimum): the roots of that quadratic and the interval ends give the
 /// velocity maximum exactly as well.
-fn peak_limit_ratio(
+#[allow(clippy::too_many_arguments)]
+fn interval_limit_ratios(
     spline: &CubicSpline,
     grid_s: &[f64],
     interval_piece: &[usize],
@@ -667,13 +768,12 @@ fn peak_limit_ratio(
     u: &[f64],
     v_max: &[f64],
     a_max: &[f64],
-) -> f64 {
+    ratios: &mut [[f64; 2]],
+) {
     let dof = spline.dof();
     let mut q = vec![0.0; dof];
     let mut d1 = [vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]];
     let mut d2 = [vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]];
-    let (mut e1, mut e2) = (vec![0.0; dof], vec![0.0; dof]);
-    let mut worst: f64 = 0.0;
     for i in 0..grid_s.len() - 1 {
         let k = interval_piece[i];
         let (s0, s1) = (grid_s[i], grid_s[i + 1]);
@@ -688,41 +788,37 @@ fn peak_limit_ratio(
             // q̈_j(τ) = A τ² + B τ + f0 on τ ∈ [0, 1].
             let a = 2.0 * f[2] - 4.0 * f[1] + 2.0 * f[0];
             let b = f[2] - f[0] - a;
-            let at = |tau: f64| f[0] + tau * (b + tau * a);
             let mut acc_peak = f[0].abs().max(f[2].abs());
-            let mut vel_peak = (d1[0][j] * xs[0].max(0.0).sqrt())
-                .abs()
-                .max((d1[2][j] * xs[2].max(0.0).sqrt()).abs());
             if a != 0.0 {
                 let vertex = -b / (2.0 * a);
                 if vertex > 0.0 && vertex < 1.0 {
-                    acc_peak = acc_peak.max(at(vertex).abs());
+                    acc_peak = acc_peak.max((f[0] + vertex * (b + vertex * a)).abs());
                 }
             }
-            for tau in quadratic_roots_in_unit(a, b, f[0]) {
+            let mut vel_peak = (d1[0][j] * xs[0].max(0.0).sqrt())
+                .abs()
+                .max((d1[2][j] * xs[2].max(0.0).sqrt()).abs());
+            let (roots, count) = quadratic_roots_in_unit(a, b, f[0]);
+            for &tau in &roots[..count] {
                 let s = s0 + tau * ds;
-                spline.eval_on_piece(k, s, &mut q, &mut e1, &mut e2);
                 let xt = (x[i] + 2.0 * u[i] * (s - s0)).max(0.0);
-                vel_peak = vel_peak.max((e1[j] * xt.sqrt()).abs());
+                vel_peak = vel_peak.max((spline.slope_on_piece(k, j, s) * xt.sqrt()).abs());
             }
-            worst = worst
-                .max(vel_peak / v_max[j])
-                .max((acc_peak / a_max[j]).sqrt());
+            ratios[i * dof + j] = [vel_peak / v_max[j], (acc_peak / a_max[j]).sqrt()];
         }
     }
-    worst
 }
 
-/// The roots of `a τ² + b τ + c` in the open interval (0, 1).
-fn quadratic_roots_in_unit(a: f64, b: f64, c: f64) -> Vec<f64> {
-    let mut roots = Vec::new();
+/// The roots of `a τ² + b τ + c` in the open interval (0, 1): `(roots, count)`.
+fn quadratic_roots_in_unit(a: f64, b: f64, c: f64) -> ([f64; 2], usize) {
+    let mut cand = [f64::NAN; 2];
     let scale = a.abs().max(b.abs()).max(c.abs());
     if scale == 0.0 {
-        return roots;
+        return (cand, 0);
     }
     if a.abs() <= 1e-12 * scale {
         if b != 0.0 {
-            roots.push(-c / b);
+            cand[0] = -c / b;
         }
     } else {
         let disc = b * b - 4.0 * a * c;
@@ -730,13 +826,17 @@ fn quadratic_roots_in_unit(a: f64, b: f64, c: f64) -> Vec<f64> {
             // The numerically stable pair.
             let qq = -0.5 * (b + b.signum() * disc.sqrt());
             if qq != 0.0 {
-                roots.push(qq / a);
-                roots.push(c / qq);
-            } else {
-                roots.push(0.0);
+                cand = [qq / a, c / qq];
             }
         }
     }
-    roots.retain(|t| *t > 0.0 && *t < 1.0);
-    roots
+    let mut roots = [0.0; 2];
+    let mut count = 0;
+    for t in cand {
+        if t > 0.0 && t < 1.0 {
+            roots[count] = t;
+            count += 1;
+        }
+    }
+    (roots, count)
 }

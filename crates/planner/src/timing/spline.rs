@@ -21,8 +21,9 @@ pub(crate) struct CubicSpline {
     pub s: Vec<f64>,
     /// Knots, `q[i][j]`: knot `i`, joint `j`.
     pub q: Vec<Vec<f64>>,
-    /// Second derivatives at the knots, same layout.
-    m: Vec<Vec<f64>>,
+    /// Polynomial coefficients `[q_i, c1_i, M_i/2, (M_{i+1} − M_i)/(6 h_i)]` of piece `i`,
+    /// joint `j`, at `i · dof + j`.
+    coef: Vec<[f64; 4]>,
 }
 
 impl CubicSpline {
@@ -60,7 +61,21 @@ impl CubicSpline {
                 }
             }
         }
-        CubicSpline { s, q, m }
+        let mut coef = Vec::with_capacity(n * dof);
+        for i in 0..n {
+            let h = s[i + 1] - s[i];
+            for j in 0..dof {
+                let (y0, y1) = (q[i][j], q[i + 1][j]);
+                let (m0, m1) = (m[i][j], m[i + 1][j]);
+                coef.push([
+                    y0,
+                    (y1 - y0) / h - h * (2.0 * m0 + m1) / 6.0,
+                    0.5 * m0,
+                    (m1 - m0) / (6.0 * h),
+                ]);
+            }
+        }
+        CubicSpline { s, q, coef }
     }
 
     /// Number of joints.
@@ -81,31 +96,29 @@ impl CubicSpline {
     /// `q(s)`, `q'(s)`, `q''(s)` of every joint on piece `i` (any `s`; meant for
     /// `s_i ≤ s ≤ s_{i+1}`), written into the three slices.
     pub fn eval_on_piece(&self, i: usize, s: f64, q: &mut [f64], d1: &mut [f64], d2: &mut [f64]) {
-        let h = self.s[i + 1] - self.s[i];
         let t = s - self.s[i];
-        for j in 0..self.dof() {
-            let (y0, y1) = (self.q[i][j], self.q[i + 1][j]);
-            let (m0, m1) = (self.m[i][j], self.m[i + 1][j]);
-            let c1 = (y1 - y0) / h - h * (2.0 * m0 + m1) / 6.0;
-            let c3 = (m1 - m0) / (6.0 * h);
-            let c2 = 0.5 * m0;
-            q[j] = y0 + t * (c1 + t * (c2 + t * c3));
-            d1[j] = c1 + t * (2.0 * c2 + 3.0 * c3 * t);
-            d2[j] = 2.0 * c2 + 6.0 * c3 * t;
+        let dof = self.dof();
+        for (j, c) in self.coef[i * dof..(i + 1) * dof].iter().enumerate() {
+            q[j] = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+            d1[j] = c[1] + t * (2.0 * c[2] + 3.0 * c[3] * t);
+            d2[j] = 2.0 * c[2] + 6.0 * c[3] * t;
         }
     }
 
     /// `q(s)` only, on piece `i`.
     pub fn position_on_piece(&self, i: usize, s: f64, q: &mut [f64]) {
-        let h = self.s[i + 1] - self.s[i];
         let t = s - self.s[i];
-        for (j, qj) in q.iter_mut().enumerate() {
-            let (y0, y1) = (self.q[i][j], self.q[i + 1][j]);
-            let (m0, m1) = (self.m[i][j], self.m[i + 1][j]);
-            let c1 = (y1 - y0) / h - h * (2.0 * m0 + m1) / 6.0;
-            let c3 = (m1 - m0) / (6.0 * h);
-            *qj = y0 + t * (c1 + t * (0.5 * m0 + t * c3));
+        let dof = self.dof();
+        for (qj, c) in q.iter_mut().zip(&self.coef[i * dof..(i + 1) * dof]) {
+            *qj = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
         }
+    }
+
+    /// `q'_j(s)` of one joint on piece `i`.
+    pub fn slope_on_piece(&self, i: usize, j: usize, s: f64) -> f64 {
+        let t = s - self.s[i];
+        let c = &self.coef[i * self.dof() + j];
+        c[1] + t * (2.0 * c[2] + 3.0 * c[3] * t)
     }
 }
 
