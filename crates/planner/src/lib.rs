@@ -7,6 +7,8 @@
 //!   timing, joints — shared by the CLI, the Python bindings and the tests.
 //! - [`motion`]: motion planning among obstacles — RRT-Connect, simplification, corner
 //!   rounding, every returned segment checked against the scene's collision model.
+//! - [`timing`]: time-optimal parametrisation of a joint path under per-joint velocity and
+//!   acceleration limits (TOPP-RA, [`timing::time_optimal`]).
 //!
 //! Every front end (the `m2acd` binary, `m2acd.plan` in Python) calls this crate; none holds
 //! planning logic of its own.
@@ -17,6 +19,7 @@ pub mod auto;
 pub mod motion;
 pub mod plan;
 pub mod policy;
+pub mod timing;
 
 pub use motion::{motion_plan, Goal, MotionError, MotionOptions, MotionPlan, MotionRequest};
 pub use plan::{plan, replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
