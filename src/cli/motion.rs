@@ -11,6 +11,7 @@ use clap::Args;
 use m2acd::output::{write_csv_files, CsvFile};
 use m2acd_kinematics::Robot;
 use m2acd_planner::motion::{self, Budget, Goal, MotionError, MotionOptions, MotionRequest};
+use m2acd_planner::timing::{time_optimal, JointLimits, TimingOptions};
 use m2acd_scene::{CollisionModel, CollisionOptions, MotionPlanRequest, Scene};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
@@ -107,7 +108,9 @@ pub struct MotionPlanArgs {
     /// Search time limit, s.
     #[arg(long, default_value_t = 1.0)]
     pub time_limit: f64,
-    /// Output directory (`joint_path.csv`).
+    /// Output directory (`joint_path.csv`: the waypoints, rad; `joint_trajectory.csv`: the
+    /// time-optimal trajectory under the joint limits, `time_s`, q (rad), qd (rad/s), every
+    /// 16 ms).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Print the result as one JSON object.
@@ -204,7 +207,56 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
             return Err(motion_err(e));
         }
     };
-    let files = write_csv_files(&args.out, &[joint_path_file(&robot, &plan.path_rad)])?;
+    // Time-optimal timing under the joint limits; the samples lie on a spline close to the
+    // checked polyline and are checked again (the spline pulled closer until they pass).
+    let t_timing = std::time::Instant::now();
+    let limits = JointLimits::from_robot(&robot);
+    let mut timing = TimingOptions {
+        polyline_tolerance_rad: Some(0.01),
+        ..TimingOptions::default()
+    };
+    let mut ws = model.workspace();
+    let mut traj = None;
+    for _ in 0..4 {
+        let t = time_optimal(&plan.path_rad, &limits, &timing)
+            .map_err(|e| CliError::Argument(format!("timing: {e}")))?;
+        let free = t.q_rad.windows(2).try_fold(true, |ok, w| {
+            Ok::<bool, MotionError>(ok && motion::segment_free(&model, &mut ws, &w[0], &w[1])?)
+        });
+        if free.map_err(motion_err)? {
+            traj = Some(t);
+            break;
+        }
+        timing.polyline_tolerance_rad = timing.polyline_tolerance_rad.map(|x| x / 4.0);
+    }
+    let Some(traj) = traj else {
+        return Err(motion_err(MotionError::Internal(
+            "the timed trajectory collides even close to its checked path".into(),
+        )));
+    };
+    let timing_time_s = t_timing.elapsed().as_secs_f64();
+    let n = robot.dof();
+    let mut columns = vec!["time_s".to_string()];
+    columns.extend(robot.joint_names().iter().map(|j| format!("{j}_rad")));
+    columns.extend(robot.joint_names().iter().map(|j| format!("{j}_rad_s")));
+    let rows = (0..traj.time_s.len())
+        .map(|k| {
+            let mut r = Vec::with_capacity(1 + 2 * n);
+            r.push(traj.time_s[k]);
+            r.extend(&traj.q_rad[k]);
+            r.extend(&traj.qd_rad_s[k]);
+            r
+        })
+        .collect();
+    let trajectory_file = CsvFile {
+        name: "joint_trajectory.csv".into(),
+        columns,
+        rows,
+    };
+    let files = write_csv_files(
+        &args.out,
+        &[joint_path_file(&robot, &plan.path_rad), trajectory_file],
+    )?;
     let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     if args.json {
         println!(
@@ -214,8 +266,10 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
                 "planner": plan.planner,
                 "planning_time_s": plan.planning_time_s,
                 "simplify_time_s": plan.simplify_time_s,
+                "timing_time_s": timing_time_s,
                 "waypoints": plan.path_rad.len(),
                 "path_length_rad": plan.path_length_rad(),
+                "duration_s": traj.duration_s,
                 "min_clearance_m": plan.min_clearance_m,
                 "files": files,
             })
@@ -229,9 +283,16 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
             plan.min_clearance_m.unwrap_or(f64::NAN)
         );
         println!(
-            "planning {:.2} ms, simplification {:.2} ms",
+            "trajectory {:.3} s, {} samples every {} s",
+            traj.duration_s,
+            traj.time_s.len(),
+            timing.period_s
+        );
+        println!(
+            "planning {:.2} ms, simplification {:.2} ms, timing {:.2} ms",
             plan.planning_time_s * 1e3,
-            plan.simplify_time_s * 1e3
+            plan.simplify_time_s * 1e3,
+            timing_time_s * 1e3
         );
         for f in &files {
             println!("wrote {f}");
