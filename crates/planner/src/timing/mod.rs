@@ -50,8 +50,8 @@
 //! continuous trajectory is checked on every grid interval, exactly: there
 //! `q̈_j(s) = q''_j(s) x(s) + q'_j(s) u_i` is a quadratic in `s`, and `|q̇_j|` peaks where
 //! `q̈_j = 0` (`d(q̇_j²)/ds = 2 q'_j q̈_j`), i.e. at the ends or at a root of that quadratic.
-//! Where a limit is exceeded it is lowered at both grid points of the interval by the excess
-//! and the problem is solved again ([`TimingOptions::refine_rounds`] times, default once). If
+//! Where a velocity limit is exceeded it is lowered at both grid points of the interval by the
+//! excess and the problem is solved again ([`TimingOptions::refine_rounds`] times, default once). If
 //! the largest ratio `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is
 //! stretched by `ρ` (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings
 //! every joint within its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ`
@@ -149,7 +149,7 @@ pub struct TimingOptions {
     /// spline piece. `None` (default): the spline through the waypoints as they are.
     pub polyline_tolerance_rad: Option<f64>,
     /// Rounds of local tightening after the first solve (default 1): where the continuous
-    /// trajectory exceeds a limit between two grid points, that limit is lowered at both
+    /// trajectory exceeds a velocity limit between two grid points, that limit is lowered at both
     /// points by the excess and the problem solved again. What is left after the last round
     /// is removed by the global time stretch. 0: one solve, stretch only (about twice as fast,
     /// 0.1–0.4 % longer on the paths of `benches/compare_timing.py`).
@@ -337,7 +337,6 @@ pub fn time_optimal(
     let mut ratios = vec![[0.0f64; 2]; (n_grid - 1) * dof];
     // The station limits of the last round (the original ones at first).
     let mut v_station = DMatrix::from_fn(dof, n_grid, |j, _| v_max[j]);
-    let mut a_station = DMatrix::from_fn(dof, n_grid, |j, _| a_max[j]);
     let mut round = 0;
     let (x, u, ratio) = loop {
         let x = problem.solve()?;
@@ -359,30 +358,23 @@ pub fn time_optimal(
         if ratio <= 1.0 + LIMIT_SLACK || round == options.refine_rounds {
             break (x, u, ratio);
         }
-        // Tighten the limits at both ends of every offending interval by its excess (the
-        // larger of its two intervals' at a grid point): x is linear in s on an interval, so
-        // the peak inside comes down with the ends.
-        let mut acc_rows = false;
-        let mut a_new = DMatrix::from_element(dof, n_grid, f64::INFINITY);
+        // Tighten the velocity limits at both ends of every offending interval by its excess
+        // (the larger of its two intervals' at a grid point): x is linear in s on an interval,
+        // so the peak inside comes down with the ends. The acceleration rows already hold at
+        // both ends of every interval; what they exceed inside is O(Δs²) and left to the
+        // stretch (extra rows would slow every later solve down).
         for node in 0..n_grid {
             for j in 0..dof {
                 let mut rv: f64 = 1.0;
-                let mut ra: f64 = 1.0;
                 for i in [node.wrapping_sub(1), node] {
                     if i < n_grid - 1 {
                         rv = rv.max(ratios[i * dof + j][0]);
-                        ra = ra.max(ratios[i * dof + j][1]);
                     }
                 }
                 v_station[(j, node)] /= rv;
-                if ra > 1.0 + LIMIT_SLACK {
-                    a_station[(j, node)] /= ra * ra;
-                    a_new[(j, node)] = a_station[(j, node)];
-                    acc_rows = true;
-                }
             }
         }
-        problem.tighten(&v_station, acc_rows.then_some(&a_new))?;
+        problem.tighten_velocity(&v_station)?;
         round += 1;
     };
     let mut t = vec![0.0; n_grid];
@@ -714,22 +706,12 @@ impl Topp2 {
     }
 
     /// Adds tighter per-station velocity limits (`dof × n`; copp keeps the smaller bound on
-    /// `ṡ²`) and, if given, acceleration limits (extra rows; `+∞` entries are no constraint).
-    fn tighten(
-        &mut self,
-        v_station: &DMatrix<f64>,
-        a_station: Option<&DMatrix<f64>>,
-    ) -> Result<(), TimingError> {
+    /// `ṡ²`).
+    fn tighten_velocity(&mut self, v_station: &DMatrix<f64>) -> Result<(), TimingError> {
         let v_min = -v_station;
         self.robot
             .with_axial_velocity(&v_station.as_view(), &v_min.as_view(), 0)
             .map_err(constraint_error)?;
-        if let Some(a) = a_station {
-            let a_min = -a;
-            self.robot
-                .with_axial_acceleration(&a.as_view(), &a_min.as_view(), 0)
-                .map_err(constraint_error)?;
-        }
         Ok(())
     }
 
