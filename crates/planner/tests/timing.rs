@@ -238,6 +238,12 @@ fn deterministic_bit_for_bit() {
         },
     ] {
         let a = time_optimal(&path, &limits, &options).unwrap();
+        // Another problem in between (larger grid, other limits): nothing carries over.
+        let other = TimingOptions {
+            grid_intervals: 3000,
+            ..options.clone()
+        };
+        time_optimal(&random_path(12, 5), &limits, &other).unwrap();
         let b = time_optimal(&path, &limits, &options).unwrap();
         let bits = |t: &JointTrajectory| {
             let mut v: Vec<u64> = vec![t.duration_s.to_bits(), t.limit_stretch.to_bits()];

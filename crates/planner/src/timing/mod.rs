@@ -50,8 +50,8 @@
 //! continuous trajectory is checked on every grid interval, exactly: there
 //! `q̈_j(s) = q''_j(s) x(s) + q'_j(s) u_i` is a quadratic in `s`, and `|q̇_j|` peaks where
 //! `q̈_j = 0` (`d(q̇_j²)/ds = 2 q'_j q̈_j`), i.e. at the ends or at a root of that quadratic.
-//! Where a velocity limit is exceeded it is lowered at both grid points of the interval by the
-//! excess and the problem is solved again ([`TimingOptions::refine_rounds`] times, default once). If
+//! Where a limit is exceeded it is lowered at both grid points of the interval by the excess
+//! (acceleration rows are added only there) and the problem is solved again ([`TimingOptions::refine_rounds`] times, default once). If
 //! the largest ratio `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is
 //! stretched by `ρ` (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings
 //! every joint within its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ`
@@ -149,7 +149,7 @@ pub struct TimingOptions {
     /// spline piece. `None` (default): the spline through the waypoints as they are.
     pub polyline_tolerance_rad: Option<f64>,
     /// Rounds of local tightening after the first solve (default 1): where the continuous
-    /// trajectory exceeds a velocity limit between two grid points, that limit is lowered at both
+    /// trajectory exceeds a limit between two grid points, that limit is lowered at both
     /// points by the excess and the problem solved again. What is left after the last round
     /// is removed by the global time stretch. 0: one solve, stretch only (about twice as fast,
     /// 0.1–0.4 % longer on the paths of `benches/compare_timing.py`).
@@ -337,6 +337,7 @@ pub fn time_optimal(
     let mut ratios = vec![[0.0f64; 2]; (n_grid - 1) * dof];
     // The station limits of the last round (the original ones at first).
     let mut v_station = DMatrix::from_fn(dof, n_grid, |j, _| v_max[j]);
+    let mut a_station = DMatrix::from_fn(dof, n_grid, |j, _| a_max[j]);
     let mut round = 0;
     let (x, u, ratio) = loop {
         let x = problem.solve()?;
@@ -358,25 +359,45 @@ pub fn time_optimal(
         if ratio <= 1.0 + LIMIT_SLACK || round == options.refine_rounds {
             break (x, u, ratio);
         }
-        // Tighten the velocity limits at both ends of every offending interval by its excess
-        // (the larger of its two intervals' at a grid point): x is linear in s on an interval,
-        // so the peak inside comes down with the ends. The acceleration rows already hold at
-        // both ends of every interval; what they exceed inside is O(Δs²) and left to the
-        // stretch (extra rows would slow every later solve down).
+        // Tighten the limits at both ends of every offending interval by its excess (the
+        // larger of its two intervals' at a grid point): x is linear in s on an interval, so
+        // the peak inside comes down with the ends. Velocity bounds are per station anyway;
+        // acceleration rows are added only on the runs of stations that need them (every row
+        // costs every later solve).
+        let mut acc_runs: Vec<(usize, Vec<f64>)> = Vec::new();
         for node in 0..n_grid {
+            let mut tighter_a = vec![f64::INFINITY; dof];
+            let mut any_a = false;
             for j in 0..dof {
                 let mut rv: f64 = 1.0;
+                let mut ra: f64 = 1.0;
                 for i in [node.wrapping_sub(1), node] {
                     if i < n_grid - 1 {
                         rv = rv.max(ratios[i * dof + j][0]);
+                        ra = ra.max(ratios[i * dof + j][1]);
                     }
                 }
                 v_station[(j, node)] /= rv;
+                if ra > 1.0 + LIMIT_SLACK {
+                    a_station[(j, node)] /= ra * ra;
+                    tighter_a[j] = a_station[(j, node)];
+                    any_a = true;
+                }
+            }
+            if any_a {
+                match acc_runs.last_mut() {
+                    Some((start, values)) if *start + values.len() / dof == node => {
+                        values.extend_from_slice(&tighter_a)
+                    }
+                    _ => acc_runs.push((node, tighter_a)),
+                }
             }
         }
-        problem.tighten_velocity(&v_station)?;
+        problem.tighten(&v_station, &acc_runs)?;
         round += 1;
     };
+    let robot = problem.robot;
+    ROBOT_CACHE.with(|c| *c.borrow_mut() = Some(robot));
     let mut t = vec![0.0; n_grid];
     for i in 0..n_grid - 1 {
         let denom = x[i].sqrt() + x[i + 1].sqrt();
@@ -666,6 +687,29 @@ fn fit_path(
     }
 }
 
+thread_local! {
+    /// The last copp problem buffers of this thread, reused by the next call: they are several
+    /// MB for the default grid, and fresh ones cost about a fifth of a call in page faults.
+    static ROBOT_CACHE: std::cell::RefCell<Option<CoppRobot<usize>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// A cleared copp problem for `dof` joints, from this thread's cache when there is one.
+fn take_cached_robot(dof: usize, n: usize) -> CoppRobot<usize> {
+    let cached = ROBOT_CACHE.with(|c| c.borrow_mut().take());
+    match cached {
+        Some(mut robot) if robot.dim() == dof => {
+            // `clear` resets the stations, the validity of every row and the `ṡ²` bounds;
+            // rows are rewritten before they are read again.
+            robot.constraints.clear(false);
+            robot
+        }
+        // copp's `with_s` reserves twice the stations it appends; reserving that up front
+        // saves a reallocation of every buffer.
+        _ => CoppRobot::with_capacity(dof, 2 * n),
+    }
+}
+
 /// copp's TOPP-RA problem on the grid: the path derivatives and the limits per station.
 struct Topp2 {
     robot: CoppRobot<usize>,
@@ -690,9 +734,7 @@ impl Topp2 {
         let dof = v_max.len();
         let v_min: Vec<f64> = v_max.iter().map(|v| -v).collect();
         let a_min: Vec<f64> = a_max.iter().map(|a| -a).collect();
-        // copp's `with_s` reserves twice the stations it appends; reserving that up front
-        // saves a reallocation of every buffer.
-        let mut robot = CoppRobot::with_capacity(dof, 2 * n);
+        let mut robot = take_cached_robot(dof, n);
         robot
             .with_s(grid_s)
             .map_err(constraint_error)?
@@ -706,12 +748,25 @@ impl Topp2 {
     }
 
     /// Adds tighter per-station velocity limits (`dof × n`; copp keeps the smaller bound on
-    /// `ṡ²`).
-    fn tighten_velocity(&mut self, v_station: &DMatrix<f64>) -> Result<(), TimingError> {
+    /// `ṡ²`) and acceleration rows on runs of stations: `(first station, limits)`, the limits
+    /// station after station (`dof` each, `+∞` for no row).
+    fn tighten(
+        &mut self,
+        v_station: &DMatrix<f64>,
+        acc_runs: &[(usize, Vec<f64>)],
+    ) -> Result<(), TimingError> {
         let v_min = -v_station;
         self.robot
             .with_axial_velocity(&v_station.as_view(), &v_min.as_view(), 0)
             .map_err(constraint_error)?;
+        let dof = v_station.nrows();
+        for (start, values) in acc_runs {
+            let a = DMatrix::from_column_slice(dof, values.len() / dof, values);
+            let a_min = -&a;
+            self.robot
+                .with_axial_acceleration(&a.as_view(), &a_min.as_view(), *start)
+                .map_err(constraint_error)?;
+        }
         Ok(())
     }
 
