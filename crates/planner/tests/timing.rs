@@ -123,10 +123,8 @@ fn starts_and_ends_at_rest_at_the_first_and_last_waypoint() {
     let path = random_path(7, 9);
     let traj = time_optimal(&path, &limits, &TimingOptions::default()).unwrap();
     let (first, last) = (&traj.q_rad[0], traj.q_rad.last().unwrap());
-    for j in 0..7 {
-        assert!((first[j] - path[0][j]).abs() < 1e-12);
-        assert!((last[j] - path[8][j]).abs() < 1e-12);
-    }
+    assert_eq!(first, &path[0]);
+    assert_eq!(last, &path[8]);
     assert!(traj.qd_rad_s[0].iter().all(|v| *v == 0.0));
     assert!(traj.qd_rad_s.last().unwrap().iter().all(|v| *v == 0.0));
     // Just after the start and before the end the speed is small (it grows from 0 at a

@@ -51,11 +51,12 @@
 //! `q̈_j(s) = q''_j(s) x(s) + q'_j(s) u_i` is a quadratic in `s`, and `|q̇_j|` peaks where
 //! `q̈_j = 0` (`d(q̇_j²)/ds = 2 q'_j q̈_j`), i.e. at the ends or at a root of that quadratic.
 //! Where a limit is exceeded it is lowered at both grid points of the interval by the excess
-//! (acceleration rows are added only there) and the problem is solved again ([`TimingOptions::refine_rounds`] times, default once). If
-//! the largest ratio `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is
-//! stretched by `ρ` (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings
-//! every joint within its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ`
-//! (about `1 + 10⁻⁵` after one round, `1.001`–`1.003` without).
+//! (acceleration rows are added only there) and the problem is solved again
+//! ([`TimingOptions::refine_rounds`] times, default once). If the largest ratio
+//! `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is stretched by `ρ`
+//! (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings every joint within
+//! its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ` (1.0000–1.0005 after
+//! one round on the paths of `benches/compare_timing.py`, 1.0003–1.003 without).
 //!
 //! # Sampling
 //!
@@ -82,8 +83,9 @@ pub const DUPLICATE_TOLERANCE_RAD: f64 = 1e-9;
 /// velocity limit (1/s): full speed is reached in 0.5 s. URDF has no acceleration limits.
 pub const DEFAULT_ACCELERATION_PER_VELOCITY_PER_S: f64 = 2.0;
 
-/// Franka Emika Panda joint acceleration limits, rad/s², from Franka's datasheet ("Robot and
-/// interface specifications", `q̈_max`), the values MoveIt's `panda_moveit_config` uses.
+/// Franka Emika Panda joint acceleration limits, rad/s², Franka's datasheet values ("Robot and
+/// interface specifications", `q̈_max`). Planning configurations often scale them down; pass
+/// your own with [`JointLimits::with_max_acceleration`].
 pub const PANDA_MAX_ACCELERATION_RAD_S2: [f64; 7] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
 
 /// Relative excess over a limit that counts as within it (rounding).
@@ -102,8 +104,9 @@ pub struct JointLimits {
 }
 
 impl JointLimits {
-    /// The robot's limits: velocities from its URDF ([`m2acd_kinematics::Robot::velocity_limits_rad_s`]);
-    /// accelerations, which URDF does not carry, are [`PANDA_MAX_ACCELERATION_RAD_S2`] for the
+    /// The robot's limits: velocities from its URDF
+    /// ([`m2acd_kinematics::Robot::velocity_limits_rad_s`]); accelerations, which URDF does not
+    /// carry, are [`PANDA_MAX_ACCELERATION_RAD_S2`] for the
     /// 7-joint robot named `panda` and [`DEFAULT_ACCELERATION_PER_VELOCITY_PER_S`] times the
     /// velocity limit for any other robot. Override them with
     /// [`JointLimits::with_max_acceleration`] (or by setting the field).
@@ -142,7 +145,8 @@ pub struct TimingOptions {
     /// Number of TOPP-RA grid intervals `N` (default 1,000): every spline piece `k` of
     /// parameter length `h_k` gets `max(4, ⌈N h_k / L⌉)` equal intervals, so the grid holds
     /// every knot and has at least `N` intervals. More is closer to the continuous optimum
-    /// (the duration converges like `O(1/N)`) and slower (time `O(N n)`).
+    /// and slower (time `O(N n)`): against 8,000 intervals, 1,000 give +0.02–0.03 % on random
+    /// Panda paths and +0.3–0.6 % on RRT-like ones (about `O(1/N²)`, BENCHMARKS.md).
     pub grid_intervals: usize,
     /// `Some(ε)`: subdivide the straight segments between the waypoints until the spline is
     /// within `ε` rad (Euclidean, joint space) of the polyline, measured at 16 points per
@@ -151,8 +155,9 @@ pub struct TimingOptions {
     /// Rounds of local tightening after the first solve (default 1): where the continuous
     /// trajectory exceeds a limit between two grid points, that limit is lowered at both
     /// points by the excess and the problem solved again. What is left after the last round
-    /// is removed by the global time stretch. 0: one solve, stretch only (about twice as fast,
-    /// 0.1–0.4 % longer on the paths of `benches/compare_timing.py`).
+    /// is removed by the global time stretch. 0: one solve, stretch only (about 1.4× as fast,
+    /// 0.03–0.3 % longer on the paths of `benches/compare_timing.py`). The rounds stop early
+    /// once every limit holds.
     pub refine_rounds: usize,
 }
 
@@ -176,7 +181,7 @@ impl Default for TimingOptions {
 pub struct JointTrajectory {
     /// Sample times, s.
     pub time_s: Vec<f64>,
-    /// Joint positions `q(s(t))`, rad.
+    /// Joint positions `q(s(t))`, rad; exactly the first and the last waypoint at the ends.
     pub q_rad: Vec<Vec<f64>>,
     /// Joint velocities `q'(s) ṡ`, rad/s; zero at the first and last sample.
     pub qd_rad_s: Vec<Vec<f64>>,
@@ -199,7 +204,7 @@ pub struct JointTrajectory {
     /// Largest Euclidean distance (rad) of the path from the polyline through the waypoints,
     /// measured at 16 points per spline piece, at every grid point and at every sample; each
     /// point is compared with the straight segment its spline piece spans, which bounds its
-    /// distance to the whole polyline from above. 0 for a straight segment.
+    /// distance to the whole polyline from above. 0 (up to rounding) for a straight segment.
     pub max_deviation_from_polyline_rad: f64,
 }
 
@@ -466,7 +471,9 @@ pub fn time_optimal(
                 .collect::<Vec<f64>>(),
         );
     }
-    // Rest at both ends, exactly.
+    // At rest at the first and last waypoint, exactly (the spline's value at s = L is the
+    // last knot up to rounding).
+    *traj_q.last_mut().expect("two samples") = poly.last().expect("two waypoints").clone();
     traj_qd[0] = vec![0.0; dof];
     *traj_qd.last_mut().expect("two samples") = vec![0.0; dof];
 
