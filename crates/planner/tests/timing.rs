@@ -495,3 +495,45 @@ fn local_refinement_is_shorter_than_the_stretch_alone_and_both_keep_the_limits()
         assert!(refined.duration_s > stretched.duration_s * 0.99);
     }
 }
+
+#[test]
+fn awkward_but_valid_paths_are_timed() {
+    let limits = panda_limits();
+    let options = TimingOptions::default();
+    let a = vec![0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0];
+    let mut b = a.clone();
+    b[0] = 1.0;
+    b[3] = -1.0;
+    let mut tiny = a.clone();
+    tiny[2] += 1e-6;
+    let long_walk = random_path(30, 300);
+    let cases: Vec<(&str, Vec<Vec<f64>>)> = vec![
+        ("there and back", vec![a.clone(), b.clone(), a.clone()]),
+        ("tiny step", vec![a.clone(), tiny, b.clone()]),
+        ("collinear", {
+            let mid: Vec<f64> = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
+            vec![a.clone(), mid, b.clone()]
+        }),
+        ("300 waypoints", long_walk),
+    ];
+    for (name, path) in cases {
+        for tolerance in [None, Some(0.05)] {
+            let opts = TimingOptions {
+                polyline_tolerance_rad: tolerance,
+                ..options.clone()
+            };
+            let traj = time_optimal(&path, &limits, &opts)
+                .unwrap_or_else(|e| panic!("{name} {tolerance:?}: {e}"));
+            let (rv, ra) = finite_difference_ratios(&traj, &limits);
+            assert!(rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-6, "{name}: {rv} {ra}");
+            assert_eq!(traj.q_rad.last().unwrap(), path.last().unwrap(), "{name}");
+        }
+    }
+    // One joint.
+    let one = JointLimits {
+        max_velocity_rad_s: vec![1.0],
+        max_acceleration_rad_s2: vec![1.0],
+    };
+    let traj = time_optimal(&[vec![0.0], vec![1.0], vec![0.5]], &one, &options).unwrap();
+    assert!(traj.duration_s > 2.0);
+}
