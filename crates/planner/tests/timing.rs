@@ -123,10 +123,8 @@ fn starts_and_ends_at_rest_at_the_first_and_last_waypoint() {
     let path = random_path(7, 9);
     let traj = time_optimal(&path, &limits, &TimingOptions::default()).unwrap();
     let (first, last) = (&traj.q_rad[0], traj.q_rad.last().unwrap());
-    for j in 0..7 {
-        assert!((first[j] - path[0][j]).abs() < 1e-12);
-        assert!((last[j] - path[8][j]).abs() < 1e-12);
-    }
+    assert_eq!(first, &path[0]);
+    assert_eq!(last, &path[8]);
     assert!(traj.qd_rad_s[0].iter().all(|v| *v == 0.0));
     assert!(traj.qd_rad_s.last().unwrap().iter().all(|v| *v == 0.0));
     // Just after the start and before the end the speed is small (it grows from 0 at a
@@ -238,6 +236,12 @@ fn deterministic_bit_for_bit() {
         },
     ] {
         let a = time_optimal(&path, &limits, &options).unwrap();
+        // Another problem in between (larger grid, other limits): nothing carries over.
+        let other = TimingOptions {
+            grid_intervals: 3000,
+            ..options.clone()
+        };
+        time_optimal(&random_path(12, 5), &limits, &other).unwrap();
         let b = time_optimal(&path, &limits, &options).unwrap();
         let bits = |t: &JointTrajectory| {
             let mut v: Vec<u64> = vec![t.duration_s.to_bits(), t.limit_stretch.to_bits()];
@@ -490,4 +494,46 @@ fn local_refinement_is_shorter_than_the_stretch_alone_and_both_keep_the_limits()
         assert!(refined.duration_s < stretched.duration_s);
         assert!(refined.duration_s > stretched.duration_s * 0.99);
     }
+}
+
+#[test]
+fn awkward_but_valid_paths_are_timed() {
+    let limits = panda_limits();
+    let options = TimingOptions::default();
+    let a = vec![0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0];
+    let mut b = a.clone();
+    b[0] = 1.0;
+    b[3] = -1.0;
+    let mut tiny = a.clone();
+    tiny[2] += 1e-6;
+    let long_walk = random_path(30, 300);
+    let cases: Vec<(&str, Vec<Vec<f64>>)> = vec![
+        ("there and back", vec![a.clone(), b.clone(), a.clone()]),
+        ("tiny step", vec![a.clone(), tiny, b.clone()]),
+        ("collinear", {
+            let mid: Vec<f64> = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
+            vec![a.clone(), mid, b.clone()]
+        }),
+        ("300 waypoints", long_walk),
+    ];
+    for (name, path) in cases {
+        for tolerance in [None, Some(0.05)] {
+            let opts = TimingOptions {
+                polyline_tolerance_rad: tolerance,
+                ..options.clone()
+            };
+            let traj = time_optimal(&path, &limits, &opts)
+                .unwrap_or_else(|e| panic!("{name} {tolerance:?}: {e}"));
+            let (rv, ra) = finite_difference_ratios(&traj, &limits);
+            assert!(rv <= 1.0 + 1e-9 && ra <= 1.0 + 1e-6, "{name}: {rv} {ra}");
+            assert_eq!(traj.q_rad.last().unwrap(), path.last().unwrap(), "{name}");
+        }
+    }
+    // One joint.
+    let one = JointLimits {
+        max_velocity_rad_s: vec![1.0],
+        max_acceleration_rad_s2: vec![1.0],
+    };
+    let traj = time_optimal(&[vec![0.0], vec![1.0], vec![0.5]], &one, &options).unwrap();
+    assert!(traj.duration_s > 2.0);
 }

@@ -51,11 +51,12 @@
 //! `q̈_j(s) = q''_j(s) x(s) + q'_j(s) u_i` is a quadratic in `s`, and `|q̇_j|` peaks where
 //! `q̈_j = 0` (`d(q̇_j²)/ds = 2 q'_j q̈_j`), i.e. at the ends or at a root of that quadratic.
 //! Where a limit is exceeded it is lowered at both grid points of the interval by the excess
-//! and the problem is solved again ([`TimingOptions::refine_rounds`] times, default once). If
-//! the largest ratio `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is
-//! stretched by `ρ` (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings
-//! every joint within its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ`
-//! (about `1 + 10⁻⁵` after one round, `1.001`–`1.003` without).
+//! (acceleration rows are added only there) and the problem is solved again
+//! ([`TimingOptions::refine_rounds`] times, default once). If the largest ratio
+//! `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is stretched by `ρ`
+//! (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings every joint within
+//! its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ` (1.0000–1.0005 after
+//! one round on the paths of `benches/compare_timing.py`, 1.0003–1.003 without).
 //!
 //! # Sampling
 //!
@@ -82,8 +83,9 @@ pub const DUPLICATE_TOLERANCE_RAD: f64 = 1e-9;
 /// velocity limit (1/s): full speed is reached in 0.5 s. URDF has no acceleration limits.
 pub const DEFAULT_ACCELERATION_PER_VELOCITY_PER_S: f64 = 2.0;
 
-/// Franka Emika Panda joint acceleration limits, rad/s², from Franka's datasheet ("Robot and
-/// interface specifications", `q̈_max`), the values MoveIt's `panda_moveit_config` uses.
+/// Franka Emika Panda joint acceleration limits, rad/s², Franka's datasheet values ("Robot and
+/// interface specifications", `q̈_max`). Planning configurations often scale them down; pass
+/// your own with [`JointLimits::with_max_acceleration`].
 pub const PANDA_MAX_ACCELERATION_RAD_S2: [f64; 7] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
 
 /// Relative excess over a limit that counts as within it (rounding).
@@ -102,8 +104,9 @@ pub struct JointLimits {
 }
 
 impl JointLimits {
-    /// The robot's limits: velocities from its URDF ([`m2acd_kinematics::Robot::velocity_limits_rad_s`]);
-    /// accelerations, which URDF does not carry, are [`PANDA_MAX_ACCELERATION_RAD_S2`] for the
+    /// The robot's limits: velocities from its URDF
+    /// ([`m2acd_kinematics::Robot::velocity_limits_rad_s`]); accelerations, which URDF does not
+    /// carry, are [`PANDA_MAX_ACCELERATION_RAD_S2`] for the
     /// 7-joint robot named `panda` and [`DEFAULT_ACCELERATION_PER_VELOCITY_PER_S`] times the
     /// velocity limit for any other robot. Override them with
     /// [`JointLimits::with_max_acceleration`] (or by setting the field).
@@ -142,7 +145,8 @@ pub struct TimingOptions {
     /// Number of TOPP-RA grid intervals `N` (default 1,000): every spline piece `k` of
     /// parameter length `h_k` gets `max(4, ⌈N h_k / L⌉)` equal intervals, so the grid holds
     /// every knot and has at least `N` intervals. More is closer to the continuous optimum
-    /// (the duration converges like `O(1/N)`) and slower (time `O(N n)`).
+    /// and slower (time `O(N n)`): against 8,000 intervals, 1,000 give +0.02–0.03 % on random
+    /// Panda paths and +0.3–0.6 % on RRT-like ones (about `O(1/N²)`, BENCHMARKS.md).
     pub grid_intervals: usize,
     /// `Some(ε)`: subdivide the straight segments between the waypoints until the spline is
     /// within `ε` rad (Euclidean, joint space) of the polyline, measured at 16 points per
@@ -151,8 +155,9 @@ pub struct TimingOptions {
     /// Rounds of local tightening after the first solve (default 1): where the continuous
     /// trajectory exceeds a limit between two grid points, that limit is lowered at both
     /// points by the excess and the problem solved again. What is left after the last round
-    /// is removed by the global time stretch. 0: one solve, stretch only (about twice as fast,
-    /// 0.1–0.4 % longer on the paths of `benches/compare_timing.py`).
+    /// is removed by the global time stretch. 0: one solve, stretch only (about 1.4× as fast,
+    /// 0.03–0.3 % longer on the paths of `benches/compare_timing.py`). The rounds stop early
+    /// once every limit holds.
     pub refine_rounds: usize,
 }
 
@@ -176,7 +181,7 @@ impl Default for TimingOptions {
 pub struct JointTrajectory {
     /// Sample times, s.
     pub time_s: Vec<f64>,
-    /// Joint positions `q(s(t))`, rad.
+    /// Joint positions `q(s(t))`, rad; exactly the first and the last waypoint at the ends.
     pub q_rad: Vec<Vec<f64>>,
     /// Joint velocities `q'(s) ṡ`, rad/s; zero at the first and last sample.
     pub qd_rad_s: Vec<Vec<f64>>,
@@ -199,7 +204,7 @@ pub struct JointTrajectory {
     /// Largest Euclidean distance (rad) of the path from the polyline through the waypoints,
     /// measured at 16 points per spline piece, at every grid point and at every sample; each
     /// point is compared with the straight segment its spline piece spans, which bounds its
-    /// distance to the whole polyline from above. 0 for a straight segment.
+    /// distance to the whole polyline from above. 0 (up to rounding) for a straight segment.
     pub max_deviation_from_polyline_rad: f64,
 }
 
@@ -361,10 +366,13 @@ pub fn time_optimal(
         }
         // Tighten the limits at both ends of every offending interval by its excess (the
         // larger of its two intervals' at a grid point): x is linear in s on an interval, so
-        // the peak inside comes down with the ends.
-        let mut acc_rows = false;
-        let mut a_new = DMatrix::from_element(dof, n_grid, f64::INFINITY);
+        // the peak inside comes down with the ends. Velocity bounds are per station anyway;
+        // acceleration rows are added only on the runs of stations that need them (every row
+        // costs every later solve).
+        let mut acc_runs: Vec<(usize, Vec<f64>)> = Vec::new();
         for node in 0..n_grid {
+            let mut tighter_a = vec![f64::INFINITY; dof];
+            let mut any_a = false;
             for j in 0..dof {
                 let mut rv: f64 = 1.0;
                 let mut ra: f64 = 1.0;
@@ -377,14 +385,24 @@ pub fn time_optimal(
                 v_station[(j, node)] /= rv;
                 if ra > 1.0 + LIMIT_SLACK {
                     a_station[(j, node)] /= ra * ra;
-                    a_new[(j, node)] = a_station[(j, node)];
-                    acc_rows = true;
+                    tighter_a[j] = a_station[(j, node)];
+                    any_a = true;
+                }
+            }
+            if any_a {
+                match acc_runs.last_mut() {
+                    Some((start, values)) if *start + values.len() / dof == node => {
+                        values.extend_from_slice(&tighter_a)
+                    }
+                    _ => acc_runs.push((node, tighter_a)),
                 }
             }
         }
-        problem.tighten(&v_station, acc_rows.then_some(&a_new))?;
+        problem.tighten(&v_station, &acc_runs)?;
         round += 1;
     };
+    let robot = problem.robot;
+    ROBOT_CACHE.with(|c| *c.borrow_mut() = Some(robot));
     let mut t = vec![0.0; n_grid];
     for i in 0..n_grid - 1 {
         let denom = x[i].sqrt() + x[i + 1].sqrt();
@@ -453,7 +471,9 @@ pub fn time_optimal(
                 .collect::<Vec<f64>>(),
         );
     }
-    // Rest at both ends, exactly.
+    // At rest at the first and last waypoint, exactly (the spline's value at s = L is the
+    // last knot up to rounding).
+    *traj_q.last_mut().expect("two samples") = poly.last().expect("two waypoints").clone();
     traj_qd[0] = vec![0.0; dof];
     *traj_qd.last_mut().expect("two samples") = vec![0.0; dof];
 
@@ -674,6 +694,29 @@ fn fit_path(
     }
 }
 
+thread_local! {
+    /// The last copp problem buffers of this thread, reused by the next call: they are several
+    /// MB for the default grid, and fresh ones cost about a fifth of a call in page faults.
+    static ROBOT_CACHE: std::cell::RefCell<Option<CoppRobot<usize>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// A cleared copp problem for `dof` joints, from this thread's cache when there is one.
+fn take_cached_robot(dof: usize, n: usize) -> CoppRobot<usize> {
+    let cached = ROBOT_CACHE.with(|c| c.borrow_mut().take());
+    match cached {
+        Some(mut robot) if robot.dim() == dof => {
+            // `clear` resets the stations, the validity of every row and the `ṡ²` bounds;
+            // rows are rewritten before they are read again.
+            robot.constraints.clear(false);
+            robot
+        }
+        // copp's `with_s` reserves twice the stations it appends; reserving that up front
+        // saves a reallocation of every buffer.
+        _ => CoppRobot::with_capacity(dof, 2 * n),
+    }
+}
+
 /// copp's TOPP-RA problem on the grid: the path derivatives and the limits per station.
 struct Topp2 {
     robot: CoppRobot<usize>,
@@ -698,9 +741,7 @@ impl Topp2 {
         let dof = v_max.len();
         let v_min: Vec<f64> = v_max.iter().map(|v| -v).collect();
         let a_min: Vec<f64> = a_max.iter().map(|a| -a).collect();
-        // copp's `with_s` reserves twice the stations it appends; reserving that up front
-        // saves a reallocation of every buffer.
-        let mut robot = CoppRobot::with_capacity(dof, 2 * n);
+        let mut robot = take_cached_robot(dof, n);
         robot
             .with_s(grid_s)
             .map_err(constraint_error)?
@@ -714,20 +755,23 @@ impl Topp2 {
     }
 
     /// Adds tighter per-station velocity limits (`dof × n`; copp keeps the smaller bound on
-    /// `ṡ²`) and, if given, acceleration limits (extra rows; `+∞` entries are no constraint).
+    /// `ṡ²`) and acceleration rows on runs of stations: `(first station, limits)`, the limits
+    /// station after station (`dof` each, `+∞` for no row).
     fn tighten(
         &mut self,
         v_station: &DMatrix<f64>,
-        a_station: Option<&DMatrix<f64>>,
+        acc_runs: &[(usize, Vec<f64>)],
     ) -> Result<(), TimingError> {
         let v_min = -v_station;
         self.robot
             .with_axial_velocity(&v_station.as_view(), &v_min.as_view(), 0)
             .map_err(constraint_error)?;
-        if let Some(a) = a_station {
-            let a_min = -a;
+        let dof = v_station.nrows();
+        for (start, values) in acc_runs {
+            let a = DMatrix::from_column_slice(dof, values.len() / dof, values);
+            let a_min = -&a;
             self.robot
-                .with_axial_acceleration(&a.as_view(), &a_min.as_view(), 0)
+                .with_axial_acceleration(&a.as_view(), &a_min.as_view(), *start)
                 .map_err(constraint_error)?;
         }
         Ok(())
