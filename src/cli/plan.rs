@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
-use m2acd::plan::{plan, replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
+use m2acd::plan::{replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
 use m2acd_planner::auto::{plan_in_scene, PlannerChoice, SceneOptions};

@@ -167,6 +167,7 @@ fn policy_may_fall_back(e: &PlanError) -> bool {
         PlanError::StartOutsideWorkspace { .. }
             | PlanError::TargetOutsideWorkspace { .. }
             | PlanError::TargetUnreachable { .. }
+            | PlanError::RolloutDidNotMove
             | PlanError::Nurbs(_)
             | PlanError::Kinematics(_)
             | PlanError::Sim(_)
@@ -256,7 +257,11 @@ pub fn plan_in_scene(
     let (start_q, rotation) = plan::start_joints(&task, request)?;
     let robot = task.robot().clone();
     let target = Isometry3::from_parts(
-        Translation3::new(request.target_m[0], request.target_m[1], request.target_m[2]),
+        Translation3::new(
+            request.target_m[0],
+            request.target_m[1],
+            request.target_m[2],
+        ),
         rotation,
     );
     let mplan = motion::motion_plan(
@@ -382,7 +387,8 @@ fn plan_from_joints(
             }
         }
     }
-    let to_v = |p: &[[f64; 3]]| -> Vec<Vector3<f64>> { p.iter().map(|x| Vector3::from(*x)).collect() };
+    let to_v =
+        |p: &[[f64; 3]]| -> Vec<Vector3<f64>> { p.iter().map(|x| Vector3::from(*x)).collect() };
     let smoothed: Vec<[f64; 3]> = tcp_path.iter().map(|s| s.position_m).collect();
     let length = |p: &[[f64; 3]]| -> f64 {
         p.windows(2)

@@ -83,6 +83,9 @@ pub enum PlanError {
         /// Best attempt's position error, m.
         position_error_m: f64,
     },
+    /// The policy's rollout ended where it started (the policy did not move the tool).
+    #[error("start and end of the rollout coincide: the policy did not move the tool")]
+    RolloutDidNotMove,
     /// The simulator refused the episode or a step.
     #[error("simulator: {0}")]
     Sim(#[from] SimError),

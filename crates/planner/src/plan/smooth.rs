@@ -34,9 +34,7 @@ pub(super) fn smooth(
         }
     }
     if points.len() < 2 {
-        return Err(PlanError::InvalidRequest(
-            "start and end of the rollout coincide: nothing to plan".to_string(),
-        ));
+        return Err(PlanError::RolloutDidNotMove);
     }
     let curve: NurbsCurve<3> = match smoothing {
         // The paper's form: Eq. 23–26 (end tangents) through our own key-point selection.

@@ -1,0 +1,152 @@
+//! `plan --scene`'s planner: the policy first, checked against the scene, RRT-Connect as the
+//! fallback. Both ways exercised, and free space over the whole region in front of the robot.
+
+use m2acd_planner::auto::{
+    plan_in_scene, scene_model, PlannerChoice, SceneOptions, ScenePlanError,
+};
+use m2acd_planner::plan::{start_joints, task_for, PlanRequest, Smoothing, TrajectoryLimits};
+use m2acd_planner::{default_policy, Plan};
+use m2acd_scene::{CollisionModel, Scene};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn request(start_m: [f64; 3], target_m: [f64; 3]) -> PlanRequest {
+    PlanRequest {
+        start_m,
+        start_rpy_rad: None,
+        target_m,
+        smoothing: Smoothing::default(),
+        limits: TrajectoryLimits::default(),
+    }
+}
+
+fn wall() -> Scene {
+    Scene::from_json_str(
+        r#"{"obstacles": [{"type": "box", "name": "wall", "size_m": [0.12, 0.04, 0.25], "position_m": [0.5, 0.0, 0.125]}]}"#,
+        ".",
+    )
+    .unwrap()
+}
+
+/// Independent re-check of a joint trajectory: every pair of consecutive samples, sampled so no
+/// joint moves more than 0.005 rad, each configuration tested on its own.
+fn trajectory_free(model: &CollisionModel, plan: &Plan) -> bool {
+    let mut ws = model.workspace();
+    plan.joints.windows(2).all(|w| {
+        let (a, b) = (&w[0].q_rad, &w[1].q_rad);
+        let max = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (y - x).abs())
+            .fold(0.0, f64::max);
+        let n = ((max / 0.005).ceil() as usize).max(1);
+        (0..=n).all(|k| {
+            let t = k as f64 / n as f64;
+            let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect();
+            model.is_valid(&mut ws, &q).unwrap()
+        })
+    })
+}
+
+#[test]
+fn a_wall_in_the_way_makes_auto_fall_back_and_the_result_is_free() {
+    let policy = default_policy().unwrap();
+    let req = request([0.5, -0.2, 0.15], [0.5, 0.2, 0.15]);
+    // In free space the policy's own plan is used.
+    let free = plan_in_scene(&policy, &req, &Scene::new(), &SceneOptions::default()).unwrap();
+    assert_eq!(free.planner, "policy");
+    assert!(free.policy_rejected.is_none());
+    // The wall stands on the policy's path: its plan is rejected, RRT-Connect's is used.
+    let scene = wall();
+    let model = scene_model(&policy, &scene).unwrap();
+    assert!(
+        !trajectory_free(&model, &free.plan),
+        "the policy's plan must cross the wall"
+    );
+    let out = plan_in_scene(&policy, &req, &scene, &SceneOptions::default()).unwrap();
+    assert_ne!(out.planner, "policy");
+    assert!(out.policy_rejected.as_deref().unwrap().contains("collides"));
+    assert!(trajectory_free(&model, &out.plan));
+    assert!(out.min_clearance_m > 0.0);
+    let end = out.plan.tcp_path.last().unwrap().position_m;
+    let e: f64 = (0..3)
+        .map(|k| (end[k] - req.target_m[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(e < 1e-6, "ends {e} m from the target");
+    // `policy` alone refuses; `rrt-connect` alone gives the same plan as the fallback.
+    let only = SceneOptions {
+        planner: PlannerChoice::Policy,
+        ..SceneOptions::default()
+    };
+    match plan_in_scene(&policy, &req, &scene, &only) {
+        Err(e @ ScenePlanError::PolicyRejected(_)) => assert!(!e.is_bad_input()),
+        other => panic!("{:?}", other.map(|p| p.planner)),
+    }
+    let rrt = SceneOptions {
+        planner: PlannerChoice::RrtConnect,
+        ..SceneOptions::default()
+    };
+    let r = plan_in_scene(&policy, &req, &scene, &rrt).unwrap();
+    let qs = |p: &Plan| -> Vec<u64> {
+        p.joints
+            .iter()
+            .flat_map(|s| s.q_rad.iter().map(|v| v.to_bits()))
+            .collect()
+    };
+    assert_eq!(
+        qs(&r.plan),
+        qs(&out.plan),
+        "deterministic, and the same as the fallback"
+    );
+}
+
+#[test]
+fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot() {
+    // The region of the issue: radius 0.3–0.65 m, azimuth ±90°, z 0.05–0.55 m, any distance.
+    let policy = default_policy().unwrap();
+    let task = task_for(&policy).unwrap();
+    let model = scene_model(&policy, &Scene::new()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let draw = |rng: &mut ChaCha8Rng| -> [f64; 3] {
+        let r: f64 = rng.random_range(0.3..0.65);
+        let a: f64 = rng.random_range(-std::f64::consts::FRAC_PI_2..std::f64::consts::FRAC_PI_2);
+        [r * a.cos(), r * a.sin(), rng.random_range(0.05..0.55)]
+    };
+    let (mut pairs, mut by_policy, mut refused) = (0, 0, 0);
+    while pairs < 100 {
+        let req = request(draw(&mut rng), draw(&mut rng));
+        // Reachable: both poses (tool down) have an IK solution free of the table.
+        let reachable = |p: [f64; 3]| {
+            let mut r = req;
+            r.start_m = p;
+            start_joints(&task, &r).is_ok_and(|(q, _)| {
+                let mut ws = model.workspace();
+                model.is_valid(&mut ws, &q).unwrap()
+            })
+        };
+        if !reachable(req.start_m) || !reachable(req.target_m) {
+            refused += 1;
+            continue;
+        }
+        pairs += 1;
+        let out = plan_in_scene(&policy, &req, &Scene::new(), &SceneOptions::default())
+            .unwrap_or_else(|e| panic!("{:?} -> {:?}: {e}", req.start_m, req.target_m));
+        if out.planner == "policy" {
+            by_policy += 1;
+        }
+        assert!(trajectory_free(&model, &out.plan), "{:?}", req.target_m);
+        let end = out.plan.tcp_path.last().unwrap().position_m;
+        let e: f64 = (0..3)
+            .map(|k| (end[k] - req.target_m[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            e <= 0.0101,
+            "{:?} -> {:?} ends {e} m away",
+            req.start_m,
+            req.target_m
+        );
+    }
+    println!("{pairs} reachable pairs, {by_policy} by the policy, {refused} draws refused");
+}
