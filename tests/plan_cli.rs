@@ -208,11 +208,13 @@ fn embedded_policy_succeeds_on_random_tasks() {
         let s: Vec<String> = start.iter().map(|v| v.to_string()).collect();
         let t: Vec<String> = target.iter().map(|v| v.to_string()).collect();
         let out = dir.join(format!("run{i}"));
-        let args = plan_args(
+        let mut args = plan_args(
             &s.iter().map(String::as_str).collect::<Vec<_>>(),
             &t.iter().map(String::as_str).collect::<Vec<_>>(),
             out.to_str().unwrap(),
         );
+        // The policy alone (no fallback), its plan checked against the table.
+        args.extend(["--planner", "policy"]);
         let o = run(&args);
         if o.status.success() && json_of(&o)["success"] == true {
             successes += 1;
@@ -255,12 +257,22 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     let dir = scratch("bad");
     let out = dir.join("out");
     let o = out.to_str().unwrap();
-    // Outside the workspace.
+    // Outside the policy's workspace and out of reach: `auto` tries RRT-Connect, whose IK
+    // finds no goal configuration; the policy alone refuses the workspace.
     assert_clean_failure(
         &plan_args(&PAPER_START, &["3.0", "0.0", "0.3"], o),
         &out,
-        "outside the workspace",
+        "goal pose is unreachable",
     );
+    let mut policy_only = plan_args(&PAPER_START, &["3.0", "0.0", "0.3"], o);
+    policy_only.extend(["--planner", "policy"]);
+    assert_clean_failure(&policy_only, &out, "outside the workspace");
+    let mut bad_planner = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    bad_planner.extend(["--planner", "astar"]);
+    assert_clean_failure(&bad_planner, &out, "expected \"auto\"");
+    let mut no_scene = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    no_scene.extend(["--scene", "/no/such/scene.json"]);
+    assert_clean_failure(&no_scene, &out, "/no/such/scene.json");
     // Inside the workspace box but out of the arm's reach.
     assert_clean_failure(
         &plan_args(&PAPER_START, &["0.85", "0.85", "0.05"], o),

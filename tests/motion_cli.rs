@@ -1,0 +1,303 @@
+//! `m2acd motion-plan`, `m2acd bench-mbm` and `m2acd plan --scene` through the binary: the
+//! files and JSON fields, every bad input of the issue (exit 2, one line naming the problem,
+//! no files), a search out of time (exit 3), and the fallback of `plan --scene`.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_m2acd");
+
+fn data() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mbm")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("m2acd-motion-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("binary runs")
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    match std::fs::read_dir(dir) {
+        Ok(rd) => rd
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+/// `motion-plan` for the spherized Panda on MBM problem `family` `k`, plus `extra`.
+fn panda_args(family: &str, k: usize, out: &Path, extra: &[&str]) -> Vec<String> {
+    let d = data();
+    let dir = d.join("problems").join(format!("{family}_panda"));
+    let mut v: Vec<String> = [
+        "motion-plan",
+        "--robot",
+        d.join("robot/panda_spherized.urdf").to_str().unwrap(),
+        "--tip",
+        "panda_link8",
+        "--srdf",
+        d.join("robot/panda.srdf").to_str().unwrap(),
+        "--scene",
+        dir.join(format!("scene{k:04}.yaml")).to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if !extra.iter().any(|e| *e == "--start") {
+        v.push("--request".into());
+        v.push(
+            dir.join(format!("request{k:04}.yaml"))
+                .display()
+                .to_string(),
+        );
+    }
+    v.extend(extra.iter().map(|s| s.to_string()));
+    v
+}
+
+fn run_s(args: &[String]) -> Output {
+    run(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+fn assert_fails(args: &[String], code: i32, needle: &str, out: &Path) {
+    let o = run_s(args);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
+    assert!(err.contains(needle), "{needle:?} not in {err:?}");
+    assert!(files_in(out).is_empty(), "files left: {:?}", files_in(out));
+}
+
+#[test]
+fn motion_plan_writes_the_path_and_the_trajectory() {
+    let dir = scratch("ok");
+    let out = dir.join("out");
+    let o = run_s(&panda_args(
+        "bookshelf_small",
+        1,
+        &out,
+        &["--json", "--seed", "3"],
+    ));
+    assert!(o.status.success(), "{o:?}");
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in [
+        "success",
+        "planning_time_s",
+        "simplify_time_s",
+        "timing_time_s",
+        "waypoints",
+        "path_length_rad",
+        "duration_s",
+        "min_clearance_m",
+        "files",
+        "planner",
+    ] {
+        assert!(j.get(key).is_some(), "{key} missing in {j}");
+    }
+    assert_eq!(j["success"], true);
+    assert!(j["min_clearance_m"].as_f64().unwrap() > 0.0);
+    let path = std::fs::read_to_string(out.join("joint_path.csv")).unwrap();
+    let header = path.lines().next().unwrap();
+    assert!(header.starts_with("panda_joint1,panda_joint2"), "{header}");
+    assert_eq!(
+        path.lines().count() - 1,
+        j["waypoints"].as_u64().unwrap() as usize
+    );
+    let traj = std::fs::read_to_string(out.join("joint_trajectory.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = traj
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows[0].len(), 15);
+    // 16 ms samples from rest to rest, ending at the duration.
+    assert_eq!(rows[1][0], 0.016);
+    let last = rows.last().unwrap();
+    assert!((last[0] - j["duration_s"].as_f64().unwrap()).abs() < 1e-12);
+    assert!(rows[0][8..].iter().chain(&last[8..]).all(|v| *v == 0.0));
+    // The same seed: byte-identical files.
+    let out2 = dir.join("out2");
+    assert!(
+        run_s(&panda_args("bookshelf_small", 1, &out2, &["--seed", "3"]))
+            .status
+            .success()
+    );
+    for f in ["joint_path.csv", "joint_trajectory.csv"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(out2.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
+    let dir = scratch("bad");
+    let out = dir.join("out");
+    // A malformed scene names the field.
+    let bad_scene = dir.join("bad.yaml");
+    std::fs::write(
+        &bad_scene,
+        "world:\n  collision_objects:\n    - id: a\n      primitives:\n        - type: box\n          dimensions: [0.1, 0.2]\n      primitive_poses:\n        - position: [0, 0, 0]\n          orientation: [0, 0, 0, 1]\n",
+    )
+    .unwrap();
+    let mut args = panda_args("box", 1, &out, &[]);
+    let i = args.iter().position(|a| a == "--scene").unwrap();
+    args[i + 1] = bad_scene.display().to_string();
+    assert_fails(&args, 2, "dimensions", &out);
+    // Joint values out of limits, naming the joint.
+    let args = panda_args(
+        "box",
+        1,
+        &out,
+        &[
+            "--start",
+            "5,0,0,-1.5,0,1.5,0",
+            "--goal",
+            "0,0,0,-1.5,0,1.5,0",
+        ],
+    );
+    assert_fails(&args, 2, "panda_joint1", &out);
+    // Wrong number of joint values.
+    let args = panda_args(
+        "box",
+        1,
+        &out,
+        &["--start", "0,0,0", "--goal", "0,0,0,-1.5,0,1.5,0"],
+    );
+    assert_fails(&args, 2, "3 joint values", &out);
+    // A start in collision names the link and the obstacle: a ball around the upper arm.
+    let ball = dir.join("ball.json");
+    std::fs::write(
+        &ball,
+        r#"{"obstacles": [{"type": "sphere", "name": "ball", "radius_m": 0.08, "position_m": [0.0, 0.0, 0.5]}]}"#,
+    )
+    .unwrap();
+    let mut args = panda_args(
+        "box",
+        1,
+        &out,
+        &[
+            "--start",
+            "0,0,0,-1.5,0,1.5,0",
+            "--goal",
+            "0.5,0,0,-1.5,0,1.5,0",
+        ],
+    );
+    let i = args.iter().position(|a| a == "--scene").unwrap();
+    args[i + 1] = ball.display().to_string();
+    assert_fails(
+        &args,
+        2,
+        "the start is in collision: link `panda_link2` and obstacle `ball`",
+        &out,
+    );
+    // An unreachable goal pose.
+    let args = panda_args("box", 1, &out, &["--goal-pose", "3,0,0.5"]);
+    assert_fails(&args, 2, "unreachable", &out);
+    // No plan within a very short time limit: exit 3.
+    let args = panda_args("cage", 1, &out, &["--time-limit", "0.000001"]);
+    assert_fails(&args, 3, "no plan found", &out);
+}
+
+#[test]
+fn bench_mbm_reports_every_problem_and_a_summary_per_family() {
+    let dir = scratch("bench");
+    // Two problems of two families.
+    for (family, k) in [("box", 1), ("box", 2), ("table_pick", 3)] {
+        let src = data().join("problems").join(format!("{family}_panda"));
+        let dst = dir.join("problems").join(format!("{family}_panda"));
+        std::fs::create_dir_all(&dst).unwrap();
+        for f in [format!("scene{k:04}.yaml"), format!("request{k:04}.yaml")] {
+            std::fs::copy(src.join(&f), dst.join(&f)).unwrap();
+        }
+    }
+    let d = data();
+    let out = dir.join("out");
+    let o = run(&[
+        "bench-mbm",
+        dir.join("problems").to_str().unwrap(),
+        "--robot",
+        d.join("robot/panda_spherized.urdf").to_str().unwrap(),
+        "--srdf",
+        d.join("robot/panda.srdf").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3 + 2);
+    for l in &lines[..3] {
+        assert_eq!(l["success"], true, "{l}");
+        assert_eq!(l["recheck_free"], true, "{l}");
+        let f = l["joint_path"].as_str().unwrap();
+        assert!(Path::new(f).is_file(), "{f}");
+    }
+    assert_eq!(lines[0]["family"], "box");
+    assert_eq!(lines[0]["index"], "0001");
+    assert_eq!(lines[3]["summary"], true);
+    assert_eq!(lines[3]["family"], "box");
+    assert_eq!(lines[3]["solved"], 2);
+    assert_eq!(lines[4]["family"], "table_pick");
+    // A folder without problems is bad input.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = run(&["bench-mbm", empty.to_str().unwrap(), "--robot", "panda"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn plan_with_a_scene_says_which_planner_made_the_trajectory() {
+    let dir = scratch("scene");
+    let scene = dir.join("wall.json");
+    std::fs::write(
+        &scene,
+        r#"{"obstacles": [{"type": "box", "name": "wall", "size_m": [0.12, 0.04, 0.25], "position_m": [0.5, 0.0, 0.125]}]}"#,
+    )
+    .unwrap();
+    let base = [
+        "plan", "--start", "0.5", "-0.2", "0.15", "--target", "0.5", "0.2", "0.15", "--json",
+    ];
+    let json = |extra: &[&str], out: &Path| -> (Output, Option<serde_json::Value>) {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend(["--out", out.to_str().unwrap()]);
+        a.extend(extra);
+        let o = run(&a);
+        let j = serde_json::from_slice(&o.stdout).ok();
+        (o, j)
+    };
+    let (o, j) = json(&[], &dir.join("free"));
+    assert!(o.status.success(), "{o:?}");
+    assert_eq!(j.unwrap()["planner"], "policy");
+    let (o, j) = json(&["--scene", scene.to_str().unwrap()], &dir.join("wall"));
+    assert!(o.status.success(), "{o:?}");
+    let j = j.unwrap();
+    assert_ne!(j["planner"], "policy");
+    assert!(j["min_clearance_m"].as_f64().unwrap() > 0.0);
+    assert!(j["policy_rejected"].as_str().unwrap().contains("collides"));
+    // The policy alone is refused (exit 3: no plan, not bad input) and writes nothing.
+    let out = dir.join("policy");
+    let (o, _) = json(
+        &["--scene", scene.to_str().unwrap(), "--planner", "policy"],
+        &out,
+    );
+    assert_eq!(o.status.code(), Some(3), "{o:?}");
+    assert!(files_in(&out).is_empty());
+}
