@@ -13,6 +13,8 @@ the PyTorch agents and the training tools.
   YAML) and the collision model of a robot among them (``is_valid``, ``min_distance``,
   ``motion_valid`` and batch forms).
 - ``m2acd.Policy``, ``m2acd.plan``: trained policies and the planner of ``m2acd plan``.
+- ``m2acd.motion_plan``: a collision-free joint path among a ``CollisionModel``'s obstacles
+  (RRT-Connect, shortcuts, NURBS corner rounding), the planner of ``m2acd motion-plan``.
 - ``m2acd.nurbs``: NURBS interpolation, approximation, key points, resampling and metrics.
 - ``m2acd.envs``: the gymnasium reach environments (``m2acd/SCR3Reach-v0``,
   ``m2acd/SCR3ReachKinematic-v0``, and their goal-conditioned variants) and the native vector env.
@@ -35,6 +37,7 @@ from m2acd._native import (
     Robot,
     Scene,
     __version__,
+    motion_plan,
     plan,
 )
 
@@ -48,6 +51,7 @@ __all__ = [
     "CollisionModel",
     "Policy",
     "plan",
+    "motion_plan",
     "nurbs",
     "envs",
 ]

@@ -108,3 +108,55 @@ def test_plan_binding_reaches_the_target_and_its_joints_are_the_tcp_path():
         m2acd.plan(start, target, smoothing="spline")
     with pytest.raises(ValueError, match="outside the workspace"):
         m2acd.plan(start, [5.0, 0.0, 0.0])
+
+
+def test_motion_plan_solves_an_mbm_problem_and_the_path_is_free_when_rechecked():
+    d = MBM / "problems" / "bookshelf_small_panda"
+    scene = m2acd.Scene.from_file(d / "scene0001.yaml")
+    model = m2acd.CollisionModel.from_urdf(URDF, scene, srdf=SRDF)
+    # Start and goal from the request file (the seven arm joints, in URDF order).
+    text = (d / "request0001.yaml").read_text()
+    import re
+
+    names = model.joint_names
+
+    def values(section):
+        out = {}
+        for n in names:
+            m = re.search(rf"joint_name: {n}\s*\n\s*position: ([-0-9.e]+)", section)
+            if m:
+                out[n] = float(m.group(1))
+        return [out[n] for n in names]
+
+    goal = values(text.split("goal_constraints")[1])
+    start_block = text.split("goal_constraints")[0]
+    start_names = re.search(r"name:\s*\[([^\]]*)\]", start_block)
+    start_pos = re.search(r"position:\s*\[([^\]]*)\]", start_block)
+    if start_names and start_pos:
+        sn = [s.strip() for s in start_names.group(1).split(",")]
+        sp = [float(s) for s in start_pos.group(1).split(",")]
+        start = [sp[sn.index(n)] for n in names]
+    else:
+        pytest.skip("request start state not in flow style")
+    a = m2acd.motion_plan(model, start, goal, seed=1)
+    b = m2acd.motion_plan(model, start, goal, seed=1)
+    assert np.array_equal(a["path_rad"], b["path_rad"])
+    path = a["path_rad"]
+    assert np.allclose(path[0], start) and np.allclose(path[-1], goal)
+    # Independent re-check every 0.005 rad of joint motion.
+    for q0, q1 in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil(np.max(np.abs(q1 - q0)) / 0.005)))
+        qs = q0 + (q1 - q0) * np.linspace(0, 1, n + 1)[:, None]
+        assert model.are_valid(qs).all()
+    assert a["min_clearance_m"] > 0
+    # Bad input: ValueError; an impossible budget: TimeoutError.
+    with pytest.raises(ValueError):
+        m2acd.motion_plan(model, start[:3], goal)
+    with pytest.raises(ValueError):
+        m2acd.motion_plan(model, start)
+    with pytest.raises(ValueError):
+        m2acd.motion_plan(model, start, goal, goal_pose=[0.4, 0, 0.4])
+    with pytest.raises(ValueError):
+        m2acd.motion_plan(model, [9.0] + list(start[1:]), goal)
+    with pytest.raises(TimeoutError):
+        m2acd.motion_plan(model, start, goal, time_limit_s=1e-7)

@@ -230,9 +230,109 @@ fn plan<'py>(
     Ok(out)
 }
 
-/// Registers the class and the function.
+/// ``m2acd.motion_plan(model, start, goal=None, *, goal_pose=None, seed=0, time_limit_s=1.0)``:
+/// a collision-free joint path among the obstacles of ``model`` (an ``m2acd.CollisionModel``)
+/// by RRT-Connect, shortcuts and NURBS corner rounding (``m2acd_planner::motion``).
+///
+/// ``start`` and ``goal`` are joint configurations, rad (``(dof,)``); or ``goal_pose`` is the
+/// tip pose in the ``base`` frame, ``[x, y, z]`` (m, orientation free) or
+/// ``[x, y, z, roll, pitch, yaw]`` (rad), reached by a collision-free IK solution. The same
+/// seed gives the same path bit for bit. Returns a dict: ``planner`` (``"direct"`` or
+/// ``"rrt-connect"``), ``path_rad`` ``(N, dof)`` (waypoints joined by free straight segments),
+/// ``raw_path_rad`` (the search's path), ``goal_rad``, ``planning_time_s``,
+/// ``simplify_time_s``, ``iterations``, ``path_length_rad``, ``min_clearance_m``.
+///
+/// Bad input (wrong length, NaN, values out of limits, a start or goal in collision, an
+/// unreachable pose, both or neither goal) raises ``ValueError``; no path within the time limit
+/// raises ``TimeoutError``.
+#[pyfunction]
+#[pyo3(signature = (model, start, goal=None, *, goal_pose=None, seed=0, time_limit_s=1.0))]
+fn motion_plan<'py>(
+    py: Python<'py>,
+    model: &crate::scene::PyCollisionModel,
+    start: &Bound<'py, PyAny>,
+    goal: Option<&Bound<'py, PyAny>>,
+    goal_pose: Option<&Bound<'py, PyAny>>,
+    seed: u64,
+    time_limit_s: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    use m2acd_planner::motion::{self, Budget, Goal, MotionError, MotionOptions, MotionRequest};
+    let m = model.model.clone();
+    let dof = m.dof();
+    let start_rad = crate::convert::vector_f64(start, "start", dof)?;
+    let mut options = MotionOptions {
+        seed,
+        budget: Budget {
+            time_limit_s: positive("time_limit_s", time_limit_s, false)?,
+            ..Budget::default()
+        },
+        ..MotionOptions::default()
+    };
+    let goal = match (goal, goal_pose) {
+        (Some(g), None) => Goal::Joints(crate::convert::vector_f64(g, "goal", dof)?),
+        (None, Some(p)) => {
+            let v: Vec<f64> = p
+                .extract()
+                .map_err(|_| value_error("goal_pose", "expected a sequence of 3 or 6 numbers"))?;
+            check_finite("goal_pose", &v)?;
+            let rotation = match v.len() {
+                3 => {
+                    options.goal.position_only = true;
+                    nalgebra::UnitQuaternion::identity()
+                }
+                6 => nalgebra::UnitQuaternion::from_euler_angles(v[3], v[4], v[5]),
+                n => {
+                    return Err(value_error(
+                        "goal_pose",
+                        format!("expected 3 or 6 numbers, got {n}"),
+                    ))
+                }
+            };
+            Goal::Pose(nalgebra::Isometry3::from_parts(
+                nalgebra::Translation3::new(v[0], v[1], v[2]),
+                rotation,
+            ))
+        }
+        _ => {
+            return Err(PyValueError::new_err(
+                "give exactly one of goal (joints) and goal_pose",
+            ))
+        }
+    };
+    let request = MotionRequest { start_rad, goal };
+    let result = py.detach(|| motion::motion_plan(&m, &request, &options));
+    let p = match result {
+        Ok(p) => p,
+        Err(e @ MotionError::NoPlan { .. }) => {
+            return Err(pyo3::exceptions::PyTimeoutError::new_err(e.to_string()))
+        }
+        Err(e @ MotionError::Internal(_)) => return Err(PyRuntimeError::new_err(e.to_string())),
+        Err(e) => return Err(PyValueError::new_err(e.to_string())),
+    };
+    let out = PyDict::new(py);
+    let rows = |path: &[Vec<f64>]| {
+        array(
+            py,
+            &[path.len(), dof],
+            path.iter().flatten().copied().collect(),
+        )
+    };
+    out.set_item("planner", p.planner)?;
+    out.set_item("path_rad", rows(&p.path_rad)?)?;
+    out.set_item("raw_path_rad", rows(&p.raw_path_rad)?)?;
+    out.set_item("goal_rad", array(py, &[dof], p.goal_rad.clone())?)?;
+    out.set_item("planning_time_s", p.planning_time_s)?;
+    out.set_item("simplify_time_s", p.simplify_time_s)?;
+    out.set_item("iterations", p.stats.iterations)?;
+    out.set_item("path_length_rad", p.path_length_rad())?;
+    out.set_item("min_clearance_m", p.min_clearance_m)?;
+    Ok(out)
+}
+
+/// Registers the class and the functions.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPolicy>()?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(motion_plan, m)?)?;
     Ok(())
 }

@@ -110,7 +110,7 @@ impl PyScene {
 /// is the path of an SRDF file whose ``disable_collisions`` pairs are never tested.
 #[pyclass(module = "m2acd", frozen, name = "CollisionModel")]
 pub struct PyCollisionModel {
-    model: Arc<CollisionModel>,
+    pub(crate) model: Arc<CollisionModel>,
     ws: Mutex<CollisionWorkspace>,
 }
 
