@@ -51,7 +51,7 @@ fn panda_args(family: &str, k: usize, out: &Path, extra: &[&str]) -> Vec<String>
     .iter()
     .map(|s| s.to_string())
     .collect();
-    if !extra.iter().any(|e| *e == "--start") {
+    if !extra.contains(&"--start") {
         v.push("--request".into());
         v.push(
             dir.join(format!("request{k:04}.yaml"))

@@ -46,11 +46,7 @@ impl CliError {
     /// everything else (bad input).
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Motion(e)
-                if matches!(e, m2acd_planner::motion::MotionError::NoPlan { .. }) =>
-            {
-                3
-            }
+            CliError::Motion(m2acd_planner::motion::MotionError::NoPlan { .. }) => 3,
             CliError::Motion(m2acd_planner::motion::MotionError::Internal(_)) => 1,
             CliError::ScenePlan(m2acd_planner::auto::ScenePlanError::Internal(_)) => 1,
             CliError::ScenePlan(e) if !e.is_bad_input() => 3,
