@@ -11,7 +11,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use nalgebra::{Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::KinematicsError;
 
@@ -77,6 +77,25 @@ struct ChainJoint {
     movable: Option<usize>,
 }
 
+/// The rotation a movable joint applies about its axis, specialised for the coordinate axes.
+#[derive(Debug, Clone, Copy)]
+enum AxisRotation {
+    /// About `±x`, `±y`, `±z` (index 0–2; `sign` ±1).
+    Coordinate { index: usize, sign: f64 },
+    /// About a general unit axis.
+    General(Vector3<f64>),
+}
+
+/// One URDF joint along the chain in matrix form (for [`Robot::link_frames_into`]).
+#[derive(Debug, Clone)]
+struct MatrixJoint {
+    /// Origin rotation; `None` when it is exactly the identity.
+    rot: Option<Matrix3<f64>>,
+    trans: Vector3<f64>,
+    /// `(index into q, kind, rotation)` for a movable joint.
+    movable: Option<(usize, JointKind, AxisRotation, Vector3<f64>)>,
+}
+
 /// A serial kinematic chain (base link → tip link) loaded from URDF. See the module docs for the
 /// transform convention.
 #[derive(Debug, Clone)]
@@ -89,6 +108,8 @@ pub struct Robot {
     upper_rad: Vec<f64>,
     velocity_rad_s: Vec<f64>,
     chain: Vec<ChainJoint>,
+    /// `chain` as matrices.
+    matrix_chain: Vec<MatrixJoint>,
     segments: Vec<Segment>,
     /// Last movable joint frame (or base) → tip.
     tool: Isometry3<f64>,
@@ -202,6 +223,7 @@ impl Robot {
             upper_rad: Vec::new(),
             velocity_rad_s: Vec::new(),
             chain: Vec::new(),
+            matrix_chain: Vec::new(),
             segments: Vec::new(),
             tool: Isometry3::identity(),
         };
@@ -278,6 +300,34 @@ impl Robot {
             }
         }
         robot.tool = pending;
+        robot.matrix_chain = robot
+            .chain
+            .iter()
+            .map(|cj| {
+                let rot = cj.origin.rotation.to_rotation_matrix().into_inner();
+                MatrixJoint {
+                    rot: (rot != Matrix3::identity()).then_some(rot),
+                    trans: cj.origin.translation.vector,
+                    movable: cj.movable.map(|i| {
+                        let seg = &robot.segments[i];
+                        let a = seg.axis.into_inner();
+                        let coordinate = (0..3).find_map(|k| {
+                            let others_zero = (0..3).all(|m| m == k || a[m] == 0.0);
+                            (others_zero && a[k].abs() == 1.0).then_some(AxisRotation::Coordinate {
+                                index: k,
+                                sign: a[k],
+                            })
+                        });
+                        (
+                            i,
+                            seg.kind,
+                            coordinate.unwrap_or(AxisRotation::General(a)),
+                            a,
+                        )
+                    }),
+                }
+            })
+            .collect();
         Ok(robot)
     }
 
@@ -427,6 +477,67 @@ impl Robot {
                 t *= self.segments[i].motion(q[i]);
             }
             *o = t;
+        }
+        Ok(())
+    }
+
+    /// [`Robot::link_poses_into`] as rotation matrices `rot[k]` and positions `pos[k]` (both of
+    /// length `link_names().len()`): `p_base = rot[k] · p_link + pos[k]`. Composes 3×3 matrices
+    /// instead of quaternions, with the rotation about a coordinate axis applied to two columns
+    /// only, so it is the cheaper form where the rotation is wanted as a matrix (collision
+    /// checking); it agrees with `link_poses_into` to round-off (~1e-16).
+    pub fn link_frames_into(
+        &self,
+        q: &[f64],
+        rot: &mut [Matrix3<f64>],
+        pos: &mut [Vector3<f64>],
+    ) -> Result<(), KinematicsError> {
+        self.check_q(q, "joint values")?;
+        let n = self.link_names.len();
+        if rot.len() != n || pos.len() != n {
+            return Err(KinematicsError::WrongDof {
+                expected: n,
+                got: rot.len().min(pos.len()),
+            });
+        }
+        let mut r = Matrix3::identity();
+        let mut t = Vector3::zeros();
+        rot[0] = r;
+        pos[0] = t;
+        for (k, mj) in self.matrix_chain.iter().enumerate() {
+            t += r * mj.trans;
+            if let Some(o) = &mj.rot {
+                r *= o;
+            }
+            if let Some((i, kind, axis, a)) = &mj.movable {
+                let qi = q[*i];
+                match kind {
+                    JointKind::Prismatic => t += r * (a * qi),
+                    JointKind::Revolute => match *axis {
+                        AxisRotation::Coordinate { index, sign } => {
+                            let (s, c) = (sign * qi).sin_cos();
+                            // Columns (u, v) turn in their plane: R·Rot_k(q).
+                            let (u, v) = match index {
+                                0 => (1, 2),
+                                1 => (2, 0),
+                                _ => (0, 1),
+                            };
+                            let cu = r.column(u).into_owned();
+                            let cv = r.column(v).into_owned();
+                            r.set_column(u, &(cu * c + cv * s));
+                            r.set_column(v, &(cv * c - cu * s));
+                        }
+                        AxisRotation::General(a) => {
+                            let (s, c) = qi.sin_cos();
+                            let kx = a.cross_matrix();
+                            let m = Matrix3::identity() + kx * s + kx * kx * (1.0 - c);
+                            r *= m;
+                        }
+                    },
+                }
+            }
+            rot[k + 1] = r;
+            pos[k + 1] = t;
         }
         Ok(())
     }

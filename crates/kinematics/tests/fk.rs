@@ -181,6 +181,64 @@ fn link_poses_end_at_fk_and_are_consistent() {
 }
 
 #[test]
+fn link_frames_match_link_poses() {
+    // The shipped robots (axes ±y, ±z; origins with and without rotation) and a chain with a
+    // general axis, a negative coordinate axis, a prismatic joint and fixed joints between.
+    let mixed = r#"<robot name="mixed">
+      <link name="a"/><link name="b"/><link name="c"/><link name="d"/><link name="e"/><link name="f"/>
+      <joint name="j1" type="revolute"><parent link="a"/><child link="b"/>
+        <origin xyz="0.1 0.2 0.3" rpy="0.3 -0.2 0.1"/><axis xyz="0.3 -0.5 0.8"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="fx" type="fixed"><parent link="b"/><child link="c"/>
+        <origin xyz="0 0.4 0" rpy="1.0 0 0.5"/></joint>
+      <joint name="j2" type="prismatic"><parent link="c"/><child link="d"/>
+        <origin xyz="0.2 0 0" rpy="0 0.7 0"/><axis xyz="1 1 0"/>
+        <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+      <joint name="j3" type="revolute"><parent link="d"/><child link="e"/>
+        <origin xyz="0 0 0.3" rpy="0 0 0"/><axis xyz="-1 0 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="j4" type="continuous"><parent link="e"/><child link="f"/>
+        <origin xyz="0 0.1 0" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit effort="1" velocity="1"/></joint>
+    </robot>"#;
+    let robots = [
+        Robot::scr3(),
+        Robot::panda(),
+        Robot::from_urdf_str(mixed, "a", "f").unwrap(),
+    ];
+    for robot in robots {
+        let n = robot.link_names().len();
+        let mut rot = vec![nalgebra::Matrix3::zeros(); n];
+        let mut pos = vec![Vector3::zeros(); n];
+        let mut poses = vec![nalgebra::Isometry3::identity(); n];
+        let mut rng = ChaCha8Rng::seed_from_u64(15);
+        for _ in 0..200 {
+            let q: Vec<f64> = (0..robot.dof())
+                .map(|i| {
+                    let (lo, hi) = (robot.lower_limits_rad()[i], robot.upper_limits_rad()[i]);
+                    rand::Rng::random_range(&mut rng, lo.max(-3.0)..hi.min(3.0))
+                })
+                .collect();
+            robot.link_frames_into(&q, &mut rot, &mut pos).unwrap();
+            robot.link_poses_into(&q, &mut poses).unwrap();
+            for k in 0..n {
+                let r = poses[k].rotation.to_rotation_matrix().into_inner();
+                assert!(
+                    (rot[k] - r).abs().max() < 1e-14,
+                    "{} link {k}",
+                    robot.name()
+                );
+                assert!((pos[k] - poses[k].translation.vector).norm() < 1e-14);
+            }
+        }
+        let mut short = vec![Vector3::zeros(); n - 1];
+        assert!(robot
+            .link_frames_into(&robot.neutral_q(), &mut rot, &mut short)
+            .is_err());
+        assert!(robot.link_frames_into(&[0.0], &mut rot, &mut pos).is_err());
+    }
+}
+
+#[test]
 fn jacobian_matches_central_differences() {
     let h = 1e-6;
     for robot in [Robot::scr3(), Robot::panda()] {
