@@ -88,7 +88,8 @@ fn main() {
         let dir = mbm().join("problems").join(format!("{family}_panda"));
         for k in 1..=15 {
             let scene = Scene::from_file(dir.join(format!("scene{k:04}.yaml"))).unwrap();
-            let req = MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
+            let req =
+                MotionPlanRequest::from_file(dir.join(format!("request{k:04}.yaml"))).unwrap();
             let model = CollisionModel::new(&robot, &scene, &options).unwrap();
             let start = req.start_for(robot.joint_names()).unwrap();
             let goal = req.goal_for(robot.joint_names()).unwrap();
@@ -99,8 +100,8 @@ fn main() {
                 (fi * 100 + k) as u64,
                 &[(start, goal)],
             );
-            let padded = CollisionModel::new(&robot, &scene, &options.clone().with_padding(0.02))
-                .unwrap();
+            let padded =
+                CollisionModel::new(&robot, &scene, &options.clone().with_padding(0.02)).unwrap();
             run(
                 &format!("{family}/{k}/pad"),
                 &padded,
@@ -138,7 +139,13 @@ fn main() {
             ..CollisionOptions::default()
         };
         let model = CollisionModel::new(&scr3, &scene, &options).unwrap();
-        run(&format!("scr3/{bi}"), &model, configs * 20, 900 + bi as u64, &[]);
+        run(
+            &format!("scr3/{bi}"),
+            &model,
+            configs * 20,
+            900 + bi as u64,
+            &[],
+        );
     }
     // Shapes of every kind against every kind (no spheres only): a one-link arm.
     let kinds = [
@@ -195,6 +202,12 @@ fn main() {
             &CollisionOptions::default(),
         )
         .unwrap();
-        run(&format!("one/{ki}"), &model, configs * 3, 950 + ki as u64, &[]);
+        run(
+            &format!("one/{ki}"),
+            &model,
+            configs * 3,
+            950 + ki as u64,
+            &[],
+        );
     }
 }

@@ -15,6 +15,7 @@
 
 #![warn(missing_docs)]
 
+mod bounds;
 pub mod error;
 pub mod geometry;
 pub mod json;

@@ -14,10 +14,23 @@
 //!
 //! **Distances.** A robot sphere against a box, sphere, cylinder or capsule (and those
 //! against an obstacle sphere) use the closed-form signed distances of
-//! [`Shape::signed_distance`] in `f64`; every other pair goes through parry (GJK/EPA, `f32`,
-//! so ~1e-6 m round-off), triangle meshes as surfaces. Each link has a bounding sphere, tested
-//! against each obstacle (exact signed distance of the sphere's centre) before its shapes are.
+//! [`Shape::signed_distance`] in `f64`; every other pair goes through parry (GJK/EPA, `f32`),
+//! triangle meshes as surfaces.
 //!
+//! **Culls** (none changes a closed-form answer; see `bounds` for the parry pairs). Per
+//! configuration the chain is placed by rotation-matrix FK ([`Robot::link_frames_into`]).
+//! Each link has a bounding ball; against each obstacle it is tested first by the L∞
+//! distance of its centre to the obstacle's world AABB (no rotation, no square root,
+//! vectorised over the obstacles), then by the exact signed distance of its centre; only then
+//! are its shapes placed and tested, its spheres in one branch-free loop per obstacle kind.
+//! Robot–robot pairs: link balls, then each shape's ball against the other link's, then the
+//! shape pairs. A pair parry would answer (cylinders, capsules, boxes, meshes) is first
+//! bounded in closed form (capsule and separating-axis bounds): it is skipped when the lower
+//! bound clears the threshold by `PARRY_MARGIN_M` (0.1 mm), and in contact tests called
+//! touching when an upper bound shows 2 mm of overlap. parry's distances are never short
+//! (its witnesses are points of the shapes) but its GJK sometimes reports 0 for pairs
+//! millimetres apart (1 in ~30,000 near-contact poses of a cylinder and a box, up to 6.9 mm);
+//! those pairs no longer reach it, which is the one way the culls change an answer.
 //! **Motions.** [`CollisionModel::motion_valid`] checks the joint-space segment `q0 → q1` at
 //! `n + 1` evenly spaced configurations, `n = ⌈Σᵢ rᵢ |Δqᵢ| / motion_resolution_m⌉`, where `rᵢ`
 //! bounds the distance from joint `i`'s axis to any collision point below it (sum of the link
@@ -30,10 +43,13 @@ use m2acd_kinematics::Robot;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d::shape::SharedShape;
 
+use crate::bounds::{
+    box_swept_bound, box_swept_upper, swept_swept_bound, swept_swept_upper, Swept,
+};
 use crate::error::CollisionError;
 use crate::geometry::{srdf_disabled_pairs, RobotGeometry};
 use crate::scene::Scene;
-use crate::shape::Shape;
+use crate::shape::{sdf_box, sdf_capsule, sdf_cylinder, sdf_sphere, Shape};
 
 /// Which kinds of contact a configuration has.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -129,11 +145,28 @@ impl CollisionOptions {
     }
 }
 
+/// How far a closed-form lower bound must clear the threshold before a pair that parry would
+/// answer is skipped: parry works in `f32` and its distances are good to ~1e-6 m, so a pair
+/// whose bound clears the threshold by this much is one parry would also call clear.
+const PARRY_MARGIN_M: f64 = 1e-4;
+/// How far a bounding-ball cull in front of a closed-form test must clear the threshold
+/// (covers the round-off of the ball sums, so the cull never hides a pair the exact test
+/// would find).
+const CULL_EPS_M: f64 = 1e-9;
+/// How far a closed-form upper bound must be below zero before a contact test calls a parry
+/// pair touching without asking parry: with 2 mm of overlap parry's GJK cannot end anywhere
+/// but at "intersecting" (its touching tolerance is ~1e-3 of the shapes' size).
+const OVERLAP_MARGIN_M: f64 = 2e-3;
+
 #[derive(Debug, Clone)]
 struct RobotShape {
     link: usize,
     /// Pose in the chain link's frame.
     local: Isometry3<f64>,
+    /// `local`'s rotation as a matrix.
+    local_rot: Matrix3<f64>,
+    /// `local`'s `z` axis (a cylinder's or capsule's axis) in the chain link's frame.
+    local_axis: Vector3<f64>,
     shape: Shape,
     parry: SharedShape,
     /// `local · R` (parry's frame).
@@ -146,48 +179,190 @@ struct RobotLink {
     name: String,
     chain_link: usize,
     body: usize,
+    /// The link's shapes, its spheres first: `shapes.start..spheres_end` are spheres.
     shapes: std::ops::Range<usize>,
+    spheres_end: usize,
     /// Bounding sphere in the chain link's frame.
     center: Vector3<f64>,
     radius: f64,
     support_exempt: bool,
 }
 
+/// An obstacle's closed form, matched once per obstacle rather than once per test.
+#[derive(Debug, Clone, Copy)]
+enum Sdf {
+    Box([f64; 3]),
+    Sphere(f64),
+    Cylinder(f64, f64),
+    Capsule(f64, f64),
+    Mesh,
+}
+
+impl Sdf {
+    fn of(shape: &Shape) -> Self {
+        match *shape {
+            Shape::Box { half_extents_m } => Sdf::Box(half_extents_m),
+            Shape::Sphere { radius_m } => Sdf::Sphere(radius_m),
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => Sdf::Cylinder(radius_m, half_height_m),
+            Shape::Capsule {
+                radius_m,
+                half_height_m,
+            } => Sdf::Capsule(radius_m, half_height_m),
+            Shape::Mesh(_) => Sdf::Mesh,
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 struct StaticObstacle {
     name: String,
     shape: Shape,
+    sdf: Sdf,
     /// `p_local = inv_rot · p + inv_trans`.
     inv_rot: Matrix3<f64>,
     inv_trans: Vector3<f64>,
+    /// The pose's rotation as a matrix.
+    rot: Matrix3<f64>,
     pose: Isometry3<f64>,
     parry: SharedShape,
     parry_pose: parry3d::math::Pose,
     support: bool,
 }
 
+/// The obstacles' world AABBs, by coordinate (centre `c`, half extents `e`).
+#[derive(Debug, Clone, Default)]
+struct ObstacleAabbs {
+    c: [Vec<f64>; 3],
+    e: [Vec<f64>; 3],
+}
+
+impl ObstacleAabbs {
+    fn of(obstacles: &[StaticObstacle]) -> Self {
+        let mut a = Self::default();
+        for ob in obstacles {
+            let (c, e) = ob.aabb();
+            for i in 0..3 {
+                a.c[i].push(c[i]);
+                a.e[i].push(e[i]);
+            }
+        }
+        a
+    }
+}
+
+/// `max` without NaN handling (the culls see finite values only), so it vectorises to one
+/// instruction.
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 impl StaticObstacle {
-    #[inline]
-    fn to_local(&self, p: &Vector3<f64>) -> Point3<f64> {
-        Point3::from(self.inv_rot * p + self.inv_trans)
+    /// World AABB: centre and half extents.
+    fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let c = self.pose.translation.vector;
+        let r = &self.rot;
+        let swept = |hh: f64, rad: f64, cylinder: bool| {
+            Vector3::from_fn(|i, _| {
+                let a = r[(i, 2)];
+                let across = if cylinder {
+                    (1.0 - a * a).max(0.0).sqrt()
+                } else {
+                    1.0
+                };
+                hh * a.abs() + rad * across
+            })
+        };
+        match (&self.sdf, &self.shape) {
+            (Sdf::Box(h), _) => (c, r.abs() * Vector3::from(*h)),
+            (Sdf::Sphere(rad), _) => (c, Vector3::repeat(*rad)),
+            (Sdf::Cylinder(rad, hh), _) => (c, swept(*hh, *rad, true)),
+            (Sdf::Capsule(rad, hh), _) => (c, swept(*hh, *rad, false)),
+            (Sdf::Mesh, Shape::Mesh(m)) => {
+                let mut lo = Vector3::repeat(f64::INFINITY);
+                let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+                for v in &m.vertices_m {
+                    let w = self.pose * Point3::new(v[0], v[1], v[2]);
+                    lo = lo.inf(&w.coords);
+                    hi = hi.sup(&w.coords);
+                }
+                ((lo + hi) / 2.0, (hi - lo) / 2.0)
+            }
+            (Sdf::Mesh, _) => unreachable!("Sdf::Mesh comes from Shape::Mesh"),
+        }
+    }
+
+    #[inline(always)]
+    fn local(&self, x: f64, y: f64, z: f64) -> (f64, f64, f64) {
+        let m = &self.inv_rot;
+        let t = &self.inv_trans;
+        (
+            m[(0, 0)] * x + m[(0, 1)] * y + m[(0, 2)] * z + t.x,
+            m[(1, 0)] * x + m[(1, 1)] * y + m[(1, 2)] * z + t.y,
+            m[(2, 0)] * x + m[(2, 1)] * y + m[(2, 2)] * z + t.z,
+        )
     }
 
     /// Signed distance from a world point; `None` for meshes.
     #[inline]
-    fn sdf(&self, p: &Vector3<f64>) -> Option<f64> {
-        self.shape.signed_distance(&self.to_local(p))
+    fn sdf_at(&self, x: f64, y: f64, z: f64) -> Option<f64> {
+        let (x, y, z) = self.local(x, y, z);
+        Some(match self.sdf {
+            Sdf::Box(h) => sdf_box(&h, x, y, z),
+            Sdf::Sphere(r) => sdf_sphere(r, x, y, z),
+            Sdf::Cylinder(r, h) => sdf_cylinder(r, h, x, y, z),
+            Sdf::Capsule(r, h) => sdf_capsule(r, h, x, y, z),
+            Sdf::Mesh => return None,
+        })
+    }
+
+    /// The obstacle as a capsule/cylinder, if it is one.
+    fn swept(&self) -> Option<Swept> {
+        let (radius, half_height, cylinder) = match self.sdf {
+            Sdf::Cylinder(r, h) => (r, h, true),
+            Sdf::Capsule(r, h) => (r, h, false),
+            _ => return None,
+        };
+        Some(Swept {
+            center: self.pose.translation.vector,
+            axis: self.rot.column(2).into_owned(),
+            half_height,
+            radius,
+            cylinder,
+        })
     }
 }
 
 /// Per-call scratch of the queries: create one with [`CollisionModel::workspace`] per thread.
 #[derive(Debug, Clone)]
 pub struct CollisionWorkspace {
-    chain: Vec<Isometry3<f64>>,
+    /// Chain link frames of the placed configuration (rotation, position).
     chain_rot: Vec<Matrix3<f64>>,
-    link_center: Vec<Vector3<f64>>,
-    shape_center: Vec<Vector3<f64>>,
+    chain_pos: Vec<Vector3<f64>>,
+    /// The same as isometries, computed only when a parry query needs them (`iso_ok`).
+    chain: Vec<Isometry3<f64>>,
+    iso_ok: bool,
+    /// The placed configuration.
+    q_placed: Vec<f64>,
+    /// Link bounding-sphere centres, by coordinate.
+    link_x: Vec<f64>,
+    link_y: Vec<f64>,
+    link_z: Vec<f64>,
+    /// Shape centres, by coordinate (valid for the links with `placed`).
+    shape_x: Vec<f64>,
+    shape_y: Vec<f64>,
+    shape_z: Vec<f64>,
     /// Shapes of link `l` placed for the current configuration when `placed[l]`.
     placed: Vec<bool>,
+    /// Lower bounds of one link's distances to the obstacles.
+    bound: Vec<f64>,
     q: Vec<f64>,
 }
 
@@ -197,7 +372,16 @@ pub struct CollisionModel {
     robot: Robot,
     links: Vec<RobotLink>,
     shapes: Vec<RobotShape>,
+    /// Shape centres in their chain link's frame and bounding radii (exact for spheres), by
+    /// coordinate.
+    shape_lx: Vec<f64>,
+    shape_ly: Vec<f64>,
+    shape_lz: Vec<f64>,
+    shape_r: Vec<f64>,
+    /// Link bounding radii.
+    link_r: Vec<f64>,
     obstacles: Vec<StaticObstacle>,
+    aabbs: ObstacleAabbs,
     self_pairs: Vec<(usize, usize)>,
     padding_m: f64,
     motion_resolution_m: f64,
@@ -212,6 +396,25 @@ fn to_parry_pose(iso: &Isometry3<f64>) -> parry3d::math::Pose {
         parry3d::math::Vector::new(t.x as f32, t.y as f32, t.z as f32),
         parry3d::math::Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
     )
+}
+
+/// `sdf(obstacle frame point) − r` of spheres `range` (placed) against obstacle `ob`, into
+/// `f`'s reduction: the loop is branch-free over the shape arrays so it vectorises.
+#[inline(always)]
+fn spheres_fold<F: Fn(f64, f64, f64) -> f64>(
+    xs: &[f64],
+    ys: &[f64],
+    zs: &[f64],
+    rs: &[f64],
+    ob: &StaticObstacle,
+    sdf: F,
+) -> f64 {
+    let mut best = f64::INFINITY;
+    for i in 0..xs.len().min(ys.len()).min(zs.len()).min(rs.len()) {
+        let (x, y, z) = ob.local(xs[i], ys[i], zs[i]);
+        best = best.min(sdf(x, y, z) - rs[i]);
+    }
+    best
 }
 
 impl CollisionModel {
@@ -268,7 +471,10 @@ impl CollisionModel {
         let mut shapes = Vec::new();
         for (li, gl) in geometry.links.iter().enumerate() {
             let start = shapes.len();
-            for s in &gl.shapes {
+            // Spheres first: the loops test them together.
+            let mut own: Vec<_> = gl.shapes.iter().collect();
+            own.sort_by_key(|s| !matches!(s.shape, Shape::Sphere { .. }));
+            for s in own {
                 let local = gl.offset * s.origin;
                 let (parry, r) = s.shape.to_parry(true).map_err(|m| {
                     crate::SceneError::field(format!("link `{}` collision", gl.name), m)
@@ -276,6 +482,8 @@ impl CollisionModel {
                 shapes.push(RobotShape {
                     link: li,
                     local,
+                    local_rot: local.rotation.to_rotation_matrix().into_inner(),
+                    local_axis: local.rotation * Vector3::z(),
                     parry_local: local * r,
                     radius: s.shape.bounding_radius_m(),
                     shape: s.shape.clone(),
@@ -284,6 +492,11 @@ impl CollisionModel {
             }
             // Bounding sphere: centred on the mean of the shape centres.
             let range = start..shapes.len();
+            let spheres_end = start
+                + shapes[range.clone()]
+                    .iter()
+                    .take_while(|s| matches!(s.shape, Shape::Sphere { .. }))
+                    .count();
             let n = range.len() as f64;
             let center = shapes[range.clone()]
                 .iter()
@@ -299,9 +512,10 @@ impl CollisionModel {
                 chain_link: gl.chain_link,
                 body: gl.body,
                 shapes: range,
+                spheres_end,
                 center,
                 radius,
-                support_exempt: exempt.iter().any(|e| *e == gl.name),
+                support_exempt: exempt.contains(&gl.name),
             });
         }
 
@@ -383,8 +597,14 @@ impl CollisionModel {
 
         Ok(Self {
             robot: robot.clone(),
+            shape_lx: shapes.iter().map(|s| s.local.translation.x).collect(),
+            shape_ly: shapes.iter().map(|s| s.local.translation.y).collect(),
+            shape_lz: shapes.iter().map(|s| s.local.translation.z).collect(),
+            shape_r: shapes.iter().map(|s| s.radius).collect(),
+            link_r: links.iter().map(|l| l.radius).collect(),
             links,
             shapes,
+            aabbs: ObstacleAabbs::of(&obstacles),
             obstacles,
             self_pairs,
             padding_m: options.padding_m,
@@ -396,12 +616,21 @@ impl CollisionModel {
     /// A workspace for this model's queries.
     pub fn workspace(&self) -> CollisionWorkspace {
         let n = self.robot.link_names().len();
+        let (nl, ns) = (self.links.len(), self.shapes.len());
         CollisionWorkspace {
-            chain: vec![Isometry3::identity(); n],
             chain_rot: vec![Matrix3::identity(); n],
-            link_center: vec![Vector3::zeros(); self.links.len()],
-            shape_center: vec![Vector3::zeros(); self.shapes.len()],
-            placed: vec![false; self.links.len()],
+            chain_pos: vec![Vector3::zeros(); n],
+            chain: vec![Isometry3::identity(); n],
+            iso_ok: false,
+            q_placed: vec![0.0; self.robot.dof()],
+            link_x: vec![0.0; nl],
+            link_y: vec![0.0; nl],
+            link_z: vec![0.0; nl],
+            shape_x: vec![0.0; ns],
+            shape_y: vec![0.0; ns],
+            shape_z: vec![0.0; ns],
+            placed: vec![false; nl],
+            bound: vec![0.0; self.obstacles.len()],
             q: vec![0.0; self.robot.dof()],
         }
     }
@@ -457,19 +686,31 @@ impl CollisionModel {
         Ok(())
     }
 
-    /// FK into the workspace: chain poses and link bounding-sphere centres.
+    /// FK into the workspace (rotation-matrix form) and the link bounding-sphere centres.
     fn place(&self, ws: &mut CollisionWorkspace, q: &[f64]) -> Result<(), CollisionError> {
         self.check_q(q)?;
-        self.robot.link_poses_into(q, &mut ws.chain)?;
-        for (r, t) in ws.chain_rot.iter_mut().zip(&ws.chain) {
-            *r = t.rotation.to_rotation_matrix().into_inner();
-        }
+        self.robot
+            .link_frames_into(q, &mut ws.chain_rot, &mut ws.chain_pos)?;
+        ws.q_placed.copy_from_slice(q);
+        ws.iso_ok = false;
         for (k, l) in self.links.iter().enumerate() {
-            let c = l.chain_link;
-            ws.link_center[k] = ws.chain_rot[c] * l.center + ws.chain[c].translation.vector;
+            let c = ws.chain_rot[l.chain_link] * l.center + ws.chain_pos[l.chain_link];
+            ws.link_x[k] = c.x;
+            ws.link_y[k] = c.y;
+            ws.link_z[k] = c.z;
         }
         ws.placed.iter_mut().for_each(|p| *p = false);
         Ok(())
+    }
+
+    /// The chain as isometries, for parry (the quaternion FK of `Robot::link_poses_into`).
+    fn ensure_isometries(&self, ws: &mut CollisionWorkspace) {
+        if !ws.iso_ok {
+            self.robot
+                .link_poses_into(&ws.q_placed, &mut ws.chain)
+                .expect("the placed configuration was checked");
+            ws.iso_ok = true;
+        }
     }
 
     #[inline]
@@ -479,44 +720,184 @@ impl CollisionModel {
         }
         let link = &self.links[l];
         let c = link.chain_link;
-        for k in link.shapes.clone() {
-            ws.shape_center[k] = ws.chain_rot[c] * self.shapes[k].local.translation.vector
-                + ws.chain[c].translation.vector;
+        let r = &ws.chain_rot[c];
+        let t = &ws.chain_pos[c];
+        let range = link.shapes.clone();
+        let (lx, ly, lz) = (
+            &self.shape_lx[range.clone()],
+            &self.shape_ly[range.clone()],
+            &self.shape_lz[range.clone()],
+        );
+        let (sx, sy, sz) = (
+            &mut ws.shape_x[range.clone()],
+            &mut ws.shape_y[range.clone()],
+            &mut ws.shape_z[range],
+        );
+        for i in 0..lx.len().min(ly.len()).min(lz.len()) {
+            let (x, y, z) = (lx[i], ly[i], lz[i]);
+            sx[i] = r[(0, 0)] * x + r[(0, 1)] * y + r[(0, 2)] * z + t.x;
+            sy[i] = r[(1, 0)] * x + r[(1, 1)] * y + r[(1, 2)] * z + t.y;
+            sz[i] = r[(2, 0)] * x + r[(2, 1)] * y + r[(2, 2)] * z + t.z;
         }
         ws.placed[l] = true;
     }
 
-    fn shape_world(&self, ws: &CollisionWorkspace, k: usize) -> Isometry3<f64> {
-        ws.chain[self.links[self.shapes[k].link].chain_link] * self.shapes[k].local
+    #[inline]
+    fn shape_center(&self, ws: &CollisionWorkspace, k: usize) -> Vector3<f64> {
+        Vector3::new(ws.shape_x[k], ws.shape_y[k], ws.shape_z[k])
+    }
+
+    #[inline]
+    fn link_center(&self, ws: &CollisionWorkspace, l: usize) -> Vector3<f64> {
+        Vector3::new(ws.link_x[l], ws.link_y[l], ws.link_z[l])
+    }
+
+    /// World rotation of robot shape `k`.
+    fn shape_rot(&self, ws: &CollisionWorkspace, k: usize) -> Matrix3<f64> {
+        let s = &self.shapes[k];
+        ws.chain_rot[self.links[s.link].chain_link] * s.local_rot
+    }
+
+    /// World point `p` in the frame of robot shape `k` (placed).
+    fn to_shape_frame(&self, ws: &CollisionWorkspace, k: usize, p: &Vector3<f64>) -> Point3<f64> {
+        Point3::from(self.shape_rot(ws, k).transpose() * (p - self.shape_center(ws, k)))
+    }
+
+    /// Robot shape `k` (placed) as a capsule/cylinder in the world, if it is one.
+    fn shape_swept(&self, ws: &CollisionWorkspace, k: usize) -> Option<Swept> {
+        let (radius, half_height, cylinder) = match self.shapes[k].shape {
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => (radius_m, half_height_m, true),
+            Shape::Capsule {
+                radius_m,
+                half_height_m,
+            } => (radius_m, half_height_m, false),
+            _ => return None,
+        };
+        let s = &self.shapes[k];
+        Some(Swept {
+            center: self.shape_center(ws, k),
+            axis: ws.chain_rot[self.links[s.link].chain_link] * s.local_axis,
+            half_height,
+            radius,
+            cylinder,
+        })
+    }
+
+    /// Closed-form lower and upper bounds of the signed distance of robot shape `k`
+    /// (placed) and obstacle `o`, for the pairs parry answers (`(−∞, +∞)` where there are
+    /// none).
+    fn shape_obstacle_bounds(&self, ws: &CollisionWorkspace, k: usize, o: usize) -> (f64, f64) {
+        let ob = &self.obstacles[o];
+        if let Some(s) = self.shape_swept(ws, k) {
+            if let Sdf::Box(h) = ob.sdf {
+                let local = Swept {
+                    center: ob.inv_rot * s.center + ob.inv_trans,
+                    axis: ob.inv_rot * s.axis,
+                    ..s
+                };
+                return (box_swept_bound(&h, &local), box_swept_upper(&h, &local));
+            }
+            if let Some(t) = ob.swept() {
+                return (swept_swept_bound(&s, &t), swept_swept_upper(&s, &t));
+            }
+        } else if let (Shape::Box { half_extents_m }, Some(t)) = (&self.shapes[k].shape, ob.swept())
+        {
+            let rt = self.shape_rot(ws, k).transpose();
+            let local = Swept {
+                center: rt * (t.center - self.shape_center(ws, k)),
+                axis: rt * t.axis,
+                ..t
+            };
+            return (
+                box_swept_bound(half_extents_m, &local),
+                box_swept_upper(half_extents_m, &local),
+            );
+        }
+        (f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// The same for robot shapes `a` and `b` (both placed).
+    fn shape_shape_bounds(&self, ws: &CollisionWorkspace, a: usize, b: usize) -> (f64, f64) {
+        let (sa, sb) = (self.shape_swept(ws, a), self.shape_swept(ws, b));
+        let (s, other) = match (sa, sb) {
+            (Some(sa), Some(sb)) => {
+                return (swept_swept_bound(&sa, &sb), swept_swept_upper(&sa, &sb));
+            }
+            (Some(s), None) => (s, b),
+            (None, Some(s)) => (s, a),
+            (None, None) => return (f64::NEG_INFINITY, f64::INFINITY),
+        };
+        if let Shape::Box { half_extents_m } = &self.shapes[other].shape {
+            let rt = self.shape_rot(ws, other).transpose();
+            let local = Swept {
+                center: rt * (s.center - self.shape_center(ws, other)),
+                axis: rt * s.axis,
+                ..s
+            };
+            (
+                box_swept_bound(half_extents_m, &local),
+                box_swept_upper(half_extents_m, &local),
+            )
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
     }
 
     /// Signed distance between robot shape `k` (placed) and obstacle `o`; with `signed`
-    /// false, parry pairs report 0 for any overlap (enough for contact tests).
-    fn shape_obstacle(&self, ws: &CollisionWorkspace, k: usize, o: usize, signed: bool) -> f64 {
+    /// false, parry pairs report 0 for any overlap (enough for contact tests). A parry pair
+    /// whose closed-form lower bound exceeds `cutoff` by more than parry's round-off is not
+    /// asked: the bound (> `cutoff`) is returned; nor, without `signed`, one whose upper bound
+    /// is below `−OVERLAP_MARGIN_M`: 0 is returned, parry's answer for an overlap.
+    fn shape_obstacle(
+        &self,
+        ws: &mut CollisionWorkspace,
+        k: usize,
+        o: usize,
+        signed: bool,
+        cutoff: f64,
+    ) -> f64 {
         let s = &self.shapes[k];
         let ob = &self.obstacles[o];
         if let Shape::Sphere { radius_m } = s.shape {
-            if let Some(d) = ob.sdf(&ws.shape_center[k]) {
+            if let Some(d) = ob.sdf_at(ws.shape_x[k], ws.shape_y[k], ws.shape_z[k]) {
                 return d - radius_m;
             }
         }
         if let Shape::Sphere { radius_m } = ob.shape {
-            let w = self.shape_world(ws, k);
-            let p = w.inverse_transform_point(&Point3::from(ob.pose.translation.vector));
+            let p = self.to_shape_frame(ws, k, &ob.pose.translation.vector);
             if let Some(d) = s.shape.signed_distance(&p) {
                 return d - radius_m;
             }
         }
+        let (lower, upper) = self.shape_obstacle_bounds(ws, k, o);
+        if lower > cutoff + PARRY_MARGIN_M {
+            return lower;
+        }
+        if !signed && upper < -OVERLAP_MARGIN_M {
+            return 0.0;
+        }
+        self.ensure_isometries(ws);
         let pose = to_parry_pose(&(ws.chain[self.links[s.link].chain_link] * s.parry_local));
         parry_distance(&pose, &s.parry, &ob.parry_pose, &ob.parry, signed)
     }
 
-    /// Signed distance between robot shapes `a` and `b` (both placed).
-    fn shape_shape(&self, ws: &CollisionWorkspace, a: usize, b: usize, signed: bool) -> f64 {
+    /// Signed distance between robot shapes `a` and `b` (both placed); `cutoff` as for
+    /// [`Self::shape_obstacle`].
+    fn shape_shape(
+        &self,
+        ws: &mut CollisionWorkspace,
+        a: usize,
+        b: usize,
+        signed: bool,
+        cutoff: f64,
+    ) -> f64 {
         let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
         match (&sa.shape, &sb.shape) {
             (Shape::Sphere { radius_m: ra }, Shape::Sphere { radius_m: rb }) => {
-                (ws.shape_center[a] - ws.shape_center[b]).norm() - ra - rb
+                (self.shape_center(ws, a) - self.shape_center(ws, b)).norm() - ra - rb
             }
             (Shape::Sphere { radius_m }, other) | (other, Shape::Sphere { radius_m })
                 if !matches!(other, Shape::Mesh(_)) =>
@@ -526,11 +907,18 @@ impl CollisionModel {
                 } else {
                     (b, a)
                 };
-                let w = self.shape_world(ws, prim);
-                let p = w.inverse_transform_point(&Point3::from(ws.shape_center[sphere]));
+                let p = self.to_shape_frame(ws, prim, &self.shape_center(ws, sphere));
                 other.signed_distance(&p).unwrap_or(f64::INFINITY) - radius_m
             }
             _ => {
+                let (lower, upper) = self.shape_shape_bounds(ws, a, b);
+                if lower > cutoff + PARRY_MARGIN_M {
+                    return lower;
+                }
+                if !signed && upper < -OVERLAP_MARGIN_M {
+                    return 0.0;
+                }
+                self.ensure_isometries(ws);
                 let pa =
                     to_parry_pose(&(ws.chain[self.links[sa.link].chain_link] * sa.parry_local));
                 let pb =
@@ -540,17 +928,127 @@ impl CollisionModel {
         }
     }
 
-    /// Lower bound of the distance between link `l`'s bounding sphere and obstacle `o`.
+    /// Lower bounds of the distances of link `l`'s ball to every obstacle's AABB (the L∞
+    /// distance of the ball's centre minus its radius) into `out`: no rotation, no square
+    /// root, vectorised over the obstacles.
     #[inline]
-    fn link_obstacle_bound(&self, ws: &CollisionWorkspace, l: usize, o: usize) -> f64 {
+    fn link_aabb_bounds(&self, ws: &CollisionWorkspace, l: usize, out: &mut [f64]) {
+        let (x, y, z, r) = (ws.link_x[l], ws.link_y[l], ws.link_z[l], self.link_r[l]);
+        let [cx, cy, cz] = &self.aabbs.c;
+        let [ex, ey, ez] = &self.aabbs.e;
+        let n = out.len().min(cx.len()).min(cy.len()).min(cz.len());
+        let n = n.min(ex.len()).min(ey.len()).min(ez.len());
+        for o in 0..n {
+            let dx = (x - cx[o]).abs() - ex[o];
+            let dy = (y - cy[o]).abs() - ey[o];
+            let dz = (z - cz[o]).abs() - ez[o];
+            out[o] = fmax(fmax(dx, dy), dz) - r;
+        }
+    }
+
+    /// Lower bound of the distance between link `l`'s ball and obstacle `o`: the exact
+    /// signed distance of its centre minus its radius.
+    #[inline]
+    fn link_ball_bound(&self, ws: &CollisionWorkspace, l: usize, o: usize) -> f64 {
         let ob = &self.obstacles[o];
-        let c = &ws.link_center[l];
-        let d = match ob.sdf(c) {
+        let d = match ob.sdf_at(ws.link_x[l], ws.link_y[l], ws.link_z[l]) {
             Some(d) => d,
             // Meshes: distance to the mesh's bounding ball.
-            None => (c - ob.pose.translation.vector).norm() - ob.shape.bounding_radius_m(),
+            None => {
+                (self.link_center(ws, l) - ob.pose.translation.vector).norm()
+                    - ob.shape.bounding_radius_m()
+            }
         };
-        d - self.links[l].radius
+        d - self.link_r[l]
+    }
+
+    /// The smallest `sdf − r` of link `l`'s spheres (placed) against obstacle `o` (not a
+    /// mesh: `None`).
+    #[inline]
+    fn spheres_obstacle(&self, ws: &CollisionWorkspace, l: usize, o: usize) -> Option<f64> {
+        let link = &self.links[l];
+        let range = link.shapes.start..link.spheres_end;
+        let ob = &self.obstacles[o];
+        let (xs, ys, zs, rs) = (
+            &ws.shape_x[range.clone()],
+            &ws.shape_y[range.clone()],
+            &ws.shape_z[range.clone()],
+            &self.shape_r[range],
+        );
+        Some(match ob.sdf {
+            Sdf::Box(h) => spheres_fold(xs, ys, zs, rs, ob, |x, y, z| sdf_box(&h, x, y, z)),
+            Sdf::Sphere(s) => spheres_fold(xs, ys, zs, rs, ob, |x, y, z| sdf_sphere(s, x, y, z)),
+            Sdf::Cylinder(s, h) => {
+                spheres_fold(xs, ys, zs, rs, ob, |x, y, z| sdf_cylinder(s, h, x, y, z))
+            }
+            Sdf::Capsule(s, h) => {
+                spheres_fold(xs, ys, zs, rs, ob, |x, y, z| sdf_capsule(s, h, x, y, z))
+            }
+            Sdf::Mesh => return None,
+        })
+    }
+
+    /// Whether link `l` (placed) touches obstacle `o`.
+    fn link_touches_obstacle(&self, ws: &mut CollisionWorkspace, l: usize, o: usize) -> bool {
+        let pad = self.padding_m;
+        let link = &self.links[l];
+        match self.spheres_obstacle(ws, l, o) {
+            Some(d) => {
+                if d <= pad {
+                    return true;
+                }
+            }
+            None => {
+                for k in link.shapes.start..link.spheres_end {
+                    if self.shape_obstacle(ws, k, o, false, pad) <= pad {
+                        return true;
+                    }
+                }
+            }
+        }
+        let ob = &self.obstacles[o];
+        for k in link.spheres_end..link.shapes.end {
+            // The shape's bounding ball first (a cull in front of the exact test).
+            if ob
+                .sdf_at(ws.shape_x[k], ws.shape_y[k], ws.shape_z[k])
+                .is_some_and(|d| d - self.shapes[k].radius > pad)
+            {
+                continue;
+            }
+            if self.shape_obstacle(ws, k, o, false, pad) <= pad {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Whether the tested pair of links `a`, `b` touches.
+    fn links_touch(&self, ws: &mut CollisionWorkspace, a: usize, b: usize) -> bool {
+        let pad = self.padding_m;
+        let (la, lb) = (&self.links[a], &self.links[b]);
+        let reach = la.radius + lb.radius + pad + CULL_EPS_M;
+        if (self.link_center(ws, a) - self.link_center(ws, b)).norm_squared() > reach * reach {
+            return false;
+        }
+        self.place_link(ws, a);
+        self.place_link(ws, b);
+        let cb = self.link_center(ws, b);
+        for i in la.shapes.clone() {
+            let ri = self.shape_r[i];
+            let ci = self.shape_center(ws, i);
+            let reach = ri + lb.radius + pad + CULL_EPS_M;
+            if (ci - cb).norm_squared() > reach * reach {
+                continue;
+            }
+            for j in lb.shapes.clone() {
+                if (ci - self.shape_center(ws, j)).norm() - ri - self.shape_r[j] <= pad
+                    && self.shape_shape(ws, i, j, false, pad) <= pad
+                {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// The contacts of configuration `q` by kind (all three kinds are evaluated).
@@ -566,65 +1064,39 @@ impl CollisionModel {
     fn contacts_placed(&self, ws: &mut CollisionWorkspace, stop_at_first: bool) -> ContactSummary {
         let pad = self.padding_m;
         let mut s = ContactSummary::default();
-        'links: for l in 0..self.links.len() {
-            let link = &self.links[l];
-            for o in 0..self.obstacles.len() {
-                let ob = &self.obstacles[o];
-                if ob.support && link.support_exempt {
-                    continue;
-                }
-                if (ob.support && s.table) || (!ob.support && s.obstacle) {
-                    continue;
-                }
-                if self.link_obstacle_bound(ws, l, o) > pad {
+        let no = self.obstacles.len();
+        let mut bound = std::mem::take(&mut ws.bound);
+        'links: for (l, link) in self.links.iter().enumerate() {
+            let bound = &mut bound[..no];
+            self.link_aabb_bounds(ws, l, bound);
+            for (o, ob) in self.obstacles.iter().enumerate() {
+                if bound[o] > pad + CULL_EPS_M
+                    || (ob.support && link.support_exempt)
+                    || (ob.support && s.table)
+                    || (!ob.support && s.obstacle)
+                    || self.link_ball_bound(ws, l, o) > pad + CULL_EPS_M
+                {
                     continue;
                 }
                 self.place_link(ws, l);
-                for k in link.shapes.clone() {
-                    // The shape's bounding ball first (exact for spheres, a cull for the rest).
-                    if !matches!(self.shapes[k].shape, Shape::Sphere { .. })
-                        && ob
-                            .sdf(&ws.shape_center[k])
-                            .is_some_and(|d| d - self.shapes[k].radius > pad)
-                    {
-                        continue;
+                if self.link_touches_obstacle(ws, l, o) {
+                    if ob.support {
+                        s.table = true;
+                    } else {
+                        s.obstacle = true;
                     }
-                    if self.shape_obstacle(ws, k, o, false) <= pad {
-                        if ob.support {
-                            s.table = true;
-                        } else {
-                            s.obstacle = true;
-                        }
-                        if stop_at_first {
-                            break 'links;
-                        }
-                        break;
+                    if stop_at_first {
+                        break 'links;
                     }
                 }
             }
         }
+        ws.bound = bound;
         if stop_at_first && s.any() {
             return s;
         }
         for &(a, b) in &self.self_pairs {
-            let (la, lb) = (&self.links[a], &self.links[b]);
-            if (ws.link_center[a] - ws.link_center[b]).norm() - la.radius - lb.radius > pad {
-                continue;
-            }
-            self.place_link(ws, a);
-            self.place_link(ws, b);
-            let hit = la.shapes.clone().any(|i| {
-                let ri = self.shapes[i].radius;
-                let ci = ws.shape_center[i];
-                if (ci - ws.link_center[b]).norm() - ri - lb.radius > pad {
-                    return false;
-                }
-                lb.shapes.clone().any(|j| {
-                    (ci - ws.shape_center[j]).norm() - ri - self.shapes[j].radius <= pad
-                        && self.shape_shape(ws, i, j, false) <= pad
-                })
-            });
-            if hit {
+            if self.links_touch(ws, a, b) {
                 s.self_collision = true;
                 break;
             }
@@ -646,6 +1118,7 @@ impl CollisionModel {
         q: &[f64],
     ) -> Result<Proximity, CollisionError> {
         self.place(ws, q)?;
+        let mut bound = std::mem::take(&mut ws.bound);
         let mut best = Proximity {
             distance_m: f64::INFINITY,
             link: String::new(),
@@ -653,24 +1126,38 @@ impl CollisionModel {
         };
         let mut best_pair: Option<(usize, Result<usize, usize>)> = None;
         let mut best_d = f64::INFINITY;
-        for l in 0..self.links.len() {
-            for o in 0..self.obstacles.len() {
-                if self.obstacles[o].support && self.links[l].support_exempt {
-                    continue;
-                }
-                if self.link_obstacle_bound(ws, l, o) >= best_d {
+        for (l, link) in self.links.iter().enumerate() {
+            self.link_aabb_bounds(ws, l, &mut bound);
+            for (o, ob) in self.obstacles.iter().enumerate() {
+                if (ob.support && link.support_exempt)
+                    || bound[o] - CULL_EPS_M >= best_d
+                    || self.link_ball_bound(ws, l, o) - CULL_EPS_M >= best_d
+                {
                     continue;
                 }
                 self.place_link(ws, l);
-                for k in self.links[l].shapes.clone() {
-                    if !matches!(self.shapes[k].shape, Shape::Sphere { .. })
-                        && self.obstacles[o]
-                            .sdf(&ws.shape_center[k])
-                            .is_some_and(|d| d - self.shapes[k].radius >= best_d)
+                let spheres = match self.spheres_obstacle(ws, l, o) {
+                    Some(d) => d,
+                    None => {
+                        let mut d = f64::INFINITY;
+                        for k in link.shapes.start..link.spheres_end {
+                            d = d.min(self.shape_obstacle(ws, k, o, true, best_d));
+                        }
+                        d
+                    }
+                };
+                if spheres < best_d {
+                    best_d = spheres;
+                    best_pair = Some((l, Ok(o)));
+                }
+                for k in link.spheres_end..link.shapes.end {
+                    if ob
+                        .sdf_at(ws.shape_x[k], ws.shape_y[k], ws.shape_z[k])
+                        .is_some_and(|d| d - self.shapes[k].radius >= best_d)
                     {
                         continue;
                     }
-                    let d = self.shape_obstacle(ws, k, o, true);
+                    let d = self.shape_obstacle(ws, k, o, true, best_d);
                     if d < best_d {
                         best_d = d;
                         best_pair = Some((l, Ok(o)));
@@ -678,23 +1165,30 @@ impl CollisionModel {
                 }
             }
         }
+        ws.bound = bound;
         for &(a, b) in &self.self_pairs {
             let (la, lb) = (&self.links[a], &self.links[b]);
-            if (ws.link_center[a] - ws.link_center[b]).norm() - la.radius - lb.radius >= best_d {
+            if (self.link_center(ws, a) - self.link_center(ws, b)).norm()
+                - la.radius
+                - lb.radius
+                - CULL_EPS_M
+                >= best_d
+            {
                 continue;
             }
             self.place_link(ws, a);
             self.place_link(ws, b);
+            let cb = self.link_center(ws, b);
             for i in la.shapes.clone() {
-                let (ci, ri) = (ws.shape_center[i], self.shapes[i].radius);
-                if (ci - ws.link_center[b]).norm() - ri - lb.radius >= best_d {
+                let (ci, ri) = (self.shape_center(ws, i), self.shape_r[i]);
+                if (ci - cb).norm() - ri - lb.radius - CULL_EPS_M >= best_d {
                     continue;
                 }
                 for j in lb.shapes.clone() {
-                    if (ci - ws.shape_center[j]).norm() - ri - self.shapes[j].radius >= best_d {
+                    if (ci - self.shape_center(ws, j)).norm() - ri - self.shape_r[j] >= best_d {
                         continue;
                     }
-                    let d = self.shape_shape(ws, i, j, true);
+                    let d = self.shape_shape(ws, i, j, true, best_d);
                     if d < best_d {
                         best_d = d;
                         best_pair = Some((a, Err(b)));
@@ -820,7 +1314,7 @@ impl CollisionModel {
 
     fn batch_len(&self, qs: &[f64], out_len: usize) -> Result<usize, CollisionError> {
         let d = self.dof();
-        if d == 0 || qs.len() % d != 0 {
+        if d == 0 || !qs.len().is_multiple_of(d) {
             return Err(CollisionError::RaggedBatch {
                 len: qs.len(),
                 dof: d,
@@ -839,6 +1333,7 @@ impl CollisionModel {
     pub fn with_scene(&self, scene: &Scene) -> Result<Self, CollisionError> {
         let mut m = self.clone();
         m.obstacles = compile_obstacles(scene)?;
+        m.aabbs = ObstacleAabbs::of(&m.obstacles);
         Ok(m)
     }
 }
@@ -855,7 +1350,9 @@ fn compile_obstacles(scene: &Scene) -> Result<Vec<StaticObstacle>, CollisionErro
         obstacles.push(StaticObstacle {
             name: o.name.clone(),
             shape: o.shape.clone(),
+            sdf: Sdf::of(&o.shape),
             inv_rot: inv.rotation.to_rotation_matrix().into_inner(),
+            rot: o.pose.rotation.to_rotation_matrix().into_inner(),
             inv_trans: inv.translation.vector,
             pose: o.pose,
             parry_pose: to_parry_pose(&(o.pose * r)),

@@ -187,28 +187,16 @@ impl Shape {
     #[inline]
     pub fn signed_distance(&self, p: &Point3<f64>) -> Option<f64> {
         Some(match self {
-            Shape::Box { half_extents_m: h } => {
-                let q = [p.x.abs() - h[0], p.y.abs() - h[1], p.z.abs() - h[2]];
-                let outside =
-                    (q[0].max(0.0).powi(2) + q[1].max(0.0).powi(2) + q[2].max(0.0).powi(2)).sqrt();
-                outside + q[0].max(q[1]).max(q[2]).min(0.0)
-            }
-            Shape::Sphere { radius_m } => p.coords.norm() - radius_m,
+            Shape::Box { half_extents_m: h } => sdf_box(h, p.x, p.y, p.z),
+            Shape::Sphere { radius_m } => sdf_sphere(*radius_m, p.x, p.y, p.z),
             Shape::Cylinder {
                 radius_m,
                 half_height_m,
-            } => {
-                let u0 = (p.x * p.x + p.y * p.y).sqrt() - radius_m;
-                let u1 = p.z.abs() - half_height_m;
-                (u0.max(0.0).powi(2) + u1.max(0.0).powi(2)).sqrt() + u0.max(u1).min(0.0)
-            }
+            } => sdf_cylinder(*radius_m, *half_height_m, p.x, p.y, p.z),
             Shape::Capsule {
                 radius_m,
                 half_height_m,
-            } => {
-                let z = p.z.clamp(-half_height_m, *half_height_m);
-                (p.coords - Vector3::new(0.0, 0.0, z)).norm() - radius_m
-            }
+            } => sdf_capsule(*radius_m, *half_height_m, p.x, p.y, p.z),
             Shape::Mesh(_) => return None,
         })
     }
@@ -223,4 +211,37 @@ impl Shape {
             Shape::Mesh(_) => "mesh",
         }
     }
+}
+
+// The closed forms of [`Shape::signed_distance`], one function per primitive, so that the
+// collision model's loops can call them without matching on the shape every time.
+
+/// Signed distance from `(x, y, z)` to the box of half extents `h` (see
+/// [`Shape::signed_distance`]).
+#[inline(always)]
+pub(crate) fn sdf_box(h: &[f64; 3], x: f64, y: f64, z: f64) -> f64 {
+    let q = [x.abs() - h[0], y.abs() - h[1], z.abs() - h[2]];
+    let outside = (q[0].max(0.0).powi(2) + q[1].max(0.0).powi(2) + q[2].max(0.0).powi(2)).sqrt();
+    outside + q[0].max(q[1]).max(q[2]).min(0.0)
+}
+
+/// Signed distance from `(x, y, z)` to the ball of radius `r`.
+#[inline(always)]
+pub(crate) fn sdf_sphere(r: f64, x: f64, y: f64, z: f64) -> f64 {
+    (x * x + y * y + z * z).sqrt() - r
+}
+
+/// Signed distance from `(x, y, z)` to the cylinder of radius `r` along `z ∈ [−h, h]`.
+#[inline(always)]
+pub(crate) fn sdf_cylinder(r: f64, h: f64, x: f64, y: f64, z: f64) -> f64 {
+    let u0 = (x * x + y * y).sqrt() - r;
+    let u1 = z.abs() - h;
+    (u0.max(0.0).powi(2) + u1.max(0.0).powi(2)).sqrt() + u0.max(u1).min(0.0)
+}
+
+/// Signed distance from `(x, y, z)` to the capsule of radius `r` around `z ∈ [−h, h]`.
+#[inline(always)]
+pub(crate) fn sdf_capsule(r: f64, h: f64, x: f64, y: f64, z: f64) -> f64 {
+    let dz = z - z.clamp(-h, h);
+    (x * x + y * y + dz * dz).sqrt() - r
 }
