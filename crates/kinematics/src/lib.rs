@@ -22,6 +22,7 @@ pub mod error;
 pub mod ik;
 mod linalg;
 pub mod robot;
+mod trig;
 
 pub use error::KinematicsError;
 pub use ik::{

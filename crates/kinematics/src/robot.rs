@@ -86,14 +86,15 @@ enum AxisRotation {
     General(Vector3<f64>),
 }
 
-/// One URDF joint along the chain in matrix form (for [`Robot::link_frames_into`]).
+/// One URDF joint along the chain in matrix form (for [`Robot::link_frames_into`]), rows
+/// first.
 #[derive(Debug, Clone)]
 struct MatrixJoint {
     /// Origin rotation; `None` when it is exactly the identity.
-    rot: Option<Matrix3<f64>>,
-    trans: Vector3<f64>,
-    /// `(index into q, kind, rotation)` for a movable joint.
-    movable: Option<(usize, JointKind, AxisRotation, Vector3<f64>)>,
+    rot: Option<[f64; 9]>,
+    trans: [f64; 3],
+    /// `(index into q, kind, rotation, unit axis)` for a movable joint.
+    movable: Option<(usize, JointKind, AxisRotation, [f64; 3])>,
 }
 
 /// A serial kinematic chain (base link → tip link) loaded from URDF. See the module docs for the
@@ -305,9 +306,11 @@ impl Robot {
             .iter()
             .map(|cj| {
                 let rot = cj.origin.rotation.to_rotation_matrix().into_inner();
+                let rows = |m: &Matrix3<f64>| std::array::from_fn(|k| m[(k / 3, k % 3)]);
+                let t = cj.origin.translation.vector;
                 MatrixJoint {
-                    rot: (rot != Matrix3::identity()).then_some(rot),
-                    trans: cj.origin.translation.vector,
+                    rot: (rot != Matrix3::identity()).then(|| rows(&rot)),
+                    trans: [t.x, t.y, t.z],
                     movable: cj.movable.map(|i| {
                         let seg = &robot.segments[i];
                         let a = seg.axis.into_inner();
@@ -322,7 +325,7 @@ impl Robot {
                             i,
                             seg.kind,
                             coordinate.unwrap_or(AxisRotation::General(a)),
-                            a,
+                            [a.x, a.y, a.z],
                         )
                     }),
                 }
@@ -481,63 +484,83 @@ impl Robot {
         Ok(())
     }
 
-    /// [`Robot::link_poses_into`] as rotation matrices `rot[k]` and positions `pos[k]` (both of
-    /// length `link_names().len()`): `p_base = rot[k] · p_link + pos[k]`. Composes 3×3 matrices
-    /// instead of quaternions, with the rotation about a coordinate axis applied to two columns
-    /// only, so it is the cheaper form where the rotation is wanted as a matrix (collision
-    /// checking); it agrees with `link_poses_into` to round-off (~1e-16).
+    /// [`Robot::link_poses_into`] as 3×4 frames `[R | t]`, rows first (`frames[k][4i + j]`
+    /// is `R[i][j]` for `j < 3`, `t[i]` for `j = 3`; one per entry of
+    /// [`Robot::link_names`]): `p_base = R · p_link + t`. Composes rotation matrices
+    /// instead of quaternions, turns two columns for a joint about a coordinate axis and
+    /// takes sine and cosine from one polynomial, so it is the cheaper form where the
+    /// rotation is wanted as a matrix (collision checking); it agrees with
+    /// `link_poses_into` to round-off (~1e-16).
     pub fn link_frames_into(
         &self,
         q: &[f64],
-        rot: &mut [Matrix3<f64>],
-        pos: &mut [Vector3<f64>],
+        frames: &mut [[f64; 12]],
     ) -> Result<(), KinematicsError> {
         self.check_q(q, "joint values")?;
         let n = self.link_names.len();
-        if rot.len() != n || pos.len() != n {
+        if frames.len() != n {
             return Err(KinematicsError::WrongDof {
                 expected: n,
-                got: rot.len().min(pos.len()),
+                got: frames.len(),
             });
         }
-        let mut r = Matrix3::identity();
-        let mut t = Vector3::zeros();
-        rot[0] = r;
-        pos[0] = t;
-        for (k, mj) in self.matrix_chain.iter().enumerate() {
-            t += r * mj.trans;
-            if let Some(o) = &mj.rot {
-                r *= o;
+        // Plain arrays (rows first): no generic matrix code in the loop, so it is as cheap in
+        // builds with debug assertions.
+        let mut r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let mut t = [0.0; 3];
+        frames[0] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        for (mj, fk) in self.matrix_chain.iter().zip(&mut frames[1..]) {
+            let o = &mj.trans;
+            for (i, ti) in t.iter_mut().enumerate() {
+                *ti += r[3 * i] * o[0] + r[3 * i + 1] * o[1] + r[3 * i + 2] * o[2];
+            }
+            if let Some(m) = &mj.rot {
+                r = std::array::from_fn(|k| {
+                    let (i, j) = (k / 3, k % 3);
+                    r[3 * i] * m[j] + r[3 * i + 1] * m[3 + j] + r[3 * i + 2] * m[6 + j]
+                });
             }
             if let Some((i, kind, axis, a)) = &mj.movable {
                 let qi = q[*i];
                 match kind {
-                    JointKind::Prismatic => t += r * (a * qi),
+                    JointKind::Prismatic => {
+                        for (k, tk) in t.iter_mut().enumerate() {
+                            *tk +=
+                                (r[3 * k] * a[0] + r[3 * k + 1] * a[1] + r[3 * k + 2] * a[2]) * qi;
+                        }
+                    }
                     JointKind::Revolute => match *axis {
                         AxisRotation::Coordinate { index, sign } => {
-                            let (s, c) = (sign * qi).sin_cos();
+                            let (s, c) = crate::trig::sin_cos(sign * qi);
                             // Columns (u, v) turn in their plane: R·Rot_k(q).
                             let (u, v) = match index {
                                 0 => (1, 2),
                                 1 => (2, 0),
                                 _ => (0, 1),
                             };
-                            let cu = r.column(u).into_owned();
-                            let cv = r.column(v).into_owned();
-                            r.set_column(u, &(cu * c + cv * s));
-                            r.set_column(v, &(cv * c - cu * s));
+                            for row in 0..3 {
+                                let (cu, cv) = (r[3 * row + u], r[3 * row + v]);
+                                r[3 * row + u] = cu * c + cv * s;
+                                r[3 * row + v] = cv * c - cu * s;
+                            }
                         }
                         AxisRotation::General(a) => {
-                            let (s, c) = qi.sin_cos();
+                            let (s, c) = crate::trig::sin_cos(qi);
                             let kx = a.cross_matrix();
                             let m = Matrix3::identity() + kx * s + kx * kx * (1.0 - c);
-                            r *= m;
+                            r = std::array::from_fn(|k| {
+                                let (i, j) = (k / 3, k % 3);
+                                r[3 * i] * m[(0, j)]
+                                    + r[3 * i + 1] * m[(1, j)]
+                                    + r[3 * i + 2] * m[(2, j)]
+                            });
                         }
                     },
                 }
             }
-            rot[k + 1] = r;
-            pos[k + 1] = t;
+            *fk = [
+                r[0], r[1], r[2], t[0], r[3], r[4], r[5], t[1], r[6], r[7], r[8], t[2],
+            ];
         }
         Ok(())
     }

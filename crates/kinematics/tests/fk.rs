@@ -207,8 +207,7 @@ fn link_frames_match_link_poses() {
     ];
     for robot in robots {
         let n = robot.link_names().len();
-        let mut rot = vec![nalgebra::Matrix3::zeros(); n];
-        let mut pos = vec![Vector3::zeros(); n];
+        let mut frames = vec![[0.0; 12]; n];
         let mut poses = vec![nalgebra::Isometry3::identity(); n];
         let mut rng = ChaCha8Rng::seed_from_u64(15);
         for _ in 0..200 {
@@ -218,23 +217,25 @@ fn link_frames_match_link_poses() {
                     rand::Rng::random_range(&mut rng, lo.max(-3.0)..hi.min(3.0))
                 })
                 .collect();
-            robot.link_frames_into(&q, &mut rot, &mut pos).unwrap();
+            robot.link_frames_into(&q, &mut frames).unwrap();
             robot.link_poses_into(&q, &mut poses).unwrap();
             for k in 0..n {
                 let r = poses[k].rotation.to_rotation_matrix().into_inner();
-                assert!(
-                    (rot[k] - r).abs().max() < 1e-14,
-                    "{} link {k}",
-                    robot.name()
-                );
-                assert!((pos[k] - poses[k].translation.vector).norm() < 1e-14);
+                let t = poses[k].translation.vector;
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let e = (frames[k][4 * i + j] - r[(i, j)]).abs();
+                        assert!(e < 1e-14, "{} link {k}", robot.name());
+                    }
+                    assert!((frames[k][4 * i + 3] - t[i]).abs() < 1e-14);
+                }
             }
         }
-        let mut short = vec![Vector3::zeros(); n - 1];
+        let mut short = vec![[0.0; 12]; n - 1];
         assert!(robot
-            .link_frames_into(&robot.neutral_q(), &mut rot, &mut short)
+            .link_frames_into(&robot.neutral_q(), &mut short)
             .is_err());
-        assert!(robot.link_frames_into(&[0.0], &mut rot, &mut pos).is_err());
+        assert!(robot.link_frames_into(&[0.0], &mut frames).is_err());
     }
 }
 
