@@ -232,7 +232,8 @@ struct StaticObstacle {
     support: bool,
 }
 
-/// The obstacles' world AABBs, by coordinate (centre `c`, half extents `e`).
+/// The obstacles' world AABBs, by coordinate (centre `c`, half extents `e`), padded to a
+/// multiple of 4 with boxes far away so the loops over them have no tail.
 #[derive(Debug, Clone, Default)]
 struct ObstacleAabbs {
     c: [Vec<f64>; 3],
@@ -249,8 +250,49 @@ impl ObstacleAabbs {
                 a.e[i].push(e[i]);
             }
         }
+        while a.c[0].len() % 4 != 0 {
+            for i in 0..3 {
+                a.c[i].push(1e30);
+                a.e[i].push(0.0);
+            }
+        }
         a
     }
+
+    /// Number of entries (obstacles and padding).
+    fn len(&self) -> usize {
+        self.c[0].len()
+    }
+}
+
+/// One link's row of [`CollisionModel::link_aabb_bounds`]: `out[o]` for the ball `(x, y, z,
+/// r)` and whether any is `≤ limit`. Out of line, where its slice parameters are known not
+/// to alias, so the loop vectorises without run-time checks.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn aabb_row(
+    (x, y, z, r): (f64, f64, f64, f64),
+    limit: f64,
+    cx: &[f64],
+    cy: &[f64],
+    cz: &[f64],
+    ex: &[f64],
+    ey: &[f64],
+    ez: &[f64],
+    out: &mut [f64],
+) -> bool {
+    let n = out.len();
+    let (cx, cy, cz, ex, ey, ez) = (&cx[..n], &cy[..n], &cz[..n], &ex[..n], &ey[..n], &ez[..n]);
+    let mut any = 0u64;
+    for o in 0..n {
+        let dx = (x - cx[o]).abs() - ex[o];
+        let dy = (y - cy[o]).abs() - ey[o];
+        let dz = (z - cz[o]).abs() - ez[o];
+        let b = fmax(fmax(dx, dy), dz) - r;
+        out[o] = b;
+        any |= (b <= limit) as u64;
+    }
+    any != 0
 }
 
 /// `max` without NaN handling (the culls see finite values only), so it vectorises to one
@@ -343,9 +385,8 @@ impl StaticObstacle {
 /// Per-call scratch of the queries: create one with [`CollisionModel::workspace`] per thread.
 #[derive(Debug, Clone)]
 pub struct CollisionWorkspace {
-    /// Chain link frames of the placed configuration (rotation, position).
-    chain_rot: Vec<Matrix3<f64>>,
-    chain_pos: Vec<Vector3<f64>>,
+    /// Chain link frames of the placed configuration (`[R | t]`, rows first).
+    frames: Vec<[f64; 12]>,
     /// The same as isometries, computed only when a parry query needs them (`iso_ok`).
     chain: Vec<Isometry3<f64>>,
     iso_ok: bool,
@@ -361,8 +402,10 @@ pub struct CollisionWorkspace {
     shape_z: Vec<f64>,
     /// Shapes of link `l` placed for the current configuration when `placed[l]`.
     placed: Vec<bool>,
-    /// Lower bounds of one link's distances to the obstacles.
+    /// Lower bounds of link–obstacle distances (a row of `aabbs.len()` per link).
     bound: Vec<f64>,
+    /// Whether a link's row has a candidate.
+    near: Vec<bool>,
     q: Vec<f64>,
 }
 
@@ -383,6 +426,8 @@ pub struct CollisionModel {
     obstacles: Vec<StaticObstacle>,
     aabbs: ObstacleAabbs,
     self_pairs: Vec<(usize, usize)>,
+    /// `(R_a + R_b + padding + CULL_EPS_M)²` of each self pair's link balls.
+    self_pair_reach2: Vec<f64>,
     padding_m: f64,
     motion_resolution_m: f64,
     /// `rᵢ` of the module docs, m per rad (m per m for prismatic joints).
@@ -396,6 +441,28 @@ fn to_parry_pose(iso: &Isometry3<f64>) -> parry3d::math::Pose {
         parry3d::math::Vector::new(t.x as f32, t.y as f32, t.z as f32),
         parry3d::math::Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
     )
+}
+
+/// `p = R · l + t` for the points `l` into `p` (frame `[R | t]` rows first).
+#[inline]
+fn place_points(
+    f: &[f64; 12],
+    (lx, ly, lz): (&[f64], &[f64], &[f64]),
+    (px, py, pz): (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    let n = lx.len();
+    let (ly, lz, px, py, pz) = (&ly[..n], &lz[..n], &mut px[..n], &mut py[..n], &mut pz[..n]);
+    for i in 0..n {
+        let (x, y, z) = (lx[i], ly[i], lz[i]);
+        px[i] = f[0] * x + f[1] * y + f[2] * z + f[3];
+        py[i] = f[4] * x + f[5] * y + f[6] * z + f[7];
+        pz[i] = f[8] * x + f[9] * y + f[10] * z + f[11];
+    }
+}
+
+/// The rotation of a frame `[R | t]` (rows first).
+fn frame_rot(f: &[f64; 12]) -> Matrix3<f64> {
+    Matrix3::new(f[0], f[1], f[2], f[4], f[5], f[6], f[8], f[9], f[10])
 }
 
 /// `sdf(obstacle frame point) − r` of spheres `range` (placed) against obstacle `ob`, into
@@ -595,6 +662,12 @@ impl CollisionModel {
             *r += travel;
         }
 
+        let self_pair_reach2 = self_pairs
+            .iter()
+            .map(|&(a, b)| {
+                (links[a].radius + links[b].radius + options.padding_m + CULL_EPS_M).powi(2)
+            })
+            .collect();
         Ok(Self {
             robot: robot.clone(),
             shape_lx: shapes.iter().map(|s| s.local.translation.x).collect(),
@@ -606,6 +679,7 @@ impl CollisionModel {
             shapes,
             aabbs: ObstacleAabbs::of(&obstacles),
             obstacles,
+            self_pair_reach2,
             self_pairs,
             padding_m: options.padding_m,
             motion_resolution_m: options.motion_resolution_m,
@@ -618,8 +692,7 @@ impl CollisionModel {
         let n = self.robot.link_names().len();
         let (nl, ns) = (self.links.len(), self.shapes.len());
         CollisionWorkspace {
-            chain_rot: vec![Matrix3::identity(); n],
-            chain_pos: vec![Vector3::zeros(); n],
+            frames: vec![[0.0; 12]; n],
             chain: vec![Isometry3::identity(); n],
             iso_ok: false,
             q_placed: vec![0.0; self.robot.dof()],
@@ -630,7 +703,8 @@ impl CollisionModel {
             shape_y: vec![0.0; ns],
             shape_z: vec![0.0; ns],
             placed: vec![false; nl],
-            bound: vec![0.0; self.obstacles.len()],
+            bound: vec![0.0; self.aabbs.len() * nl],
+            near: vec![false; nl],
             q: vec![0.0; self.robot.dof()],
         }
     }
@@ -689,15 +763,14 @@ impl CollisionModel {
     /// FK into the workspace (rotation-matrix form) and the link bounding-sphere centres.
     fn place(&self, ws: &mut CollisionWorkspace, q: &[f64]) -> Result<(), CollisionError> {
         self.check_q(q)?;
-        self.robot
-            .link_frames_into(q, &mut ws.chain_rot, &mut ws.chain_pos)?;
+        self.robot.link_frames_into(q, &mut ws.frames)?;
         ws.q_placed.copy_from_slice(q);
         ws.iso_ok = false;
         for (k, l) in self.links.iter().enumerate() {
-            let c = ws.chain_rot[l.chain_link] * l.center + ws.chain_pos[l.chain_link];
-            ws.link_x[k] = c.x;
-            ws.link_y[k] = c.y;
-            ws.link_z[k] = c.z;
+            let (f, c) = (&ws.frames[l.chain_link], &l.center);
+            ws.link_x[k] = f[0] * c.x + f[1] * c.y + f[2] * c.z + f[3];
+            ws.link_y[k] = f[4] * c.x + f[5] * c.y + f[6] * c.z + f[7];
+            ws.link_z[k] = f[8] * c.x + f[9] * c.y + f[10] * c.z + f[11];
         }
         ws.placed.iter_mut().for_each(|p| *p = false);
         Ok(())
@@ -720,25 +793,21 @@ impl CollisionModel {
         }
         let link = &self.links[l];
         let c = link.chain_link;
-        let r = &ws.chain_rot[c];
-        let t = &ws.chain_pos[c];
+        let f = ws.frames[c];
         let range = link.shapes.clone();
-        let (lx, ly, lz) = (
-            &self.shape_lx[range.clone()],
-            &self.shape_ly[range.clone()],
-            &self.shape_lz[range.clone()],
+        place_points(
+            &f,
+            (
+                &self.shape_lx[range.clone()],
+                &self.shape_ly[range.clone()],
+                &self.shape_lz[range.clone()],
+            ),
+            (
+                &mut ws.shape_x[range.clone()],
+                &mut ws.shape_y[range.clone()],
+                &mut ws.shape_z[range],
+            ),
         );
-        let (sx, sy, sz) = (
-            &mut ws.shape_x[range.clone()],
-            &mut ws.shape_y[range.clone()],
-            &mut ws.shape_z[range],
-        );
-        for i in 0..lx.len().min(ly.len()).min(lz.len()) {
-            let (x, y, z) = (lx[i], ly[i], lz[i]);
-            sx[i] = r[(0, 0)] * x + r[(0, 1)] * y + r[(0, 2)] * z + t.x;
-            sy[i] = r[(1, 0)] * x + r[(1, 1)] * y + r[(1, 2)] * z + t.y;
-            sz[i] = r[(2, 0)] * x + r[(2, 1)] * y + r[(2, 2)] * z + t.z;
-        }
         ws.placed[l] = true;
     }
 
@@ -755,7 +824,7 @@ impl CollisionModel {
     /// World rotation of robot shape `k`.
     fn shape_rot(&self, ws: &CollisionWorkspace, k: usize) -> Matrix3<f64> {
         let s = &self.shapes[k];
-        ws.chain_rot[self.links[s.link].chain_link] * s.local_rot
+        frame_rot(&ws.frames[self.links[s.link].chain_link]) * s.local_rot
     }
 
     /// World point `p` in the frame of robot shape `k` (placed).
@@ -779,7 +848,7 @@ impl CollisionModel {
         let s = &self.shapes[k];
         Some(Swept {
             center: self.shape_center(ws, k),
-            axis: ws.chain_rot[self.links[s.link].chain_link] * s.local_axis,
+            axis: frame_rot(&ws.frames[self.links[s.link].chain_link]) * s.local_axis,
             half_height,
             radius,
             cylinder,
@@ -928,22 +997,38 @@ impl CollisionModel {
         }
     }
 
-    /// Lower bounds of the distances of link `l`'s ball to every obstacle's AABB (the L∞
-    /// distance of the ball's centre minus its radius) into `out`: no rotation, no square
-    /// root, vectorised over the obstacles.
-    #[inline]
-    fn link_aabb_bounds(&self, ws: &CollisionWorkspace, l: usize, out: &mut [f64]) {
-        let (x, y, z, r) = (ws.link_x[l], ws.link_y[l], ws.link_z[l], self.link_r[l]);
+    /// Lower bounds of the distances of every link ball to every obstacle's AABB (the L∞
+    /// distance of the ball's centre minus its radius) into `ws.bound` (a row of
+    /// `aabbs.len()` per link), and into `ws.near` whether a link has any `≤ limit`: no
+    /// rotation, no square root, vectorised over the obstacles.
+    fn link_aabb_bounds(&self, ws: &mut CollisionWorkspace, limit: f64) {
+        let np = self.aabbs.len();
+        if np == 0 {
+            ws.near.iter_mut().for_each(|n| *n = false);
+            return;
+        }
         let [cx, cy, cz] = &self.aabbs.c;
         let [ex, ey, ez] = &self.aabbs.e;
-        let n = out.len().min(cx.len()).min(cy.len()).min(cz.len());
-        let n = n.min(ex.len()).min(ey.len()).min(ez.len());
-        for o in 0..n {
-            let dx = (x - cx[o]).abs() - ex[o];
-            let dy = (y - cy[o]).abs() - ey[o];
-            let dz = (z - cz[o]).abs() - ez[o];
-            out[o] = fmax(fmax(dx, dy), dz) - r;
+        let links = ws
+            .link_x
+            .iter()
+            .zip(&ws.link_y)
+            .zip(&ws.link_z)
+            .zip(&self.link_r);
+        for ((row, near), (((&x, &y), &z), &r)) in ws
+            .bound
+            .chunks_exact_mut(np)
+            .zip(ws.near.iter_mut())
+            .zip(links)
+        {
+            *near = aabb_row((x, y, z, r), limit, cx, cy, cz, ex, ey, ez, row);
         }
+    }
+
+    /// Entry `o` of link `l`'s row of [`Self::link_aabb_bounds`].
+    #[inline]
+    fn aabb_bound(&self, ws: &CollisionWorkspace, l: usize, o: usize) -> f64 {
+        ws.bound[l * self.aabbs.len() + o]
     }
 
     /// Lower bound of the distance between link `l`'s ball and obstacle `o`: the exact
@@ -1022,30 +1107,60 @@ impl CollisionModel {
         false
     }
 
-    /// Whether the tested pair of links `a`, `b` touches.
+    /// The first shape of `range` (placed) whose bounding ball is within the padding of the
+    /// ball `(x, y, z, r)` (`‖c − cⱼ‖ − r − rⱼ ≤ padding`, squared distances first).
+    #[inline]
+    fn next_ball_contact(
+        &self,
+        ws: &CollisionWorkspace,
+        (x, y, z, r): (f64, f64, f64, f64),
+        range: std::ops::Range<usize>,
+    ) -> Option<usize> {
+        let pad = self.padding_m;
+        let (xs, ys, zs, rs) = (
+            &ws.shape_x[range.clone()],
+            &ws.shape_y[range.clone()],
+            &ws.shape_z[range.clone()],
+            &self.shape_r[range.clone()],
+        );
+        for (j, (((xj, yj), zj), rj)) in xs.iter().zip(ys).zip(zs).zip(rs).enumerate() {
+            let (dx, dy, dz) = (x - xj, y - yj, z - zj);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            let reach = r + rj + pad + CULL_EPS_M;
+            if d2 <= reach * reach && d2.sqrt() - r - rj <= pad {
+                return Some(range.start + j);
+            }
+        }
+        None
+    }
+
+    /// Whether the tested pair of links `a`, `b` (their balls within reach) touches.
     fn links_touch(&self, ws: &mut CollisionWorkspace, a: usize, b: usize) -> bool {
         let pad = self.padding_m;
         let (la, lb) = (&self.links[a], &self.links[b]);
-        let reach = la.radius + lb.radius + pad + CULL_EPS_M;
-        if (self.link_center(ws, a) - self.link_center(ws, b)).norm_squared() > reach * reach {
-            return false;
-        }
         self.place_link(ws, a);
         self.place_link(ws, b);
-        let cb = self.link_center(ws, b);
+        let (cbx, cby, cbz) = (ws.link_x[b], ws.link_y[b], ws.link_z[b]);
+        let reach_b = lb.radius + pad + CULL_EPS_M;
+        let rb = lb.shapes.clone();
         for i in la.shapes.clone() {
             let ri = self.shape_r[i];
-            let ci = self.shape_center(ws, i);
-            let reach = ri + lb.radius + pad + CULL_EPS_M;
-            if (ci - cb).norm_squared() > reach * reach {
+            let (xi, yi, zi) = (ws.shape_x[i], ws.shape_y[i], ws.shape_z[i]);
+            let (dx, dy, dz) = (xi - cbx, yi - cby, zi - cbz);
+            let reach = ri + reach_b;
+            if dx * dx + dy * dy + dz * dz > reach * reach {
                 continue;
             }
-            for j in lb.shapes.clone() {
-                if (ci - self.shape_center(ws, j)).norm() - ri - self.shape_r[j] <= pad
-                    && self.shape_shape(ws, i, j, false, pad) <= pad
+            let i_sphere = matches!(self.shapes[i].shape, Shape::Sphere { .. });
+            let mut from = rb.start;
+            while let Some(j) = self.next_ball_contact(ws, (xi, yi, zi, ri), from..rb.end) {
+                // The balls touch: the answer for two spheres, a cull for the rest.
+                if (i_sphere && matches!(self.shapes[j].shape, Shape::Sphere { .. }))
+                    || self.shape_shape(ws, i, j, false, pad) <= pad
                 {
                     return true;
                 }
+                from = j + 1;
             }
         }
         false
@@ -1064,13 +1179,13 @@ impl CollisionModel {
     fn contacts_placed(&self, ws: &mut CollisionWorkspace, stop_at_first: bool) -> ContactSummary {
         let pad = self.padding_m;
         let mut s = ContactSummary::default();
-        let no = self.obstacles.len();
-        let mut bound = std::mem::take(&mut ws.bound);
+        self.link_aabb_bounds(ws, pad + CULL_EPS_M);
         'links: for (l, link) in self.links.iter().enumerate() {
-            let bound = &mut bound[..no];
-            self.link_aabb_bounds(ws, l, bound);
+            if !ws.near[l] {
+                continue;
+            }
             for (o, ob) in self.obstacles.iter().enumerate() {
-                if bound[o] > pad + CULL_EPS_M
+                if self.aabb_bound(ws, l, o) > pad + CULL_EPS_M
                     || (ob.support && link.support_exempt)
                     || (ob.support && s.table)
                     || (!ob.support && s.obstacle)
@@ -1091,12 +1206,16 @@ impl CollisionModel {
                 }
             }
         }
-        ws.bound = bound;
         if stop_at_first && s.any() {
             return s;
         }
-        for &(a, b) in &self.self_pairs {
-            if self.links_touch(ws, a, b) {
+        for (&(a, b), &reach2) in self.self_pairs.iter().zip(&self.self_pair_reach2) {
+            let (dx, dy, dz) = (
+                ws.link_x[a] - ws.link_x[b],
+                ws.link_y[a] - ws.link_y[b],
+                ws.link_z[a] - ws.link_z[b],
+            );
+            if dx * dx + dy * dy + dz * dz <= reach2 && self.links_touch(ws, a, b) {
                 s.self_collision = true;
                 break;
             }
@@ -1110,6 +1229,41 @@ impl CollisionModel {
         Ok(!self.contacts_placed(ws, true).any())
     }
 
+    /// The smallest signed distance between link `l`'s shapes (placing them) and obstacle
+    /// `o`; shapes whose bounding ball is at least `cutoff` away are skipped (+∞ when all are).
+    fn link_obstacle_distance(
+        &self,
+        ws: &mut CollisionWorkspace,
+        l: usize,
+        o: usize,
+        cutoff: f64,
+    ) -> f64 {
+        self.place_link(ws, l);
+        let link = &self.links[l];
+        let mut best = match self.spheres_obstacle(ws, l, o) {
+            Some(d) => d,
+            None => {
+                let mut d = f64::INFINITY;
+                for k in link.shapes.start..link.spheres_end {
+                    d = d.min(self.shape_obstacle(ws, k, o, true, cutoff.min(d)));
+                }
+                d
+            }
+        };
+        let ob = &self.obstacles[o];
+        for k in link.spheres_end..link.shapes.end {
+            let cut = cutoff.min(best);
+            if ob
+                .sdf_at(ws.shape_x[k], ws.shape_y[k], ws.shape_z[k])
+                .is_some_and(|d| d - self.shapes[k].radius >= cut)
+            {
+                continue;
+            }
+            best = best.min(self.shape_obstacle(ws, k, o, true, cut));
+        }
+        best
+    }
+
     /// The smallest signed distance of `q` over every tested pair, and the pair (robot–robot
     /// pairs included). Exact for closed-form pairs; parry's otherwise.
     pub fn min_distance(
@@ -1118,7 +1272,7 @@ impl CollisionModel {
         q: &[f64],
     ) -> Result<Proximity, CollisionError> {
         self.place(ws, q)?;
-        let mut bound = std::mem::take(&mut ws.bound);
+        self.link_aabb_bounds(ws, f64::INFINITY);
         let mut best = Proximity {
             distance_m: f64::INFINITY,
             link: String::new(),
@@ -1126,54 +1280,55 @@ impl CollisionModel {
         };
         let mut best_pair: Option<(usize, Result<usize, usize>)> = None;
         let mut best_d = f64::INFINITY;
-        for (l, link) in self.links.iter().enumerate() {
-            self.link_aabb_bounds(ws, l, &mut bound);
-            for (o, ob) in self.obstacles.iter().enumerate() {
-                if (ob.support && link.support_exempt)
-                    || bound[o] - CULL_EPS_M >= best_d
+        // The robot–obstacle pairs in the order (link, obstacle); the first smallest wins.
+        // The pair with the smallest AABB bound goes first, so the culls start tight; a
+        // later pair takes over on a tie only if it comes earlier in that order.
+        let no = self.obstacles.len();
+        let exempt = |l: usize, o: usize| self.obstacles[o].support && self.links[l].support_exempt;
+        let mut seed = None;
+        let mut seed_bound = f64::INFINITY;
+        for l in 0..self.links.len() {
+            for o in 0..no {
+                let b = self.aabb_bound(ws, l, o);
+                if b < seed_bound && !exempt(l, o) {
+                    seed_bound = b;
+                    seed = Some((l, o));
+                }
+            }
+        }
+        let mut best_order = usize::MAX;
+        if let Some((l, o)) = seed {
+            best_d = self.link_obstacle_distance(ws, l, o, f64::INFINITY);
+            best_pair = Some((l, Ok(o)));
+            best_order = l * no + o;
+        }
+        for l in 0..self.links.len() {
+            for o in 0..no {
+                if exempt(l, o)
+                    || Some((l, o)) == seed
+                    || self.aabb_bound(ws, l, o) - CULL_EPS_M >= best_d
                     || self.link_ball_bound(ws, l, o) - CULL_EPS_M >= best_d
                 {
                     continue;
                 }
-                self.place_link(ws, l);
-                let spheres = match self.spheres_obstacle(ws, l, o) {
-                    Some(d) => d,
-                    None => {
-                        let mut d = f64::INFINITY;
-                        for k in link.shapes.start..link.spheres_end {
-                            d = d.min(self.shape_obstacle(ws, k, o, true, best_d));
-                        }
-                        d
-                    }
-                };
-                if spheres < best_d {
-                    best_d = spheres;
+                let d = self.link_obstacle_distance(ws, l, o, best_d);
+                if d < best_d || (d == best_d && l * no + o < best_order) {
+                    best_d = d;
                     best_pair = Some((l, Ok(o)));
-                }
-                for k in link.spheres_end..link.shapes.end {
-                    if ob
-                        .sdf_at(ws.shape_x[k], ws.shape_y[k], ws.shape_z[k])
-                        .is_some_and(|d| d - self.shapes[k].radius >= best_d)
-                    {
-                        continue;
-                    }
-                    let d = self.shape_obstacle(ws, k, o, true, best_d);
-                    if d < best_d {
-                        best_d = d;
-                        best_pair = Some((l, Ok(o)));
-                    }
+                    best_order = l * no + o;
                 }
             }
         }
-        ws.bound = bound;
+        // Robot–robot pairs, in order after the obstacles. A ball `‖c − c'‖ − r ≥ best` is
+        // ruled out by squared distances first (`r + best + ε ≤ 0` rules out everything).
+        let beyond = |d2: f64, r: f64, best: f64| {
+            let reach = r + best + CULL_EPS_M;
+            reach <= 0.0 || d2 >= reach * reach
+        };
         for &(a, b) in &self.self_pairs {
             let (la, lb) = (&self.links[a], &self.links[b]);
-            if (self.link_center(ws, a) - self.link_center(ws, b)).norm()
-                - la.radius
-                - lb.radius
-                - CULL_EPS_M
-                >= best_d
-            {
+            let d2 = (self.link_center(ws, a) - self.link_center(ws, b)).norm_squared();
+            if beyond(d2, la.radius + lb.radius, best_d) {
                 continue;
             }
             self.place_link(ws, a);
@@ -1181,14 +1336,26 @@ impl CollisionModel {
             let cb = self.link_center(ws, b);
             for i in la.shapes.clone() {
                 let (ci, ri) = (self.shape_center(ws, i), self.shape_r[i]);
-                if (ci - cb).norm() - ri - lb.radius - CULL_EPS_M >= best_d {
+                if beyond((ci - cb).norm_squared(), ri + lb.radius, best_d) {
                     continue;
                 }
+                let i_sphere = matches!(self.shapes[i].shape, Shape::Sphere { .. });
                 for j in lb.shapes.clone() {
-                    if (ci - self.shape_center(ws, j)).norm() - ri - self.shape_r[j] >= best_d {
+                    let rj = self.shape_r[j];
+                    let d2 = (ci - self.shape_center(ws, j)).norm_squared();
+                    if beyond(d2, ri + rj, best_d) {
                         continue;
                     }
-                    let d = self.shape_shape(ws, i, j, true, best_d);
+                    let ball = d2.sqrt() - ri - rj;
+                    if ball >= best_d {
+                        continue;
+                    }
+                    // Two spheres: the balls are the shapes.
+                    let d = if i_sphere && matches!(self.shapes[j].shape, Shape::Sphere { .. }) {
+                        ball
+                    } else {
+                        self.shape_shape(ws, i, j, true, best_d)
+                    };
                     if d < best_d {
                         best_d = d;
                         best_pair = Some((a, Err(b)));
