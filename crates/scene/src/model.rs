@@ -407,6 +407,8 @@ pub struct CollisionWorkspace {
     /// Whether a link's row has a candidate.
     near: Vec<bool>,
     q: Vec<f64>,
+    /// Configurations of the segment [`CollisionModel::motion_valid`] has shown free.
+    certified: Vec<bool>,
 }
 
 /// The collision model of a robot in a scene; see the module docs.
@@ -432,6 +434,9 @@ pub struct CollisionModel {
     motion_resolution_m: f64,
     /// `rᵢ` of the module docs, m per rad (m per m for prismatic joints).
     joint_reach_m: Vec<f64>,
+    /// Every tested pair has a closed form (robot spheres only, no obstacle meshes), so
+    /// clearances are exact and motions can be certified by them.
+    closed_form: bool,
 }
 
 fn to_parry_pose(iso: &Isometry3<f64>) -> parry3d::math::Pose {
@@ -684,7 +689,9 @@ impl CollisionModel {
             padding_m: options.padding_m,
             motion_resolution_m: options.motion_resolution_m,
             joint_reach_m,
-        })
+            closed_form: false,
+        }
+        .with_closed_form())
     }
 
     /// A workspace for this model's queries.
@@ -706,6 +713,7 @@ impl CollisionModel {
             bound: vec![0.0; self.aabbs.len() * nl],
             near: vec![false; nl],
             q: vec![0.0; self.robot.dof()],
+            certified: Vec::new(),
         }
     }
 
@@ -1390,6 +1398,16 @@ impl CollisionModel {
     /// Whether every configuration of the joint-space segment `q0 → q1` is free, checked so
     /// that no collision point moves more than `motion_resolution_m` between checks (both
     /// ends included).
+    ///
+    /// The `n + 1` configurations are visited in bisection order. Where every tested pair has
+    /// a closed form (a spherized robot among primitives), each visited configuration yields
+    /// its clearance `c` (the smallest signed distance over the tested pairs, capped at
+    /// `padding + 16 s`) instead of a yes/no, where `s = Σᵢ rᵢ |Δqᵢ| / n` bounds how far a
+    /// collision point moves between neighbouring configurations; a robot–robot distance
+    /// changes by at most `2 s` per neighbour, so the configurations within
+    /// `⌊(c − padding) / 2s⌋` of it are free too and are not visited. The answer is the same
+    /// as checking all `n + 1` (the workspace remembers the certified ones); a free segment
+    /// needs a fraction of the checks.
     pub fn motion_valid(
         &self,
         ws: &mut CollisionWorkspace,
@@ -1397,8 +1415,23 @@ impl CollisionModel {
         q1: &[f64],
     ) -> Result<bool, CollisionError> {
         let n = self.motion_intervals(q0, q1)?;
+        let sweep: f64 = q0
+            .iter()
+            .zip(q1)
+            .zip(&self.joint_reach_m)
+            .map(|((a, b), r)| (b - a).abs() * r)
+            .sum();
+        // Twice the largest motion of a point between neighbouring configurations.
+        let step2 = 2.0 * sweep / n as f64 * (1.0 + 1e-12) + CULL_EPS_M;
+        let certify = self.closed_form && step2.is_finite() && step2 > 0.0;
         let mut q = std::mem::take(&mut ws.q);
+        let mut certified = std::mem::take(&mut ws.certified);
+        certified.clear();
+        certified.resize(n + 1, false);
         let mut at = |ws: &mut CollisionWorkspace, k: usize| -> Result<bool, CollisionError> {
+            if certified[k] {
+                return Ok(true);
+            }
             let t = k as f64 / n as f64;
             for ((v, a), b) in q.iter_mut().zip(q0).zip(q1) {
                 *v = a + (b - a) * t;
@@ -1406,7 +1439,20 @@ impl CollisionModel {
             if k == n {
                 q.copy_from_slice(q1);
             }
-            self.is_valid(ws, &q)
+            if !certify {
+                return self.is_valid(ws, &q);
+            }
+            self.place(ws, &q)?;
+            let pad = self.padding_m;
+            let c = self.clearance_placed(ws, pad + 8.0 * step2);
+            if c <= pad {
+                return Ok(false);
+            }
+            let m = ((c - pad) / step2).floor() as usize;
+            for flag in &mut certified[k.saturating_sub(m)..=(k + m).min(n)] {
+                *flag = true;
+            }
+            Ok(true)
         };
         let result = (|| {
             if !at(ws, 0)? || !at(ws, n)? {
@@ -1428,7 +1474,86 @@ impl CollisionModel {
             Ok(true)
         })();
         ws.q = q;
+        ws.certified = certified;
         result
+    }
+
+    /// The model with `closed_form` set from its shapes.
+    fn with_closed_form(mut self) -> Self {
+        self.closed_form = self
+            .shapes
+            .iter()
+            .all(|s| matches!(s.shape, Shape::Sphere { .. }))
+            && self.obstacles.iter().all(|o| !matches!(o.sdf, Sdf::Mesh));
+        self
+    }
+
+    /// For a placed configuration of a `closed_form` model: the smallest signed distance over
+    /// the tested pairs, or `cap` if every pair is at least that far; stops as soon as one is
+    /// within the padding (a contact). The distances are those of [`Self::is_valid`]'s tests
+    /// (the same expressions), so `clearance_placed(ws, cap) > padding` exactly when the
+    /// configuration is valid.
+    fn clearance_placed(&self, ws: &mut CollisionWorkspace, cap: f64) -> f64 {
+        let pad = self.padding_m;
+        let mut c = cap;
+        self.link_aabb_bounds(ws, cap + CULL_EPS_M);
+        for (l, link) in self.links.iter().enumerate() {
+            if !ws.near[l] {
+                continue;
+            }
+            for (o, ob) in self.obstacles.iter().enumerate() {
+                if (ob.support && link.support_exempt)
+                    || self.aabb_bound(ws, l, o) - CULL_EPS_M >= c
+                    || self.link_ball_bound(ws, l, o) - CULL_EPS_M >= c
+                {
+                    continue;
+                }
+                self.place_link(ws, l);
+                if let Some(d) = self.spheres_obstacle(ws, l, o) {
+                    c = c.min(d);
+                    if c <= pad {
+                        return c;
+                    }
+                }
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            let (la, lb) = (&self.links[a], &self.links[b]);
+            let reach = la.radius + lb.radius + c + CULL_EPS_M;
+            if (self.link_center(ws, a) - self.link_center(ws, b)).norm_squared() >= reach * reach {
+                continue;
+            }
+            self.place_link(ws, a);
+            self.place_link(ws, b);
+            let cb = self.link_center(ws, b);
+            for i in la.shapes.clone() {
+                let (xi, yi, zi, ri) =
+                    (ws.shape_x[i], ws.shape_y[i], ws.shape_z[i], self.shape_r[i]);
+                let reach = ri + lb.radius + c + CULL_EPS_M;
+                if (Vector3::new(xi, yi, zi) - cb).norm_squared() >= reach * reach {
+                    continue;
+                }
+                let rb = lb.shapes.clone();
+                let (xs, ys, zs, rs) = (
+                    &ws.shape_x[rb.clone()],
+                    &ws.shape_y[rb.clone()],
+                    &ws.shape_z[rb.clone()],
+                    &self.shape_r[rb],
+                );
+                for (((xj, yj), zj), rj) in xs.iter().zip(ys).zip(zs).zip(rs) {
+                    let (dx, dy, dz) = (xi - xj, yi - yj, zi - zj);
+                    let d2 = dx * dx + dy * dy + dz * dz;
+                    let reach = ri + rj + c + CULL_EPS_M;
+                    if d2 < reach * reach {
+                        c = c.min(d2.sqrt() - ri - rj);
+                    }
+                }
+                if c <= pad {
+                    return c;
+                }
+            }
+        }
+        c
     }
 
     /// [`Self::is_valid`] of each configuration of a row-major `(N, dof)` batch into `out`.
@@ -1501,7 +1626,7 @@ impl CollisionModel {
         let mut m = self.clone();
         m.obstacles = compile_obstacles(scene)?;
         m.aabbs = ObstacleAabbs::of(&m.obstacles);
-        Ok(m)
+        Ok(m.with_closed_form())
     }
 }
 

@@ -289,6 +289,57 @@ fn motion_checks_keep_every_point_within_the_resolution() {
     assert!(worst > 0.2, "bound is {:.1}x loose", 1.0 / worst);
 }
 
+/// `motion_valid` skips configurations its clearances prove free (spherized robots among
+/// primitives); its answers must be those of checking every one of the `n + 1`
+/// configurations. Segments of every length from random starts in MBM scenes, with and
+/// without padding, many of them grazing obstacles.
+#[test]
+fn certified_motions_equal_checking_every_configuration() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let (mut free, mut blocked) = (0, 0);
+    for (family, padding) in [("bookshelf_small", 0.0), ("cage", 0.0), ("table_pick", 0.01)] {
+        let dir = mbm().join("problems").join(format!("{family}_panda"));
+        let scene = Scene::from_file(dir.join("scene0002.yaml")).unwrap();
+        let (robot, srdf) = panda();
+        let options = CollisionOptions::default()
+            .with_srdf(&srdf)
+            .unwrap()
+            .with_padding(padding);
+        let model = CollisionModel::new(&robot, &scene, &options).unwrap();
+        let mut ws = model.workspace();
+        let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+        for k in 0..300 {
+            let q0: Vec<f64> = (0..7).map(|i| rng.random_range(lo[i]..hi[i])).collect();
+            if !model.is_valid(&mut ws, &q0).unwrap() {
+                continue;
+            }
+            let step = [0.02, 0.2, 1.0, 2.5][k % 4];
+            let q1: Vec<f64> = q0.iter().map(|v| v + rng.random_range(-step..step)).collect();
+            let n = model.motion_intervals(&q0, &q1).unwrap();
+            let every = (0..=n).all(|j| {
+                let t = j as f64 / n as f64;
+                let q: Vec<f64> = if j == n {
+                    q1.clone()
+                } else {
+                    q0.iter().zip(&q1).map(|(a, b)| a + (b - a) * t).collect()
+                };
+                model.is_valid(&mut ws, &q).unwrap()
+            });
+            assert_eq!(
+                model.motion_valid(&mut ws, &q0, &q1).unwrap(),
+                every,
+                "{family}: {q0:?} -> {q1:?}"
+            );
+            if every {
+                free += 1;
+            } else {
+                blocked += 1;
+            }
+        }
+    }
+    assert!(free > 100 && blocked > 100, "{free} free, {blocked} blocked");
+}
+
 #[test]
 fn srdf_pairs_are_honoured() {
     let (robot, srdf) = panda();
