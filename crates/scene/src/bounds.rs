@@ -31,6 +31,17 @@ pub(crate) fn segment_distance(
     p2: &Vector3<f64>,
     q2: &Vector3<f64>,
 ) -> f64 {
+    let (a, b) = segment_closest_points(p1, q1, p2, q2);
+    (a - b).norm()
+}
+
+/// The closest points of the segments `p1 → q1` and `p2 → q2`.
+pub(crate) fn segment_closest_points(
+    p1: &Vector3<f64>,
+    q1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    q2: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
     const EPS: f64 = 1e-18;
     let d1 = q1 - p1;
     let d2 = q2 - p2;
@@ -65,7 +76,7 @@ pub(crate) fn segment_distance(
             (s, t)
         }
     };
-    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
+    (p1 + d1 * s, p2 + d2 * t)
 }
 
 /// A segment shape: centre, unit axis, half length of the segment and radius (a capsule, or
@@ -91,6 +102,24 @@ impl Swept {
             1.0
         };
         self.half_height * an.abs() + self.radius * across
+    }
+
+    /// The point of the shape farthest along `n`.
+    #[inline]
+    fn support(&self, n: &Vector3<f64>) -> Vector3<f64> {
+        let an = self.axis.dot(n);
+        let end = self.center + self.axis * (self.half_height * an.signum());
+        if self.cylinder {
+            let radial = n - self.axis * an;
+            let len = radial.norm();
+            if len > 1e-12 {
+                end + radial * (self.radius / len)
+            } else {
+                end
+            }
+        } else {
+            end + n * (self.radius / n.norm().max(1e-300))
+        }
     }
 
     /// The inner capsule (segment half length, radius) of the module docs.
@@ -129,6 +158,49 @@ pub(crate) fn swept_swept_bound(a: &Swept, b: &Swept) -> f64 {
     let cn = c.norm();
     if cn > 1e-6 {
         best = best.max(gap(&(c / cn)));
+    }
+    best
+}
+
+/// [`swept_swept_bound`] tightened, when it is not above `target`, by separating directions
+/// from a few support-point iterations (each direction's projection gap is a lower bound, so
+/// every iterate is safe): from the direction between the closest points of the two axes,
+/// repeatedly the direction between the shapes' support points along it. Stops once the
+/// bound exceeds `target`. Where the capsule and axis bounds are loose — a cylinder's flat
+/// end beside another's side, as the SCR3's wrist links sit tool-down — a few iterations
+/// find the gap.
+pub(crate) fn swept_swept_refined(a: &Swept, b: &Swept, target: f64) -> f64 {
+    let mut best = swept_swept_bound(a, b);
+    if best > target {
+        return best;
+    }
+    let (pa, pb) = segment_closest_points(
+        &(a.center - a.axis * a.half_height),
+        &(a.center + a.axis * a.half_height),
+        &(b.center - b.axis * b.half_height),
+        &(b.center + b.axis * b.half_height),
+    );
+    let d = b.center - a.center;
+    let mut n = pb - pa;
+    if n.norm() < 1e-9 {
+        n = d;
+    }
+    let len = n.norm();
+    if len < 1e-12 {
+        return best;
+    }
+    n /= len;
+    for _ in 0..8 {
+        best = best.max(d.dot(&n) - a.extent(&n) - b.extent(&n));
+        if best > target {
+            break;
+        }
+        let m = b.support(&-n) - a.support(&n);
+        let len = m.norm();
+        if len < 1e-12 {
+            break;
+        }
+        n = m / len;
     }
     best
 }
@@ -369,6 +441,7 @@ mod tests {
         ];
         let boxes = [[0.3, 0.02, 0.2], [2.0, 2.0, 0.05], [0.05, 0.05, 0.05]];
         let (mut tight, mut n, mut overlapping) = (0, 0, 0);
+        let (mut separated, mut plain_clear, mut refined_clear) = (0, 0, 0);
         let mut parry_false_contacts = 0;
         let mut check_lower = |lb: f64, d: f64, gap: &dyn Fn() -> f64| {
             if d > 0.0 {
@@ -391,10 +464,17 @@ mod tests {
                 for b in &swept_shapes {
                     let pb = pose(&mut rng, 0.4);
                     let lb = swept_swept_bound(&swept(a, &pa), &swept(b, &pb));
+                    let refined = swept_swept_refined(&swept(a, &pa), &swept(b, &pb), 1.0);
+                    assert!(refined >= lb);
                     let ub = swept_swept_upper(&swept(a, &pa), &swept(b, &pb));
                     let d = parry_signed(a, &pa, b, &pb);
                     let local = pb.inverse() * pa;
-                    check_lower(lb, d, &|| sampled_gap(a, &local, b));
+                    check_lower(refined, d, &|| sampled_gap(a, &local, b));
+                    if d > 0.005 {
+                        separated += 1;
+                        refined_clear += (refined > 1e-3) as usize;
+                        plain_clear += (lb > 1e-3) as usize;
+                    }
                     check_upper(ub, d);
                     n += 1;
                     tight += (d > 0.05 && lb > 0.0) as usize;
@@ -418,6 +498,11 @@ mod tests {
         assert!(
             parry_false_contacts < n / 1000,
             "{parry_false_contacts} of {n}"
+        );
+        // Of the pairs parry puts more than 5 mm apart, the refined bound clears nearly all.
+        assert!(
+            refined_clear * 100 > separated * 97 && refined_clear > plain_clear,
+            "{refined_clear} (plain {plain_clear}) of {separated}"
         );
     }
 

@@ -44,7 +44,7 @@ use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d::shape::SharedShape;
 
 use crate::bounds::{
-    box_swept_bound, box_swept_upper, swept_swept_bound, swept_swept_upper, Swept,
+    box_swept_bound, box_swept_upper, swept_swept_refined, swept_swept_upper, Swept,
 };
 use crate::error::CollisionError;
 use crate::geometry::{srdf_disabled_pairs, RobotGeometry};
@@ -865,8 +865,14 @@ impl CollisionModel {
 
     /// Closed-form lower and upper bounds of the signed distance of robot shape `k`
     /// (placed) and obstacle `o`, for the pairs parry answers (`(−∞, +∞)` where there are
-    /// none).
-    fn shape_obstacle_bounds(&self, ws: &CollisionWorkspace, k: usize, o: usize) -> (f64, f64) {
+    /// none); the lower bound is refined until it exceeds `target` where that is possible.
+    fn shape_obstacle_bounds(
+        &self,
+        ws: &CollisionWorkspace,
+        k: usize,
+        o: usize,
+        target: f64,
+    ) -> (f64, f64) {
         let ob = &self.obstacles[o];
         if let Some(s) = self.shape_swept(ws, k) {
             if let Sdf::Box(h) = ob.sdf {
@@ -878,7 +884,10 @@ impl CollisionModel {
                 return (box_swept_bound(&h, &local), box_swept_upper(&h, &local));
             }
             if let Some(t) = ob.swept() {
-                return (swept_swept_bound(&s, &t), swept_swept_upper(&s, &t));
+                return (
+                    swept_swept_refined(&s, &t, target),
+                    swept_swept_upper(&s, &t),
+                );
             }
         } else if let (Shape::Box { half_extents_m }, Some(t)) = (&self.shapes[k].shape, ob.swept())
         {
@@ -897,11 +906,20 @@ impl CollisionModel {
     }
 
     /// The same for robot shapes `a` and `b` (both placed).
-    fn shape_shape_bounds(&self, ws: &CollisionWorkspace, a: usize, b: usize) -> (f64, f64) {
+    fn shape_shape_bounds(
+        &self,
+        ws: &CollisionWorkspace,
+        a: usize,
+        b: usize,
+        target: f64,
+    ) -> (f64, f64) {
         let (sa, sb) = (self.shape_swept(ws, a), self.shape_swept(ws, b));
         let (s, other) = match (sa, sb) {
             (Some(sa), Some(sb)) => {
-                return (swept_swept_bound(&sa, &sb), swept_swept_upper(&sa, &sb));
+                return (
+                    swept_swept_refined(&sa, &sb, target),
+                    swept_swept_upper(&sa, &sb),
+                );
             }
             (Some(s), None) => (s, b),
             (None, Some(s)) => (s, a),
@@ -949,7 +967,7 @@ impl CollisionModel {
                 return d - radius_m;
             }
         }
-        let (lower, upper) = self.shape_obstacle_bounds(ws, k, o);
+        let (lower, upper) = self.shape_obstacle_bounds(ws, k, o, cutoff + PARRY_MARGIN_M);
         if lower > cutoff + PARRY_MARGIN_M {
             return lower;
         }
@@ -988,7 +1006,7 @@ impl CollisionModel {
                 other.signed_distance(&p).unwrap_or(f64::INFINITY) - radius_m
             }
             _ => {
-                let (lower, upper) = self.shape_shape_bounds(ws, a, b);
+                let (lower, upper) = self.shape_shape_bounds(ws, a, b, cutoff + PARRY_MARGIN_M);
                 if lower > cutoff + PARRY_MARGIN_M {
                     return lower;
                 }
