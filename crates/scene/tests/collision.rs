@@ -297,7 +297,11 @@ fn motion_checks_keep_every_point_within_the_resolution() {
 fn certified_motions_equal_checking_every_configuration() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let (mut free, mut blocked) = (0, 0);
-    for (family, padding) in [("bookshelf_small", 0.0), ("cage", 0.0), ("table_pick", 0.01)] {
+    for (family, padding) in [
+        ("bookshelf_small", 0.0),
+        ("cage", 0.0),
+        ("table_pick", 0.01),
+    ] {
         let dir = mbm().join("problems").join(format!("{family}_panda"));
         let scene = Scene::from_file(dir.join("scene0002.yaml")).unwrap();
         let (robot, srdf) = panda();
@@ -314,7 +318,10 @@ fn certified_motions_equal_checking_every_configuration() {
                 continue;
             }
             let step = [0.02, 0.2, 1.0, 2.5][k % 4];
-            let q1: Vec<f64> = q0.iter().map(|v| v + rng.random_range(-step..step)).collect();
+            let q1: Vec<f64> = q0
+                .iter()
+                .map(|v| v + rng.random_range(-step..step))
+                .collect();
             let n = model.motion_intervals(&q0, &q1).unwrap();
             let every = (0..=n).all(|j| {
                 let t = j as f64 / n as f64;
@@ -337,7 +344,10 @@ fn certified_motions_equal_checking_every_configuration() {
             }
         }
     }
-    assert!(free > 100 && blocked > 100, "{free} free, {blocked} blocked");
+    assert!(
+        free > 100 && blocked > 100,
+        "{free} free, {blocked} blocked"
+    );
 }
 
 #[test]
