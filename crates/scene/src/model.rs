@@ -232,67 +232,87 @@ struct StaticObstacle {
     support: bool,
 }
 
-/// The obstacles' world AABBs, by coordinate (centre `c`, half extents `e`), padded to a
-/// multiple of 4 with boxes far away so the loops over them have no tail.
+/// Four obstacles' world AABBs by coordinate (centres `c`, half extents `e`; padding slots
+/// are boxes far away) and the AABB of the four (`union_c`, `union_e`).
+#[derive(Debug, Clone, Copy)]
+struct AabbChunk {
+    c: [[f64; 4]; 3],
+    e: [[f64; 4]; 3],
+    union_c: [f64; 3],
+    union_e: [f64; 3],
+}
+
+/// The obstacles' world AABBs in chunks of four neighbours (grouped along the axis their
+/// centres spread most), so a link far from a whole chunk costs one test.
 #[derive(Debug, Clone, Default)]
 struct ObstacleAabbs {
-    c: [Vec<f64>; 3],
-    e: [Vec<f64>; 3],
+    chunks: Vec<AabbChunk>,
+    /// The slot (`4 · chunk + lane`) of each obstacle.
+    slot: Vec<usize>,
 }
 
 impl ObstacleAabbs {
     fn of(obstacles: &[StaticObstacle]) -> Self {
-        let mut a = Self::default();
-        for ob in obstacles {
-            let (c, e) = ob.aabb();
-            for i in 0..3 {
-                a.c[i].push(c[i]);
-                a.e[i].push(e[i]);
-            }
-        }
-        while a.c[0].len() % 4 != 0 {
-            for i in 0..3 {
-                a.c[i].push(1e30);
-                a.e[i].push(0.0);
-            }
-        }
-        a
+        let boxes: Vec<(Vector3<f64>, Vector3<f64>)> = obstacles.iter().map(|o| o.aabb()).collect();
+        let spread = |k: usize| {
+            let lo = boxes.iter().map(|b| b.0[k]).fold(f64::INFINITY, f64::min);
+            let hi = boxes
+                .iter()
+                .map(|b| b.0[k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            hi - lo
+        };
+        let axis = (0..3)
+            .max_by(|&a, &b| spread(a).total_cmp(&spread(b)))
+            .unwrap_or(0);
+        let mut order: Vec<usize> = (0..boxes.len()).collect();
+        order.sort_by(|&a, &b| boxes[a].0[axis].total_cmp(&boxes[b].0[axis]));
+        let mut slot = vec![0; boxes.len()];
+        let chunks = order
+            .chunks(4)
+            .enumerate()
+            .map(|(k, members)| {
+                let mut ch = AabbChunk {
+                    c: [[1e30; 4]; 3],
+                    e: [[0.0; 4]; 3],
+                    union_c: [0.0; 3],
+                    union_e: [0.0; 3],
+                };
+                let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+                for (lane, &o) in members.iter().enumerate() {
+                    slot[o] = 4 * k + lane;
+                    let (c, e) = boxes[o];
+                    for i in 0..3 {
+                        ch.c[i][lane] = c[i];
+                        ch.e[i][lane] = e[i];
+                        lo[i] = lo[i].min(c[i] - e[i]);
+                        hi[i] = hi[i].max(c[i] + e[i]);
+                    }
+                }
+                for i in 0..3 {
+                    ch.union_c[i] = (lo[i] + hi[i]) / 2.0;
+                    // Rounded outwards: the union must contain its members.
+                    ch.union_e[i] = (hi[i] - lo[i]) / 2.0 * (1.0 + 1e-12) + 1e-12;
+                }
+                ch
+            })
+            .collect();
+        Self { chunks, slot }
     }
 
-    /// Number of entries (obstacles and padding).
+    /// Number of slots (obstacles and padding).
     fn len(&self) -> usize {
-        self.c[0].len()
+        4 * self.chunks.len()
     }
 }
 
-/// One link's row of [`CollisionModel::link_aabb_bounds`]: `out[o]` for the ball `(x, y, z,
-/// r)` and whether any is `≤ limit`. Out of line, where its slice parameters are known not
-/// to alias, so the loop vectorises without run-time checks.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-fn aabb_row(
-    (x, y, z, r): (f64, f64, f64, f64),
-    limit: f64,
-    cx: &[f64],
-    cy: &[f64],
-    cz: &[f64],
-    ex: &[f64],
-    ey: &[f64],
-    ez: &[f64],
-    out: &mut [f64],
-) -> bool {
-    let n = out.len();
-    let (cx, cy, cz, ex, ey, ez) = (&cx[..n], &cy[..n], &cz[..n], &ex[..n], &ey[..n], &ez[..n]);
-    let mut any = 0u64;
-    for o in 0..n {
-        let dx = (x - cx[o]).abs() - ex[o];
-        let dy = (y - cy[o]).abs() - ey[o];
-        let dz = (z - cz[o]).abs() - ez[o];
-        let b = fmax(fmax(dx, dy), dz) - r;
-        out[o] = b;
-        any |= (b <= limit) as u64;
-    }
-    any != 0
+/// L∞ distance from `(x, y, z)` to the box `(c, e)` (negative inside).
+#[inline(always)]
+fn linf(x: f64, y: f64, z: f64, c: &[f64; 3], e: &[f64; 3]) -> f64 {
+    let dx = (x - c[0]).abs() - e[0];
+    let dy = (y - c[1]).abs() - e[1];
+    let dz = (z - c[2]).abs() - e[2];
+    fmax(fmax(dx, dy), dz)
 }
 
 /// `max` without NaN handling (the culls see finite values only), so it vectorises to one
@@ -1025,16 +1045,15 @@ impl CollisionModel {
 
     /// Lower bounds of the distances of every link ball to every obstacle's AABB (the L∞
     /// distance of the ball's centre minus its radius) into `ws.bound` (a row of
-    /// `aabbs.len()` per link), and into `ws.near` whether a link has any `≤ limit`: no
-    /// rotation, no square root, vectorised over the obstacles.
+    /// `aabbs.len()` slots per link), and into `ws.near` whether a link has any `≤ limit`: no
+    /// rotation, no square root. A chunk of four obstacles whose union is beyond `limit`
+    /// gives its union's bound to all four (a lower bound for each).
     fn link_aabb_bounds(&self, ws: &mut CollisionWorkspace, limit: f64) {
         let np = self.aabbs.len();
         if np == 0 {
             ws.near.iter_mut().for_each(|n| *n = false);
             return;
         }
-        let [cx, cy, cz] = &self.aabbs.c;
-        let [ex, ey, ez] = &self.aabbs.e;
         let links = ws
             .link_x
             .iter()
@@ -1047,14 +1066,28 @@ impl CollisionModel {
             .zip(ws.near.iter_mut())
             .zip(links)
         {
-            *near = aabb_row((x, y, z, r), limit, cx, cy, cz, ex, ey, ez, row);
+            let mut any = false;
+            for (out, ch) in row.chunks_exact_mut(4).zip(&self.aabbs.chunks) {
+                let u = linf(x, y, z, &ch.union_c, &ch.union_e) - r;
+                if u > limit {
+                    out.iter_mut().for_each(|b| *b = u);
+                    continue;
+                }
+                for (lane, b) in out.iter_mut().enumerate() {
+                    let c = [ch.c[0][lane], ch.c[1][lane], ch.c[2][lane]];
+                    let e = [ch.e[0][lane], ch.e[1][lane], ch.e[2][lane]];
+                    *b = linf(x, y, z, &c, &e) - r;
+                    any |= *b <= limit;
+                }
+            }
+            *near = any;
         }
     }
 
-    /// Entry `o` of link `l`'s row of [`Self::link_aabb_bounds`].
+    /// Obstacle `o`'s entry of link `l`'s row of [`Self::link_aabb_bounds`].
     #[inline]
     fn aabb_bound(&self, ws: &CollisionWorkspace, l: usize, o: usize) -> f64 {
-        ws.bound[l * self.aabbs.len() + o]
+        ws.bound[l * self.aabbs.len() + self.aabbs.slot[o]]
     }
 
     /// Lower bound of the distance between link `l`'s ball and obstacle `o`: the exact
