@@ -1,7 +1,7 @@
 //! Prints the collision model's answers on a fixed set of queries, one per line, so that two
 //! builds (before and after a change of the model's internals) can be compared line for line:
 //! `cargo run --release -p m2acd-scene --example verdicts > FILE`, then
-//! `python3 benches/compare_verdicts.py OLD NEW`.
+//! `python3 crates/scene/examples/compare_verdicts.py OLD NEW`.
 //!
 //! Queries: every MotionBenchMaker dev scene (7 families x 15, spherized Panda, SRDF pairs
 //! disabled) at `--configs` random configurations each (`is_valid`, `contacts`,
