@@ -3,7 +3,9 @@
 //!
 //! **Model and workspace.** The model is constant (robot chain, link shapes, obstacles, the
 //! pairs to test) and shareable between threads; each caller owns a [`CollisionWorkspace`]
-//! (link poses, shape centres) that the queries reuse, so no query allocates.
+//! (link poses, shape centres) that the queries reuse, so no query allocates (except
+//! `min_distance`'s names, and `motion_valid` growing its record of certified configurations
+//! for a longer segment than before).
 //!
 //! **Contact.** A pair is in contact when its signed distance `d` (negative: penetration) is
 //! at most `padding_m` (robot shapes inflated by the padding). A configuration is *valid* when
@@ -19,25 +21,29 @@
 //!
 //! **Culls** (none changes a closed-form answer; see `bounds` for the parry pairs). Per
 //! configuration the chain is placed by rotation-matrix FK ([`Robot::link_frames_into`]).
-//! Each link has a bounding ball; against each obstacle it is tested first by the L∞
-//! distance of its centre to the obstacle's world AABB (no rotation, no square root,
-//! vectorised over the obstacles), then by the exact signed distance of its centre; only then
-//! are its shapes placed and tested, its spheres in one branch-free loop per obstacle kind.
-//! Robot–robot pairs: link balls, then each shape's ball against the other link's, then the
-//! shape pairs. A pair parry would answer (cylinders, capsules, boxes, meshes) is first
-//! bounded in closed form (capsule and separating-axis bounds): it is skipped when the lower
-//! bound clears the threshold by `PARRY_MARGIN_M` (0.1 mm), and in contact tests called
-//! touching when an upper bound shows 2 mm of overlap. parry's distances are never short
-//! (its witnesses are points of the shapes) but its GJK sometimes reports 0 for pairs
-//! millimetres apart (1 in ~30,000 near-contact poses of a cylinder and a box, up to 6.9 mm);
-//! those pairs no longer reach it, which is the one way the culls change an answer.
+//! Each link has a bounding ball; against the obstacles it is tested first by the L∞
+//! distance of its centre to world AABBs (no rotation, no square root) — the union box of a
+//! chunk of four neighbouring obstacles, then each member's — then by the exact signed
+//! distance of its centre; only then are its shapes placed and tested, its spheres in one
+//! branch-free loop per obstacle kind. Robot–robot pairs: link balls, then each shape's ball
+//! against the other link's, then the shape pairs, squared distances first. A pair parry
+//! would answer (cylinders, capsules, boxes, meshes) is first bounded in closed form (capsule,
+//! separating-axis and support-point lower bounds): it is skipped when the lower bound clears
+//! the threshold by `PARRY_MARGIN_M` (0.1 mm), and in contact tests called touching when an
+//! upper bound shows 2 mm of overlap. parry's distances are never short (its witnesses are
+//! points of the shapes) but its GJK sometimes reports 0 for pairs millimetres apart (1 in
+//! ~30,000 near-contact poses of a cylinder and a box, up to 6.9 mm); those pairs no longer
+//! reach it, which is the one way the culls change an answer.
+//!
 //! **Motions.** [`CollisionModel::motion_valid`] checks the joint-space segment `q0 → q1` at
 //! `n + 1` evenly spaced configurations, `n = ⌈Σᵢ rᵢ |Δqᵢ| / motion_resolution_m⌉`, where `rᵢ`
 //! bounds the distance from joint `i`'s axis to any collision point below it (sum of the link
 //! offsets after it plus the shape's offset and bounding radius). `Σᵢ rᵢ |Δqᵢ|` bounds how far
 //! any point of the robot moves along the segment, so no collision point moves more than
 //! `motion_resolution_m` (default 3 mm) between two checks. The configurations are visited in
-//! bisection order (ends, middle, quarters, ...) so a colliding segment fails early.
+//! bisection order (ends, middle, quarters, ...) so a colliding segment fails early; for a
+//! spherized robot among primitives, a visited configuration's clearance proves its
+//! neighbours free (see [`CollisionModel::motion_valid`]).
 
 use m2acd_kinematics::Robot;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
