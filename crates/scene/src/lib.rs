@@ -28,7 +28,8 @@ pub mod shape;
 pub use error::{CollisionError, SceneError};
 pub use geometry::{srdf_disabled_pairs, RobotGeometry};
 pub use model::{
-    Closest, CollisionModel, CollisionOptions, CollisionWorkspace, ContactSummary, Proximity,
+    Closest, CollisionModel, CollisionOptions, CollisionWorkspace, ContactSummary, NearestObstacle,
+    Proximity,
 };
 pub use moveit::MotionPlanRequest;
 pub use scene::{Obstacle, Scene};

@@ -45,6 +45,9 @@
 //! spherized robot among primitives, a visited configuration's clearance proves its
 //! neighbours free (see [`CollisionModel::motion_valid`]).
 
+mod nearest;
+pub use nearest::NearestObstacle;
+
 use m2acd_kinematics::Robot;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d::shape::SharedShape;

@@ -201,6 +201,87 @@ impl Shape {
         })
     }
 
+    /// The point of the shape's surface nearest to `p` (both in the shape's frame, m), inside
+    /// or outside. Closed forms for the primitives; `None` for meshes.
+    ///
+    /// - sphere: `r · p / ‖p‖`;
+    /// - box: outside, `clamp(p, −h, h)`; inside, `p` pushed onto the face of least
+    ///   `h_i − |p_i|`;
+    /// - cylinder: outside, the radial part clamped to `r` and `z` to `[−h, h]`; inside, onto
+    ///   the side (`r − ‖p_xy‖`) or the nearer cap (`h − |p_z|`), whichever is nearer;
+    /// - capsule: `s + r · (p − s) / ‖p − s‖` with `s = (0, 0, clamp(p_z, −h, h))`.
+    ///
+    /// Where the nearest point is not unique (the centre of a sphere, the axis of a cylinder)
+    /// one of them is returned (the `+x` side, the lowest axis index).
+    pub fn closest_surface_point(&self, p: &Point3<f64>) -> Option<Point3<f64>> {
+        Some(match self {
+            Shape::Sphere { radius_m } => {
+                let n = p.coords.norm();
+                if n > 0.0 {
+                    Point3::from(p.coords * (*radius_m / n))
+                } else {
+                    Point3::new(*radius_m, 0.0, 0.0)
+                }
+            }
+            Shape::Box { half_extents_m: h } => {
+                let inside = (0..3).all(|i| p[i].abs() <= h[i]);
+                let mut q = *p;
+                if inside {
+                    let mut axis = 0;
+                    for i in 1..3 {
+                        if h[i] - p[i].abs() < h[axis] - p[axis].abs() {
+                            axis = i;
+                        }
+                    }
+                    q[axis] = if p[axis] < 0.0 { -h[axis] } else { h[axis] };
+                } else {
+                    for i in 0..3 {
+                        q[i] = p[i].clamp(-h[i], h[i]);
+                    }
+                }
+                q
+            }
+            Shape::Cylinder {
+                radius_m: r,
+                half_height_m: h,
+            } => {
+                let rho = (p.x * p.x + p.y * p.y).sqrt();
+                let radial = |scale_to: f64| {
+                    if rho > 0.0 {
+                        (p.x * scale_to / rho, p.y * scale_to / rho)
+                    } else {
+                        (scale_to, 0.0)
+                    }
+                };
+                if rho <= *r && p.z.abs() <= *h {
+                    if r - rho <= h - p.z.abs() {
+                        let (x, y) = radial(*r);
+                        Point3::new(x, y, p.z)
+                    } else {
+                        Point3::new(p.x, p.y, if p.z < 0.0 { -h } else { *h })
+                    }
+                } else {
+                    let (x, y) = if rho > *r { radial(*r) } else { (p.x, p.y) };
+                    Point3::new(x, y, p.z.clamp(-h, *h))
+                }
+            }
+            Shape::Capsule {
+                radius_m: r,
+                half_height_m: h,
+            } => {
+                let s = Point3::new(0.0, 0.0, p.z.clamp(-h, *h));
+                let d = p - s;
+                let n = d.norm();
+                if n > 0.0 {
+                    s + d * (*r / n)
+                } else {
+                    s + Vector3::new(*r, 0.0, 0.0)
+                }
+            }
+            Shape::Mesh(_) => return None,
+        })
+    }
+
     /// A short name: `box`, `sphere`, `cylinder`, `capsule`, `mesh`.
     pub fn kind(&self) -> &'static str {
         match self {
