@@ -30,6 +30,8 @@ enum Command {
     MotionPlan(cli::motion::MotionPlanArgs),
     /// Solve every MotionBenchMaker problem under a folder and summarise per family.
     BenchMbm(cli::motion::BenchMbmArgs),
+    /// Scenes: generate reach problems among obstacles (`scene generate --family F --seed N`).
+    Scene(cli::scene::SceneArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => cli::plan::run_replay(args),
         Command::MotionPlan(args) => cli::motion::run_motion_plan(args),
         Command::BenchMbm(args) => cli::motion::run_bench_mbm(args),
+        Command::Scene(args) => cli::scene::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -348,3 +348,21 @@ pub fn write_csv_files(out_dir: &Path, files: &[CsvFile]) -> Result<Vec<PathBuf>
     staged.committed = true;
     Ok(finals)
 }
+
+/// Writes `text` to `path` all or nothing: to `NAME.tmp` first (synced), renamed onto `path`
+/// when complete, the temporary removed on failure.
+pub fn write_text_file(path: &Path, text: &str) -> Result<PathBuf, OutputError> {
+    let tmp = tmp_path(path);
+    let mut staged = Staged {
+        files: vec![(tmp.clone(), path.to_path_buf())],
+        committed: false,
+    };
+    let mut file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    file.write_all(text.as_bytes())
+        .and_then(|_| file.sync_all())
+        .map_err(io_err(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io_err(path))?;
+    staged.committed = true;
+    drop(staged);
+    Ok(path.to_path_buf())
+}

@@ -4,6 +4,7 @@ pub mod fk;
 pub mod ik;
 pub mod motion;
 pub mod plan;
+pub mod scene;
 
 use clap::Args;
 use m2acd_kinematics::{KinematicsError, Robot};

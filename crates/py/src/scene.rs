@@ -45,6 +45,15 @@ pub struct PyScene {
     pub(crate) inner: Arc<Scene>,
 }
 
+impl PyScene {
+    /// Wraps a scene.
+    pub(crate) fn from_scene(scene: Scene) -> Self {
+        Self {
+            inner: Arc::new(scene),
+        }
+    }
+}
+
 #[pymethods]
 impl PyScene {
     #[new]

@@ -99,6 +99,7 @@ fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDic
     d.set_item("is_success", info.success)?;
     d.set_item("distance_m", info.distance_m)?;
     d.set_item("collided", info.collided)?;
+    d.set_item("swept_collision", info.swept_collision)?;
     d.set_item("left_workspace", info.left_workspace)?;
     d.set_item("ik_failed", info.ik_failed)?;
     d.set_item("episode_step", info.episode_step)?;
@@ -118,6 +119,39 @@ fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDic
     r.set_item("total", b.total)?;
     d.set_item("reward_terms", r)?;
     Ok(d)
+}
+
+/// The problem ``(family, seed)`` of the SCR3's scene families as JSON: our scene format
+/// (``obstacles``) plus a ``problem`` object (``family``, ``seed``, ``start_m``, ``target_m``,
+/// ``start_q_rad``, ``target_q_rad``, ``straight_line_free``). Seeds from
+/// ``TEST_SEED_OFFSET`` on are the held-out test split.
+#[pyfunction]
+pub fn generate_problem_json(py: Python<'_>, family: &str, seed: u64) -> PyResult<String> {
+    let family = m2acd_sim::Family::from_name(family).map_err(sim_error)?;
+    py.detach(|| {
+        let generator =
+            m2acd_sim::ProblemGenerator::new(&TaskConfig::kinematic()).map_err(sim_error)?;
+        let p = generator.generate(family, seed).map_err(sim_error)?;
+        Ok(p.to_json().to_string())
+    })
+}
+
+/// The obstacle-aware task of issue 13 (``TaskConfig::obstacles``: every scene family, the
+/// obstacle encoding, motion checks, collisions end the episode, 200 steps) as JSON, in
+/// ``mode`` (``"dynamic"`` or ``"kinematic"``).
+#[pyfunction]
+pub fn obstacle_task_config_json(mode: &str) -> PyResult<String> {
+    let mode = match mode {
+        "dynamic" => m2acd_sim::ControlMode::Dynamic,
+        "kinematic" => m2acd_sim::ControlMode::Kinematic,
+        other => {
+            return Err(value_error(
+                "mode",
+                format!("expected 'dynamic' or 'kinematic', got {other:?}"),
+            ))
+        }
+    };
+    Ok(TaskConfig::obstacles(mode).to_json())
 }
 
 /// The default task configuration as JSON (every field, with its documented default).
@@ -170,7 +204,8 @@ impl PyReachTask {
         let obs = py.detach(|| -> PyResult<Vec<f32>> {
             Ok(lock(&self.inner)?.reset(seed).map_err(sim_error)?.to_vec())
         })?;
-        array(py, &[OBS_DIM], obs)
+        let n = obs.len();
+        array(py, &[n], obs)
     }
 
     /// Starts the next episode from the env's own RNG stream (what autoreset does).
@@ -178,7 +213,8 @@ impl PyReachTask {
         let obs = py.detach(|| -> PyResult<Vec<f32>> {
             Ok(lock(&self.inner)?.reset_next().map_err(sim_error)?.to_vec())
         })?;
-        array(py, &[OBS_DIM], obs)
+        let n = obs.len();
+        array(py, &[n], obs)
     }
 
     /// Starts an episode from joint angles ``start_q_rad`` (7,) and ``target_m`` (3,) (base
@@ -198,10 +234,11 @@ impl PyReachTask {
                 .map_err(sim_error)?
                 .to_vec())
         })?;
-        array(py, &[OBS_DIM], obs)
+        let n = obs.len();
+        array(py, &[n], obs)
     }
 
-    /// Advances one control period with ``action`` (3,); returns ``(observation (26,) float32,
+    /// Advances one control period with ``action`` (3,); returns ``(observation (D,) float32,
     /// reward: float, terminated: bool, truncated: bool, info: dict)``. The GIL is released
     /// while simulating.
     #[allow(clippy::type_complexity)]
@@ -217,9 +254,14 @@ impl PyReachTask {
         Bound<'py, PyDict>,
     )> {
         let a = action3(action)?;
-        let o = py.detach(|| lock(&self.inner)?.step(a).map_err(sim_error))?;
+        let (o, obs) = py.detach(|| -> PyResult<_> {
+            let mut t = lock(&self.inner)?;
+            let o = t.step(a).map_err(sim_error)?;
+            Ok((o, t.observation().to_vec()))
+        })?;
+        let dim = obs.len();
         Ok((
-            array(py, &[OBS_DIM], o.observation.to_vec())?,
+            array(py, &[dim], obs)?,
             f64::from(o.reward),
             o.terminated,
             o.truncated,
@@ -227,10 +269,82 @@ impl PyReachTask {
         ))
     }
 
-    /// The current observation (26,) float32.
+    /// Names of the observation's components (26, or 42 with ``obstacle_observation``).
+    #[getter]
+    fn observation_names(&self) -> PyResult<Vec<&'static str>> {
+        let t = lock(&self.inner)?;
+        Ok(m2acd_sim::observation::observation_names(
+            t.config().obstacle_observation,
+        ))
+    }
+
+    /// Sets the obstacles (a ``Scene``) of the following episodes started by ``reset_to``
+    /// (beyond the table and the config's boxes). A reset that draws a scene-family problem
+    /// replaces it.
+    fn set_scene(&self, scene: PyRef<'_, crate::scene::PyScene>) -> PyResult<()> {
+        lock(&self.inner)?
+            .set_scene(&scene.inner)
+            .map_err(sim_error)
+    }
+
+    /// Sets ``scene`` and starts an episode drawn (start and target, as in free space, from
+    /// the sampling region) with the RNG seeded by ``seed``, both collision-free in it.
+    fn reset_in_scene<'py>(
+        &self,
+        py: Python<'py>,
+        scene: PyRef<'py, crate::scene::PyScene>,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let scene = Arc::clone(&scene.inner);
+        let obs = py.detach(|| -> PyResult<Vec<f32>> {
+            Ok(lock(&self.inner)?
+                .reset_in_scene(&scene, seed)
+                .map_err(sim_error)?
+                .to_vec())
+        })?;
+        let n = obs.len();
+        array(py, &[n], obs)
+    }
+
+    /// The episode's obstacles beyond the table and the config's boxes, as a ``Scene``.
+    #[getter]
+    fn scene(&self) -> PyResult<crate::scene::PyScene> {
+        let t = lock(&self.inner)?;
+        Ok(crate::scene::PyScene::from_scene(t.scene().clone()))
+    }
+
+    /// The scene-family problem of the episode as JSON (``generate_problem``'s format), or
+    /// ``None`` when the episode is not one.
+    #[getter]
+    fn problem_json(&self) -> PyResult<Option<String>> {
+        Ok(lock(&self.inner)?
+            .problem()
+            .map(|p| p.to_json().to_string()))
+    }
+
+    /// Starts the episode of the problem ``(family, seed)`` of the scene families (its
+    /// obstacles, start and target); returns the observation.
+    fn reset_to_problem<'py>(
+        &self,
+        py: Python<'py>,
+        family: &str,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let family = m2acd_sim::Family::from_name(family).map_err(sim_error)?;
+        let obs = py.detach(|| -> PyResult<Vec<f32>> {
+            let mut t = lock(&self.inner)?;
+            let problem = t.generator().generate(family, seed).map_err(sim_error)?;
+            Ok(t.reset_to_problem(&problem).map_err(sim_error)?.to_vec())
+        })?;
+        let n = obs.len();
+        array(py, &[n], obs)
+    }
+
+    /// The current observation (D,) float32 (``observation_names``).
     fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let obs = lock(&self.inner)?.observation().to_vec();
-        array(py, &[OBS_DIM], obs)
+        let n = obs.len();
+        array(py, &[n], obs)
     }
 
     /// Diagnostics of the last step (or reset) as a dict, like ``step``'s info.
@@ -370,13 +484,13 @@ impl PyVecEnv {
         }
         let n = self.num_envs;
         let obs = py.detach(|| -> PyResult<Vec<f32>> {
-            let mut obs = vec![0.0f32; n * OBS_DIM];
-            lock(&self.inner)?
-                .reset(&seeds, &mut obs)
-                .map_err(sim_error)?;
+            let mut v = lock(&self.inner)?;
+            let mut obs = vec![0.0f32; n * v.observation_dim()];
+            v.reset(&seeds, &mut obs).map_err(sim_error)?;
             Ok(obs)
         })?;
-        array(py, &[n, OBS_DIM], obs)
+        let d = obs.len() / n.max(1);
+        array(py, &[n, d], obs)
     }
 
     /// Steps every env with ``actions`` (num_envs, 3). Returns ``(observations (N, 26) float32,
@@ -415,7 +529,7 @@ impl PyVecEnv {
         );
         let out = py.detach(|| -> PyResult<Out> {
             let mut v = lock(&self.inner)?;
-            let mut obs = vec![0.0f32; n * OBS_DIM];
+            let mut obs = vec![0.0f32; n * v.observation_dim()];
             let mut rew = vec![0.0f32; n];
             let mut term = vec![false; n];
             let mut trunc = vec![false; n];
@@ -445,6 +559,10 @@ impl PyVecEnv {
             array(py, &[n], infos.iter().map(|i| i.collided).collect())?,
         )?;
         info.set_item(
+            "swept_collision",
+            array(py, &[n], infos.iter().map(|i| i.swept_collision).collect())?,
+        )?;
+        info.set_item(
             "left_workspace",
             array(py, &[n], infos.iter().map(|i| i.left_workspace).collect())?,
         )?;
@@ -461,8 +579,9 @@ impl PyVecEnv {
             )?,
         )?;
         info.set_item("autoreset", array(py, &[n], auto)?)?;
+        let d = obs.len() / n.max(1);
         Ok((
-            array(py, &[n, OBS_DIM], obs)?,
+            array(py, &[n, d], obs)?,
             array(py, &[n], rew)?,
             array(py, &[n], term)?,
             array(py, &[n], trunc)?,
@@ -608,6 +727,17 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyMcapRecorder>()?;
     m.add_function(wrap_pyfunction!(default_task_config_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_task_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(generate_problem_json, m)?)?;
+    m.add_function(wrap_pyfunction!(obstacle_task_config_json, m)?)?;
+    m.add(
+        "SCENE_FAMILIES",
+        m2acd_sim::Family::ALL.map(|f| f.name()).to_vec(),
+    )?;
+    m.add("TEST_SEED_OFFSET", m2acd_sim::families::TEST_SEED_OFFSET)?;
+    m.add(
+        "OBSTACLE_OBSERVATION_NAMES",
+        m2acd_sim::observation::OBSTACLE_NAMES.to_vec(),
+    )?;
     m.add("OBSERVATION_NAMES", OBSERVATION_NAMES.to_vec())?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("ACTION_DIM", ACTION_DIM)?;

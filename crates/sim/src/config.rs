@@ -134,6 +134,23 @@ pub struct TaskConfig {
     pub terminate_on_collision: bool,
     /// Candidate episodes tried per reset before giving up (default 200).
     pub max_sampling_attempts: u32,
+    /// Scene families episodes are drawn from (issue 13; names of
+    /// [`crate::families::Family`]: `table_pick`, `wall`, `shelf`, `bin`, `cage`, `clutter`).
+    /// Empty (the default): free space, episodes from `sampling_region`. Otherwise each reset
+    /// draws a family uniformly and a problem seed of the training split, and the episode is
+    /// that problem (its obstacles, start and target; `sampling_region` and the target
+    /// distances are not used).
+    pub scene_families: Vec<String>,
+    /// Append the obstacle encoding to the observation (see [`crate::observation`]; default
+    /// false: the 26 values of free space).
+    pub obstacle_observation: bool,
+    /// Range of the obstacle encoding, m: vectors to obstacles farther away are shortened to
+    /// this length, clearances capped at it (default 0.3 m).
+    pub obstacle_range_m: f64,
+    /// Check the joint motion of every step for contact at the collision model's motion
+    /// resolution, not only its end (default false; the obstacle envs set it): a step that
+    /// passes through an obstacle counts as a collision (`info.swept_collision`).
+    pub check_motion: bool,
 }
 
 impl Default for TaskConfig {
@@ -163,6 +180,10 @@ impl Default for TaskConfig {
             motor: MotorGains::default(),
             terminate_on_collision: false,
             max_sampling_attempts: 200,
+            scene_families: Vec::new(),
+            obstacle_observation: false,
+            obstacle_range_m: 0.3,
+            check_motion: false,
         }
     }
 }
@@ -174,6 +195,43 @@ impl TaskConfig {
             mode: ControlMode::Kinematic,
             ..Self::default()
         }
+    }
+
+    /// The obstacle-aware reach task of issue 13 in `mode`: episodes from every scene family,
+    /// the obstacle encoding in the observation, every step's motion checked, a collision
+    /// ends the episode (with the reward's collision penalty), up to 200 steps.
+    pub fn obstacles(mode: ControlMode) -> Self {
+        Self {
+            mode,
+            scene_families: crate::families::Family::ALL
+                .iter()
+                .map(|f| f.name().to_string())
+                .collect(),
+            obstacle_observation: true,
+            check_motion: true,
+            terminate_on_collision: true,
+            max_steps: 200,
+            ..Self::default()
+        }
+    }
+
+    /// The families of [`Self::scene_families`] (validated names).
+    pub fn families(&self) -> Result<Vec<crate::families::Family>, SimError> {
+        self.scene_families
+            .iter()
+            .map(|n| crate::families::Family::from_name(n))
+            .collect()
+    }
+
+    /// Length of the observation vector of this config: [`crate::OBS_DIM`], plus
+    /// [`crate::observation::OBSTACLE_DIM`] with `obstacle_observation`.
+    pub fn observation_dim(&self) -> usize {
+        crate::observation::OBS_DIM
+            + if self.obstacle_observation {
+                crate::observation::OBSTACLE_DIM
+            } else {
+                0
+            }
     }
 
     /// Number of physics substeps per env step.
@@ -195,6 +253,7 @@ impl TaskConfig {
             ("success_radius_m", self.success_radius_m),
             ("max_target_distance_m", self.max_target_distance_m),
             ("target_marker_radius_m", self.target_marker_radius_m),
+            ("obstacle_range_m", self.obstacle_range_m),
             ("motor.stiffness", self.motor.stiffness),
             ("motor.max_force", self.motor.max_force),
         ];
@@ -233,6 +292,9 @@ impl TaskConfig {
         }
         if self.max_sampling_attempts == 0 {
             return bad("max_sampling_attempts must be >= 1".into());
+        }
+        for name in &self.scene_families {
+            crate::families::Family::from_name(name)?;
         }
         self.workspace.validate("workspace")?;
         self.sampling_region.validate("sampling_region")?;

@@ -4,6 +4,8 @@
 //!   position motors, fixed base, gravity, table, target marker, box obstacles).
 //! - [`task`]: [`ReachTask`], one RL env (Cartesian action → IK → joint targets → physics).
 //! - [`reward`]: the two-stage reward (TSR, paper Eq. 12, 20–22) and the ablations.
+//! - [`families`]: seeded scene families (table_pick, wall, shelf, bin, cage, clutter) of reach
+//!   problems among obstacles ([`ProblemGenerator`]).
 //! - [`observation`]: the observation layout ([`OBSERVATION_NAMES`]).
 //! - [`vec_env`]: [`VecEnv`], batched envs with gymnasium `NEXT_STEP` autoreset.
 //! - [`record`]: MCAP recordings: ROS 2 ([`record::ros2`]: `ros2 bag`, `rosbags`, Foxglove)
@@ -19,6 +21,7 @@
 pub mod config;
 pub mod convert;
 pub mod error;
+pub mod families;
 pub mod observation;
 pub mod record;
 pub mod reward;
@@ -28,6 +31,7 @@ pub mod world;
 
 pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, TaskConfig};
 pub use error::SimError;
+pub use families::{Family, Problem, ProblemGenerator};
 pub use m2acd_scene::{CollisionModel, ContactSummary};
 pub use observation::{ACTION_DIM, OBSERVATION_NAMES, OBS_DIM};
 pub use record::ros2::{

@@ -26,19 +26,20 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{ControlMode, TaskConfig};
-use crate::observation::{self, OBS_DIM, OBS_JOINTS};
+use crate::families::{Family, Problem, ProblemGenerator, TEST_SEED_OFFSET};
+use crate::observation::{self, OBSTACLE_DIM, OBS_DIM, OBS_JOINTS, OBS_MAX_DIM};
 use crate::reward::{RewardBreakdown, StepEvents};
 use crate::world::RobotWorld;
 use crate::SimError;
-use m2acd_scene::{CollisionModel, CollisionWorkspace, ContactSummary};
+use m2acd_scene::{CollisionModel, CollisionWorkspace, ContactSummary, Scene};
 
 /// A shareable IK solver.
 pub type SharedIk = Arc<dyn InverseKinematicsSolver + Send + Sync>;
 
 /// An IK result is accepted when it reaches the goal within this distance, metres.
-const IK_ACCEPT_POSITION_M: f64 = 1e-3;
+pub(crate) const IK_ACCEPT_POSITION_M: f64 = 1e-3;
 /// … and this orientation error, radians.
-const IK_ACCEPT_ROTATION_RAD: f64 = 1e-2;
+pub(crate) const IK_ACCEPT_ROTATION_RAD: f64 = 1e-2;
 
 /// Tolerance of the per-step IK solve (position m, rotation rad) built by [`ReachTask::new`]:
 /// far below [`IK_ACCEPT_POSITION_M`] and the success radius, yet Newton stops an iteration or
@@ -51,7 +52,7 @@ const SAMPLE_IK_MAX_RESTARTS: usize = 4;
 
 /// A step's IK solution farther than this from the current command (any joint, rad) is a
 /// branch jump (a random restart) and is rejected like a failure.
-const IK_MAX_JUMP_RAD: f64 = 0.5;
+pub(crate) const IK_MAX_JUMP_RAD: f64 = 0.5;
 
 /// A provable bound on where a tool pose can be reached, used to skip sampling IK solves that
 /// cannot succeed (a failing solve runs every restart: most of a reset's time).
@@ -148,8 +149,11 @@ pub struct StepInfo {
     pub success: bool,
     /// TCP–target distance after the step, metres.
     pub distance_m: f64,
-    /// Robot contact with the table, an obstacle or itself during the step.
+    /// Robot contact with the table, an obstacle or itself during the step (at its end, or
+    /// on the way with `check_motion`).
     pub collided: bool,
+    /// With `TaskConfig::check_motion`: the step's end was free but its joint motion was not.
+    pub swept_collision: bool,
     /// Which contacts.
     pub contacts: ContactSummary,
     /// The TCP left the workspace bounds.
@@ -165,8 +169,6 @@ pub struct StepInfo {
 /// What [`ReachTask::step`] returns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutcome {
-    /// Observation after the step (layout: [`crate::OBSERVATION_NAMES`]).
-    pub observation: [f32; OBS_DIM],
     /// Reward (`info.reward.total` as f32).
     pub reward: f32,
     /// The episode ended inside the MDP (success, left the workspace, collision if configured).
@@ -190,8 +192,22 @@ pub struct ReachTask {
     body_links: Vec<usize>,
     /// Skips sampling IK solves that cannot succeed.
     reach_bound: Option<ReachBound>,
-    /// The robot among the table and the config's obstacles (shared by every clone).
+    /// The robot among the table, the config's obstacles and the episode's scene.
     collision: Arc<CollisionModel>,
+    /// Builds scene-family episodes and the collision model of a scene.
+    generator: ProblemGenerator,
+    /// `TaskConfig::scene_families`, parsed.
+    families: Vec<Family>,
+    /// The episode's obstacles beyond the config's (empty in free space).
+    scene: Scene,
+    /// The scene-family problem of the episode, if it is one.
+    problem: Option<Problem>,
+    /// Chain links whose origins are the obstacle encoding's elbow and wrist.
+    encoding_links: [usize; 2],
+    /// Scratch for link poses.
+    link_buf: Vec<Isometry3<f64>>,
+    /// Length of the observation (`TaskConfig::observation_dim`).
+    obs_dim: usize,
     /// Scratch of the collision queries.
     collision_ws: CollisionWorkspace,
     /// Contacts after the last step or reset.
@@ -209,9 +225,22 @@ pub struct ReachTask {
     distance_m: f64,
     steps: u32,
     time_s: f64,
-    obs: [f32; OBS_DIM],
+    obs: [f32; OBS_MAX_DIM],
     done: bool,
     last_info: StepInfo,
+}
+
+/// The task's home configuration: elbow up, forearm reaching forward, tool pointing down
+/// (`q2 + q4 + q6 = π` on the SCR3), clamped to `robot`'s limits. Its TCP orientation is the
+/// "tool down" of sampled episodes.
+pub fn home_q_rad(robot: &Robot) -> Vec<f64> {
+    let mut q = vec![0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
+    q.truncate(robot.dof());
+    q.resize(robot.dof(), 0.0);
+    for (i, v) in q.iter_mut().enumerate() {
+        *v = v.clamp(robot.lower_limits_rad()[i], robot.upper_limits_rad()[i]);
+    }
+    q
 }
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -300,13 +329,23 @@ impl ReachTask {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let collision = Arc::new(crate::world::collision_model(&robot, &config.obstacles)?);
+        let families = config.families()?;
+        let generator = ProblemGenerator::with_robot(
+            &config,
+            Arc::clone(&robot),
+            Arc::clone(&ik),
+            Arc::clone(&step_ik),
+        )?;
+        let children = robot.joint_child_links();
+        let encoding_links = [
+            children.get(3).copied().unwrap_or(0),
+            children.get(5).copied().unwrap_or(0),
+        ];
+        let obs_dim = config.observation_dim();
+        let link_buf = vec![Isometry3::identity(); robot.link_names().len()];
         let collision_ws = collision.workspace();
         let reach_bound = ReachBound::new(&robot);
-        // Home: elbow up, forearm reaching forward, tool pointing down (q2 + q4 + q6 = π).
-        let mut home_q_rad = vec![0.0, 0.5, 0.0, 1.6, 0.0, std::f64::consts::PI - 2.1, 0.0];
-        for (i, q) in home_q_rad.iter_mut().enumerate() {
-            *q = q.clamp(robot.lower_limits_rad()[i], robot.upper_limits_rad()[i]);
-        }
+        let home_q_rad = home_q_rad(&robot);
         let home_tcp = robot.fk(&home_q_rad)?;
         let tool_down = home_tcp.rotation;
         world.set_joint_positions(&home_q_rad);
@@ -319,6 +358,13 @@ impl ReachTask {
             body_links,
             reach_bound,
             collision,
+            generator,
+            families,
+            scene: Scene::new(),
+            problem: None,
+            encoding_links,
+            link_buf,
+            obs_dim,
             collision_ws,
             contacts: ContactSummary::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
@@ -334,7 +380,7 @@ impl ReachTask {
             distance_m: 0.0,
             steps: 0,
             time_s: 0.0,
-            obs: [0.0; OBS_DIM],
+            obs: [0.0; OBS_MAX_DIM],
             done: false,
             last_info: StepInfo::default(),
         };
@@ -361,10 +407,85 @@ impl ReachTask {
     /// Starts a new episode drawn from the env's RNG stream (used by autoreset, so a run is
     /// reproducible from its reset seeds).
     pub fn reset_next(&mut self) -> Result<&[f32], SimError> {
+        if !self.families.is_empty() {
+            return self.reset_from_families();
+        }
         let (q, target) = self.sample_episode()?;
         self.tool_rotation = self.tool_down;
         self.begin_episode(&q, target)?;
-        Ok(&self.obs)
+        Ok(self.observation())
+    }
+
+    /// A scene-family episode: a uniform family of the config and a problem seed of the
+    /// training split, both from the episode RNG (a problem the generator cannot build is
+    /// redrawn, up to `max_sampling_attempts` times).
+    fn reset_from_families(&mut self) -> Result<&[f32], SimError> {
+        let mut last = None;
+        for _ in 0..self.config.max_sampling_attempts {
+            let family = self.families[self.rng.random_range(0..self.families.len())];
+            let seed = self.rng.random_range(0..TEST_SEED_OFFSET);
+            match self.generator.generate(family, seed) {
+                Ok(problem) => {
+                    self.reset_to_problem(&problem)?;
+                    return Ok(self.observation());
+                }
+                Err(e) => last = Some(e),
+            }
+        }
+        Err(last.unwrap_or(SimError::SamplingFailed {
+            attempts: 0,
+            reason: "no attempt".into(),
+        }))
+    }
+
+    /// Starts the episode of a scene-family problem: its obstacles, start joints and target
+    /// (the tool held down).
+    pub fn reset_to_problem(&mut self, problem: &Problem) -> Result<&[f32], SimError> {
+        self.set_scene(&problem.scene)?;
+        self.reset_to(&problem.start_q_rad, problem.target_m)?;
+        self.problem = Some(problem.clone());
+        Ok(self.observation())
+    }
+
+    /// Sets the obstacles of the following episodes started by [`Self::reset_to`] (beyond the
+    /// table and the config's boxes; any scene, not only a generator's). A reset that draws
+    /// a scene-family problem replaces it. In the `Dynamic` mode the rapier world does not
+    /// hold these obstacles: their contacts come from the collision model at the measured
+    /// joints after every step (the arm is not pushed back by them).
+    pub fn set_scene(&mut self, scene: &Scene) -> Result<(), SimError> {
+        self.collision = Arc::new(self.generator.model_with(scene)?);
+        self.collision_ws = self.collision.workspace();
+        self.scene = scene.clone();
+        self.problem = None;
+        Ok(())
+    }
+
+    /// Sets `scene` and starts an episode drawn from the RNG seeded with `seed` as in free
+    /// space (start and target in `sampling_region`, at the configured distances), both
+    /// collision-free among the scene's obstacles; the scene-family draw is skipped.
+    pub fn reset_in_scene(&mut self, scene: &Scene, seed: u64) -> Result<&[f32], SimError> {
+        self.set_scene(scene)?;
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        let (q, target) = self.sample_episode()?;
+        self.tool_rotation = self.tool_down;
+        self.begin_episode(&q, target)?;
+        self.problem = None;
+        Ok(self.observation())
+    }
+
+    /// The episode's obstacles beyond the table and the config's boxes.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The scene-family problem of the episode, if it is one.
+    pub fn problem(&self) -> Option<&Problem> {
+        self.problem.as_ref()
+    }
+
+    /// The problem generator of this task's robot and table.
+    pub fn generator(&self) -> &ProblemGenerator {
+        &self.generator
     }
 
     /// Starts an episode from the given joint angles (rad) and target (m, base frame); the tool
@@ -409,7 +530,8 @@ impl ReachTask {
         }
         self.tool_rotation = tcp.rotation;
         self.begin_episode(start_q_rad, target_m)?;
-        Ok(&self.obs)
+        self.problem = None;
+        Ok(self.observation())
     }
 
     /// Contacts of the robot at joints `q` from the collision model alone (no rapier pipeline
@@ -603,6 +725,7 @@ impl ReachTask {
             q_new[i] = target;
         }
         let mut contacts = ContactSummary::default();
+        let q_before: [f64; OBS_JOINTS] = std::array::from_fn(|i| self.q_rad[i]);
         match cfg.mode {
             ControlMode::Kinematic => {
                 // No rapier pipeline: collisions from the shapes at the FK link poses.
@@ -647,8 +770,21 @@ impl ReachTask {
                 }
                 self.world.joint_positions_rad(&mut self.q_rad);
                 self.world.joint_velocities_rad_s(&mut self.qd_rad_s);
+                if !self.scene.obstacles.is_empty() {
+                    let q_now = self.q_rad.clone();
+                    let c = self.contacts_at(&q_now)?;
+                    contacts.obstacle |= c.obstacle;
+                    self.contacts.obstacle |= c.obstacle;
+                }
             }
         }
+        // Between the step's ends, at the model's motion resolution (the end is checked above).
+        let swept_collision = self.config.check_motion
+            && !contacts.any()
+            && !self
+                .collision
+                .motion_valid(&mut self.collision_ws, &q_before, &self.q_rad)
+                .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))?;
         self.q_cmd_rad.copy_from_slice(&q_new);
         self.tcp = self.robot.fk(&self.q_rad)?;
         self.steps += 1;
@@ -659,7 +795,7 @@ impl ReachTask {
         let cfg = &self.config;
         let success = self.distance_m <= cfg.success_radius_m;
         let left_workspace = !cfg.workspace.contains(tcp_m);
-        let collided = contacts.any();
+        let collided = contacts.any() || swept_collision;
         let timed_out = self.steps >= cfg.max_steps;
         let reward = cfg.reward.evaluate(&StepEvents {
             prev_distance_m: prev,
@@ -678,6 +814,7 @@ impl ReachTask {
             success,
             distance_m: self.distance_m,
             collided,
+            swept_collision,
             contacts,
             left_workspace,
             ik_failed,
@@ -686,7 +823,6 @@ impl ReachTask {
         };
         self.last_info = info;
         Ok(StepOutcome {
-            observation: self.obs,
             reward: reward.total as f32,
             terminated,
             truncated,
@@ -696,18 +832,48 @@ impl ReachTask {
 
     fn refresh_observation(&mut self) {
         observation::fill(
-            &mut self.obs,
+            &mut self.obs[..OBS_DIM],
             &self.q_rad,
             &self.qd_rad_s,
             vec3(&self.tcp.translation.vector),
             self.target_m,
             self.prev_action,
         );
+        if self.config.obstacle_observation {
+            if self
+                .robot
+                .link_poses_into(&self.q_rad, &mut self.link_buf)
+                .is_err()
+            {
+                self.link_buf.clear();
+            }
+            let at = |k: usize| {
+                self.link_buf
+                    .get(k)
+                    .map(|t| vec3(&t.translation.vector))
+                    .unwrap_or([0.0; 3])
+            };
+            let (elbow, wrist) = (at(self.encoding_links[0]), at(self.encoding_links[1]));
+            let forearm = std::array::from_fn(|i| 0.5 * (elbow[i] + wrist[i]));
+            let points = [vec3(&self.tcp.translation.vector), wrist, forearm, elbow];
+            observation::fill_obstacles(
+                &mut self.obs[OBS_DIM..OBS_DIM + OBSTACLE_DIM],
+                &self.collision,
+                &points,
+                self.config.obstacle_range_m,
+            );
+        }
     }
 
-    /// The current observation.
+    /// The current observation ([`Self::observation_dim`] values, layout
+    /// [`crate::observation::observation_names`]).
     pub fn observation(&self) -> &[f32] {
-        &self.obs
+        &self.obs[..self.obs_dim]
+    }
+
+    /// Length of the observation.
+    pub fn observation_dim(&self) -> usize {
+        self.obs_dim
     }
 
     /// TCP position, metres, base frame.

@@ -73,6 +73,23 @@ impl VecEnv {
         }
     }
 
+    /// Length of one env's observation (every env's must be the same; [`OBS_DIM`] for an
+    /// empty batch).
+    pub fn observation_dim(&self) -> usize {
+        self.envs.first().map_or(OBS_DIM, |e| e.observation_dim())
+    }
+
+    fn check_dims(&self) -> Result<usize, SimError> {
+        let d = self.observation_dim();
+        if let Some(e) = self.envs.iter().find(|e| e.observation_dim() != d) {
+            return Err(SimError::InvalidConfig(format!(
+                "the envs' observations differ in length ({d} and {})",
+                e.observation_dim()
+            )));
+        }
+        Ok(d)
+    }
+
     /// Number of envs.
     pub fn num_envs(&self) -> usize {
         self.envs.len()
@@ -93,14 +110,15 @@ impl VecEnv {
         &self.autoreset
     }
 
-    /// Resets env `i` with `seeds[i]`; `obs_out` is `num_envs × OBS_DIM`, row-major.
+    /// Resets env `i` with `seeds[i]`; `obs_out` is `num_envs × observation_dim()`, row-major.
     pub fn reset(&mut self, seeds: &[u64], obs_out: &mut [f32]) -> Result<(), SimError> {
         let n = self.envs.len();
+        let d = self.check_dims()?;
         check_len("seeds", n, seeds.len())?;
-        check_len("obs_out", n * OBS_DIM, obs_out.len())?;
+        check_len("obs_out", n * d, obs_out.len())?;
         self.envs
             .par_iter_mut()
-            .zip(obs_out.par_chunks_mut(OBS_DIM))
+            .zip(obs_out.par_chunks_mut(d))
             .zip(seeds.par_iter())
             .try_for_each(|((env, out), &seed)| -> Result<(), SimError> {
                 out.copy_from_slice(env.reset(seed)?);
@@ -112,7 +130,7 @@ impl VecEnv {
         Ok(())
     }
 
-    /// Steps every env. `actions` is `num_envs × 3`; outputs are `num_envs × OBS_DIM` and
+    /// Steps every env. `actions` is `num_envs × 3`; outputs are `num_envs × observation_dim()` and
     /// `num_envs`. A non-finite action anywhere is an error and no env is stepped.
     pub fn step(
         &mut self,
@@ -123,8 +141,9 @@ impl VecEnv {
         truncated_out: &mut [bool],
     ) -> Result<(), SimError> {
         let n = self.envs.len();
+        let d = self.check_dims()?;
         check_len("actions", n * ACTION_DIM, actions.len())?;
-        check_len("obs_out", n * OBS_DIM, obs_out.len())?;
+        check_len("obs_out", n * d, obs_out.len())?;
         check_len("reward_out", n, reward_out.len())?;
         check_len("terminated_out", n, terminated_out.len())?;
         check_len("truncated_out", n, truncated_out.len())?;
@@ -140,7 +159,7 @@ impl VecEnv {
         self.envs
             .par_iter_mut()
             .zip(self.slots.par_iter_mut())
-            .zip(obs_out.par_chunks_mut(OBS_DIM))
+            .zip(obs_out.par_chunks_mut(d))
             .zip(actions.par_chunks(ACTION_DIM))
             .for_each(|(((env, slot), out), a)| {
                 slot.error = None;
@@ -162,7 +181,7 @@ impl VecEnv {
                 slot.autoreset = false;
                 match env.step([a[0], a[1], a[2]]) {
                     Ok(o) => {
-                        out.copy_from_slice(&o.observation);
+                        out.copy_from_slice(env.observation());
                         slot.needs_reset = o.terminated || o.truncated;
                         slot.info = o.info;
                         (slot.reward, slot.terminated, slot.truncated) =

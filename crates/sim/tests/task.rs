@@ -42,7 +42,7 @@ fn run_hash(mode: ControlMode, seed: u64, steps: usize) -> u64 {
             *v = (rng >> 40) as f32 / (1u64 << 23) as f32 - 1.0;
         }
         let out = task.step(a).unwrap();
-        h = fnv1a(out.observation.iter().flat_map(|v| v.to_le_bytes()), h);
+        h = fnv1a(task.observation().iter().flat_map(|v| v.to_le_bytes()), h);
         h = fnv1a(out.reward.to_le_bytes(), h);
         if out.terminated || out.truncated {
             let obs = task.reset_next().unwrap().to_vec();
@@ -102,7 +102,7 @@ fn oracle_reaches_sampled_targets_in_both_modes() {
             loop {
                 let out = task.step(oracle(&task)).unwrap();
                 ret += out.reward;
-                assert!(out.observation.iter().all(|v| v.is_finite()));
+                assert!(task.observation().iter().all(|v| v.is_finite()));
                 if out.terminated || out.truncated {
                     if out.info.success {
                         successes += 1;
@@ -181,9 +181,9 @@ fn bad_input_is_an_error_and_clipping_is_applied() {
         Err(SimError::NonFiniteAction { index: 1, .. })
     ));
     assert_eq!(task.observation(), &before[..], "nothing stepped");
-    let out = task.step([5.0, -5.0, 0.0]).unwrap();
+    task.step([5.0, -5.0, 0.0]).unwrap();
     assert_eq!(
-        &out.observation[PREV_ACTION_OFFSET..PREV_ACTION_OFFSET + 3],
+        &task.observation()[PREV_ACTION_OFFSET..PREV_ACTION_OFFSET + 3],
         &[1.0, -1.0, 0.0]
     );
     // invalid configs and reset_to inputs
@@ -329,7 +329,7 @@ fn dynamic_reset_does_not_depend_on_earlier_episodes() {
         for k in 0..30 {
             let a = [(k as f32 * 0.37).sin(), (k as f32 * 0.11).cos(), -0.5];
             let s = task.step(a).unwrap();
-            out.extend_from_slice(&s.observation);
+            out.extend_from_slice(task.observation());
             if s.terminated || s.truncated {
                 break;
             }

@@ -69,7 +69,7 @@ fn next_step_autoreset_matches_a_single_task() {
         v.step(&a, &mut b.obs, &mut b.rew, &mut b.term, &mut b.trunc)
             .unwrap();
         let s = single.step([0.3, -0.2, 0.1]).unwrap();
-        assert_eq!(&b.obs[..OBS_DIM], &s.observation[..]);
+        assert_eq!(&b.obs[..OBS_DIM], single.observation());
         assert_eq!(b.rew[0], s.reward);
         assert_eq!(b.trunc[0], k == 5);
         assert_eq!(b.trunc[1], k == 5);
@@ -86,8 +86,8 @@ fn next_step_autoreset_matches_a_single_task() {
     // … and the new episode continues from the env's own RNG stream.
     v.step(&a, &mut b.obs, &mut b.rew, &mut b.term, &mut b.trunc)
         .unwrap();
-    let s = single.step([0.3, -0.2, 0.1]).unwrap();
-    assert_eq!(&b.obs[..OBS_DIM], &s.observation[..]);
+    single.step([0.3, -0.2, 0.1]).unwrap();
+    assert_eq!(&b.obs[..OBS_DIM], single.observation());
     assert_eq!(v.autoreset_mask(), &[false, false]);
 }
 

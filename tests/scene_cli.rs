@@ -1,0 +1,137 @@
+//! `m2acd scene generate` through the binary: byte-identical files for the same command, the
+//! problem readable back as a scene by `plan --scene`, bad input (exit 2, no file).
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_m2acd");
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("m2acd-scene-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("binary runs")
+}
+
+#[test]
+fn generate_writes_the_same_problem_for_the_same_command() {
+    let dir = scratch("same");
+    let (a, b) = (dir.join("a.json"), dir.join("b.json"));
+    for p in [&a, &b] {
+        let out = run(&[
+            "scene",
+            "generate",
+            "--family",
+            "shelf",
+            "--seed",
+            "4",
+            "--out",
+            p.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (ta, tb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!(ta, tb);
+    // stdout without --out is the same document.
+    let out = run(&["scene", "generate", "--family", "shelf", "--seed", "4"]);
+    assert_eq!(out.stdout, ta);
+    let v: serde_json::Value = serde_json::from_slice(&ta).unwrap();
+    assert_eq!(v["problem"]["family"], "shelf");
+    assert_eq!(v["problem"]["seed"], 4);
+    assert!(
+        v["obstacles"].as_array().unwrap().len() >= 6,
+        "a shelf cell has 6 boards"
+    );
+    // The held-out split is another problem.
+    let test = run(&[
+        "scene", "generate", "--family", "shelf", "--seed", "4", "--test",
+    ]);
+    let vt: serde_json::Value = serde_json::from_slice(&test.stdout).unwrap();
+    assert_eq!(vt["problem"]["seed"], 1_000_000_004u64);
+    assert_ne!(vt["problem"]["target_m"], v["problem"]["target_m"]);
+}
+
+#[test]
+fn a_generated_problem_plans_with_plan_scene() {
+    let dir = scratch("plan");
+    let file = dir.join("wall.json");
+    let out = run(&[
+        "scene",
+        "generate",
+        "--family",
+        "wall",
+        "--seed",
+        "1",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+    let xyz = |k: &str| -> Vec<String> {
+        v["problem"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap().to_string())
+            .collect()
+    };
+    let (s, t) = (xyz("start_m"), xyz("target_m"));
+    let plan_dir = dir.join("out");
+    let mut args = vec![
+        "plan",
+        "--scene",
+        file.to_str().unwrap(),
+        "--out",
+        plan_dir.to_str().unwrap(),
+        "--start",
+    ];
+    args.extend(s.iter().map(String::as_str));
+    args.push("--target");
+    args.extend(t.iter().map(String::as_str));
+    let out = run(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn bad_input_is_a_clear_error_and_writes_nothing() {
+    let dir = scratch("bad");
+    let file = dir.join("x.json");
+    let out = run(&[
+        "scene",
+        "generate",
+        "--family",
+        "kitchen",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--family") && err.contains("kitchen") && err.contains("table_pick"),
+        "{err}"
+    );
+    assert!(!file.exists());
+    let missing = dir.join("no/such/dir/x.json");
+    let out = run(&[
+        "scene",
+        "generate",
+        "--family",
+        "bin",
+        "--out",
+        missing.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/dir"));
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+}
