@@ -15,9 +15,13 @@ the PyTorch agents and the training tools.
 - ``m2acd.Policy``, ``m2acd.plan``: trained policies and the planner of ``m2acd plan``.
 - ``m2acd.motion_plan``: a collision-free joint path among a ``CollisionModel``'s obstacles
   (RRT-Connect, shortcuts, NURBS corner rounding), the planner of ``m2acd motion-plan``.
+- ``m2acd.generate_problem``: reach problems among obstacles from the scene families
+  (``SCENE_FAMILIES``), the episodes of ``m2acd/SCR3ReachObstacles(-Kinematic)-v0``.
 - ``m2acd.nurbs``: NURBS interpolation, approximation, key points, resampling and metrics.
 - ``m2acd.envs``: the gymnasium reach environments (``m2acd/SCR3Reach-v0``,
-  ``m2acd/SCR3ReachKinematic-v0``, and their goal-conditioned variants) and the native vector env.
+  ``m2acd/SCR3ReachKinematic-v0``, their goal-conditioned variants, and among obstacles
+  ``m2acd/SCR3ReachObstacles-v0`` / ``m2acd/SCR3ReachObstaclesKinematic-v0``) and the native
+  vector env.
 
 ``import m2acd`` registers the environment ids with gymnasium (as panda-gym and
 gymnasium-robotics do), cheaply: the entry points are strings, so nothing of ``m2acd.envs`` is
@@ -36,6 +40,8 @@ from m2acd._native import (
     Policy,
     Robot,
     Scene,
+    SCENE_FAMILIES,
+    TEST_SEED_OFFSET,
     __version__,
     motion_plan,
     plan,
@@ -52,9 +58,34 @@ __all__ = [
     "Policy",
     "plan",
     "motion_plan",
+    "generate_problem",
+    "SCENE_FAMILIES",
+    "TEST_SEED_OFFSET",
     "nurbs",
     "envs",
 ]
+
+
+def generate_problem(family: str, seed: int = 0, *, test: bool = False) -> dict:
+    """One reach problem among obstacles of a scene family (``SCENE_FAMILIES``: table_pick,
+    wall, shelf, bin, cage, clutter) for the SCR3, as ``m2acd scene generate`` writes it.
+
+    Returns ``{"scene": Scene, "family", "seed", "start_m", "target_m", "start_q_rad",
+    "target_q_rad", "straight_line_free", "json": <the scene file's dict>}``. The same family
+    and seed give the same problem; ``test=True`` adds ``TEST_SEED_OFFSET`` (the held-out
+    split that training never draws). ``ValueError`` for an unknown family.
+    """
+    import json as _json
+
+    from m2acd import _native
+
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < TEST_SEED_OFFSET:
+        raise ValueError(f"seed: expected an integer in [0, {TEST_SEED_OFFSET}), got {seed!r}")
+    doc = _json.loads(_native.generate_problem_json(family, seed + (TEST_SEED_OFFSET if test else 0)))
+    out = dict(doc["problem"])
+    out["scene"] = Scene(obstacles=doc["obstacles"])
+    out["json"] = doc
+    return out
 
 #: The registered ids: (entry point, vector entry point or None, fixed keyword arguments).
 ENV_IDS = {
@@ -67,6 +98,17 @@ ENV_IDS = {
     # Goal-conditioned (Dict observation, compute_reward; for HER): m2acd.envs.goal.
     "m2acd/SCR3ReachGoal-v0": ("m2acd.envs.goal:ReachGoalEnv", None, {}),
     "m2acd/SCR3ReachGoalKinematic-v0": ("m2acd.envs.goal:ReachGoalEnv", None, {"mode": "kinematic"}),
+    # Among obstacles (issue 13): scene-family episodes, the obstacle encoding, motion checks.
+    "m2acd/SCR3ReachObstacles-v0": (
+        "m2acd.envs.reach:ReachEnv",
+        "m2acd.envs.vector:ReachVectorEnv",
+        {"config": "obstacles"},
+    ),
+    "m2acd/SCR3ReachObstaclesKinematic-v0": (
+        "m2acd.envs.reach:ReachEnv",
+        "m2acd.envs.vector:ReachVectorEnv",
+        {"config": "obstacles", "mode": "kinematic"},
+    ),
 }
 
 for _id, (_entry, _vector_entry, _kwargs) in ENV_IDS.items():

@@ -29,8 +29,9 @@ def policy_dir(path: str | Path) -> Path:
 
 def evaluate_policy(path: str | Path, episodes: int = 200, num_envs: int = 50, env_kwargs: dict | None = None,
                     seed_base: int = TEST_SEED_BASE) -> EvalResult:
-    """Evaluate the policy at ``path`` (run or policy dir) on ``episodes`` held-out episodes."""
-    from m2acd.agents.loop import env_metadata, make_vec_env
+    """Evaluate the policy at ``path`` (run or policy dir) on ``episodes`` held-out episodes
+    (for scene-family envs, problems of the held-out ``scene_split="test"``)."""
+    from m2acd.agents.loop import env_metadata, eval_env_kwargs, make_vec_env
     from m2acd.export import load_policy
 
     pdir = policy_dir(path)
@@ -40,6 +41,11 @@ def evaluate_policy(path: str | Path, episodes: int = 200, num_envs: int = 50, e
     env_id = meta["env"]["id"]
     kwargs = {**meta["env"]["kwargs"], **(env_kwargs or {})}
     env = make_vec_env(env_id, min(num_envs, episodes), kwargs)
+    if "scene_split" not in kwargs and eval_env_kwargs(env, kwargs) != kwargs:
+        # Scene-family envs are evaluated on the held-out problems.
+        env.close()
+        kwargs = eval_env_kwargs(env, kwargs)
+        env = make_vec_env(env_id, min(num_envs, episodes), kwargs)
     em = env_metadata(env_id, kwargs, meta["observation"]["dim"], env)
     pol = load_policy(pdir, robot=em["robot"], observation_names=em["observation_names"],
                       urdf_sha256=em["urdf_sha256"] or None)

@@ -226,7 +226,7 @@ pub fn plan_in_scene(
     let model = scene_model(policy, scene)?;
     let mut policy_rejected = None;
     if options.planner != PlannerChoice::RrtConnect {
-        let reason = match plan::plan(policy, request) {
+        let reason = match plan::plan_in(policy, request, scene) {
             Ok(p) => match check_policy_plan(&model, &p)? {
                 None => {
                     let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();

@@ -87,6 +87,18 @@ impl Default for MotorGains {
     }
 }
 
+/// Which seeds of the scene families an env draws its problems from (see
+/// [`crate::families`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SceneSplit {
+    /// Seeds below [`crate::families::TEST_SEED_OFFSET`] (training; the default).
+    #[default]
+    Train,
+    /// The held-out seeds from [`crate::families::TEST_SEED_OFFSET`] on (evaluation only).
+    Test,
+}
+
 /// Every option of the reach task. `Default` gives the paper-like setting; `validate()` is run
 /// by [`crate::ReachTask::new`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -141,6 +153,9 @@ pub struct TaskConfig {
     /// that problem (its obstacles, start and target; `sampling_region` and the target
     /// distances are not used).
     pub scene_families: Vec<String>,
+    /// The split of the scene-family seeds episodes are drawn from (default `train`;
+    /// evaluation envs use `test`, the held-out problems).
+    pub scene_split: SceneSplit,
     /// Append the obstacle encoding to the observation (see [`crate::observation`]; default
     /// false: the 26 values of free space).
     pub obstacle_observation: bool,
@@ -181,6 +196,7 @@ impl Default for TaskConfig {
             terminate_on_collision: false,
             max_sampling_attempts: 200,
             scene_families: Vec::new(),
+            scene_split: SceneSplit::Train,
             obstacle_observation: false,
             obstacle_range_m: 0.3,
             check_motion: false,

@@ -25,7 +25,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::{ControlMode, TaskConfig};
+use crate::config::{ControlMode, SceneSplit, TaskConfig};
 use crate::families::{Family, Problem, ProblemGenerator, TEST_SEED_OFFSET};
 use crate::observation::{self, OBSTACLE_DIM, OBS_DIM, OBS_JOINTS, OBS_MAX_DIM};
 use crate::reward::{RewardBreakdown, StepEvents};
@@ -417,13 +417,17 @@ impl ReachTask {
     }
 
     /// A scene-family episode: a uniform family of the config and a problem seed of the
-    /// training split, both from the episode RNG (a problem the generator cannot build is
+    /// configured split (`scene_split`), both from the episode RNG (a problem the generator cannot build is
     /// redrawn, up to `max_sampling_attempts` times).
     fn reset_from_families(&mut self) -> Result<&[f32], SimError> {
         let mut last = None;
         for _ in 0..self.config.max_sampling_attempts {
             let family = self.families[self.rng.random_range(0..self.families.len())];
-            let seed = self.rng.random_range(0..TEST_SEED_OFFSET);
+            let seed = self.rng.random_range(0..TEST_SEED_OFFSET)
+                + match self.config.scene_split {
+                    SceneSplit::Train => 0,
+                    SceneSplit::Test => TEST_SEED_OFFSET,
+                };
             match self.generator.generate(family, seed) {
                 Ok(problem) => {
                     self.reset_to_problem(&problem)?;

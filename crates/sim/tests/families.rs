@@ -233,6 +233,11 @@ fn obstacle_episodes_are_reproducible_from_their_seed() {
         assert_eq!(oa, ob);
         assert_eq!(a.problem(), b.problem());
         assert!(a.problem().is_some_and(|p| !p.is_test()));
+        let mut cfg = TaskConfig::obstacles(ControlMode::Kinematic);
+        cfg.scene_split = m2acd_sim::SceneSplit::Test;
+        let mut t = ReachTask::new(cfg).unwrap();
+        t.reset(seed).unwrap();
+        assert!(t.problem().is_some_and(|p| p.is_test()));
         for _ in 0..10 {
             let sa = a.step(straight(&a)).unwrap();
             let sb = b.step(straight(&b)).unwrap();

@@ -122,6 +122,17 @@ def make_vec_env(env_id: str, num_envs: int, env_kwargs: dict):
     return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
 
 
+def eval_env_kwargs(env, env_kwargs: dict) -> dict:
+    """The evaluation env's kwargs: the training env's, on the held-out scene-family split
+    (``scene_split="test"``) when the env draws scene-family problems, so evaluation never
+    sees a training problem."""
+    base = getattr(env, "unwrapped", env)
+    config = base.task_config() if hasattr(base, "task_config") else {}
+    if config.get("scene_families"):
+        return {**env_kwargs, "scene_split": "test"}
+    return dict(env_kwargs)
+
+
 def env_metadata(env_id: str, env_kwargs: dict, obs_dim: int, env=None) -> dict:
     """Observation names, robot name, URDF hash and task config of the env, for the export.
 
@@ -142,7 +153,7 @@ def env_metadata(env_id: str, env_kwargs: dict, obs_dim: int, env=None) -> dict:
         if robot is None:
             robot, _ = resolve_robot(env_kwargs.get("robot", "scr3"), env_kwargs.get("ik_solver"))
         return {
-            "observation_names": list(envs.OBSERVATION_NAMES),
+            "observation_names": list(envs.observation_names(task_config)),
             "robot": robot.name,
             "urdf_sha256": urdf_sha256(robot.urdf_xml),
             "task_config": task_config,
@@ -262,7 +273,7 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
     run.mkdir(parents=True, exist_ok=True)
 
     env = make_vec_env(cfg.env_id, cfg.num_envs, cfg.env_kwargs)
-    eval_env = make_vec_env(cfg.env_id, min(cfg.eval_num_envs, cfg.eval_episodes), cfg.env_kwargs)
+    eval_env = make_vec_env(cfg.env_id, min(cfg.eval_num_envs, cfg.eval_episodes), eval_env_kwargs(env, cfg.env_kwargs))
     obs_space, act_space = env.single_observation_space, env.single_action_space
     obs_dim, act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
     low, high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)

@@ -21,6 +21,17 @@ OBSERVATION_NAMES: tuple[str, ...] = tuple(_native.OBSERVATION_NAMES)
 """Names of the 26 observation components, in order (q1..q7 [rad], qd1..qd7 [rad/s], tcp_x/y/z
 [m, base], target_x/y/z [m, base], delta_x/y/z = target − tcp [m], prev_action_x/y/z [−1, 1])."""
 OBS_DIM: int = int(_native.OBS_DIM)
+OBSTACLE_OBSERVATION_NAMES: tuple[str, ...] = tuple(_native.OBSTACLE_OBSERVATION_NAMES)
+"""Names of the 16 obstacle-encoding components appended with ``obstacle_observation``: for the
+control points tcp, wrist, forearm (wrist–elbow midpoint) and elbow, ``near_<point>_x/y/z`` [m,
+base] the vector to the nearest obstacle surface (the table left out), shortened to
+``obstacle_range_m``, and ``clear_<point>`` [m] the signed distance clipped to
+±``obstacle_range_m``."""
+
+
+def observation_names(config: Mapping[str, Any]) -> tuple[str, ...]:
+    """The observation names of a task configuration (26, or 42 with the obstacle encoding)."""
+    return OBSERVATION_NAMES + (OBSTACLE_OBSERVATION_NAMES if config.get("obstacle_observation") else ())
 ACTION_DIM: int = int(_native.ACTION_DIM)
 
 _DEFAULT: dict[str, Any] = json.loads(_native.default_task_config_json())
@@ -86,7 +97,9 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
     """The complete, validated task configuration.
 
     Starts from the defaults, overlays ``config`` (a dict or JSON text in the ``TaskConfig``
-    layout, missing fields keep their defaults), then the keyword options:
+    layout, missing fields keep their defaults; or ``"obstacles"``, the obstacle-aware task:
+    every scene family, the obstacle encoding, motion checks, a collision ends the episode,
+    200 steps), then the keyword options:
 
     - ``reward``: ``"tsr"`` (the paper's two-stage reward, default), ``"approach_only"``,
       ``"close_only"``, ``"dense"`` or ``"sparse"``, or a dict of ``RewardConfig`` fields;
@@ -98,11 +111,18 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
       ``max_step_m``, ``control_period_s``, ``max_substep_s``, ``max_joint_speed_rad_s``,
       ``workspace`` / ``sampling_region`` (dict or ``(min_m, max_m)``), ``obstacles`` (dicts or
       ``(center_m, half_extents_m)`` pairs), ``target_marker_radius_m``, ``gravity_m_s2``,
-      ``motor`` (dict), ``terminate_on_collision``, ``max_sampling_attempts``.
+      ``motor`` (dict), ``terminate_on_collision``, ``max_sampling_attempts``,
+      ``scene_families`` (names of ``m2acd.SCENE_FAMILIES``), ``obstacle_observation``,
+      ``obstacle_range_m``, ``check_motion``.
 
     Raises ``ValueError`` naming the option for an unknown name or a bad value.
     """
     cfg = default_task_config()
+    if isinstance(config, str) and config == "obstacles":
+        # The obstacle-aware task of issue 13 (Rust ``TaskConfig::obstacles``); ``mode`` may be
+        # overridden by the keyword options like any field.
+        cfg = json.loads(_native.obstacle_task_config_json("dynamic"))
+        config = None
     if config is not None:
         given = json.loads(config) if isinstance(config, str) else _plain("config", config)
         if not isinstance(given, dict):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import os
-from typing import Any, Optional, Union
+from typing import Any, Mapping, Optional, Union
 
 import gymnasium as gym
 import numpy as np
@@ -24,7 +24,9 @@ class ReachEnv(gym.Env):
     Action (3,) float32 in [−1, 1]: the TCP displacement in ``base`` (× ``max_step_m`` per
     axis, default 0.02 m); IK (the SCR3 decoupled solver by default) turns it into joint
     targets, which the rapier simulation follows (``mode="dynamic"``) or which are set directly
-    (``mode="kinematic"``). Observation (26,) float32, laid out as ``OBSERVATION_NAMES``.
+    (``mode="kinematic"``). Observation (26,) float32, laid out as ``OBSERVATION_NAMES``; with
+    ``obstacle_observation`` (the obstacle envs ``m2acd/SCR3ReachObstacles(-Kinematic)-v0``,
+    ``config="obstacles"``) (42,), ``OBSERVATION_NAMES + OBSTACLE_OBSERVATION_NAMES``.
     Reward: the paper's two-stage reward TSR (Eq. 12, 20–22, as a potential difference;
     ``reward="tsr"``) or the ablations ``"approach_only"`` / ``"close_only"`` (one stage) and
     ``"dense"`` / ``"sparse"`` (see ``crates/sim/src/reward.rs``). Episodes terminate on success (TCP within
@@ -83,13 +85,25 @@ class ReachEnv(gym.Env):
         super().reset(seed=None if seed is None else int(seed))
         self._finish_recording()
         options = options or {}
-        unknown = set(options) - {"start_q_rad", "target_m"}
+        unknown = set(options) - {"start_q_rad", "target_m", "scene", "problem"}
         if unknown:
-            raise ValueError(f"options: unknown keys {sorted(unknown)} (known: start_q_rad, target_m)")
-        if "start_q_rad" in options or "target_m" in options:
+            raise ValueError(
+                f"options: unknown keys {sorted(unknown)} (known: start_q_rad, target_m, scene, problem)"
+            )
+        if "problem" in options:
+            if set(options) != {"problem"}:
+                raise ValueError("options: 'problem' goes alone (it holds its scene, start and target)")
+            family, pseed = _problem_key(options["problem"])
+            obs = self._task.reset_to_problem(family, pseed)
+        elif "start_q_rad" in options or "target_m" in options:
             if not ("start_q_rad" in options and "target_m" in options):
                 raise ValueError("options: give both start_q_rad and target_m")
+            if "scene" in options:
+                self._task.set_scene(as_scene(options["scene"]))
             obs = self._task.reset_to(options["start_q_rad"], options["target_m"])
+        elif "scene" in options:
+            s = int(seed) if seed is not None else int(self.np_random.integers(0, 2**63))
+            obs = self._task.reset_in_scene(as_scene(options["scene"]), s)
         elif seed is not None:
             obs = self._task.reset(int(seed))
         elif not self._started:
@@ -164,7 +178,12 @@ class ReachEnv(gym.Env):
     # --- internals ------------------------------------------------------------------------
 
     def _reset_info(self) -> dict:
-        return {"is_success": False, "distance_m": self._task.distance_m}
+        info = {"is_success": False, "distance_m": self._task.distance_m}
+        problem = self._task.problem_json
+        if problem is not None:
+            p = json.loads(problem)["problem"]
+            info["family"], info["problem_seed"] = p["family"], p["seed"]
+        return info
 
     def _start_recording(self, path: str) -> None:
         self._record_pending = None
@@ -175,3 +194,29 @@ class ReachEnv(gym.Env):
         if self._recorder is not None:
             rec, self._recorder = self._recorder, None
             rec.finish()
+
+
+def as_scene(scene: Any) -> "_native.Scene":
+    """A ``reset`` option's scene: an ``m2acd.Scene``, a dict of our JSON scene format
+    (``{"obstacles": [...]}``), or the path of a scene file (JSON or MoveIt YAML)."""
+    from m2acd import Scene
+
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, Mapping):
+        if "obstacles" not in scene:
+            raise ValueError("options['scene']: a dict needs 'obstacles'")
+        return Scene(obstacles=scene["obstacles"])
+    if isinstance(scene, (str, os.PathLike)):
+        return Scene.from_file(os.fspath(scene))
+    raise ValueError(f"options['scene']: expected an m2acd.Scene, a dict or a path, got {type(scene).__name__}")
+
+
+def _problem_key(problem: Any) -> tuple[str, int]:
+    """``{"family": name, "seed": n}`` (or a ``generate_problem`` dict) -> (family, seed)."""
+    if not isinstance(problem, Mapping) or "family" not in problem or "seed" not in problem:
+        raise ValueError("options['problem']: expected {'family': name, 'seed': n}")
+    seed = problem["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < _U64:
+        raise ValueError(f"options['problem']['seed']: expected an integer in [0, 2**64), got {seed!r}")
+    return str(problem["family"]), int(seed)

@@ -30,7 +30,7 @@ from m2acd.envs.robot import resolve_robot
 from m2acd.envs.spaces import action_space, observation_space
 
 _U64 = 1 << 64
-INFO_KEYS = ("is_success", "distance_m", "collided", "left_workspace", "ik_failed", "episode_step", "autoreset")
+INFO_KEYS = ("is_success", "distance_m", "collided", "swept_collision", "left_workspace", "ik_failed", "episode_step", "autoreset")
 
 
 class ReachVectorEnv(VectorEnv):

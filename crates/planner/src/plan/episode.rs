@@ -3,7 +3,9 @@
 //! reachable with the held tool orientation.
 
 use m2acd_kinematics::{InverseKinematicsSolver, KinematicsError, Robot, Scr3Decoupled};
-use m2acd_sim::{ReachTask, TaskConfig, OBSERVATION_NAMES};
+use m2acd_scene::Scene;
+use m2acd_sim::observation::observation_names;
+use m2acd_sim::{ReachTask, TaskConfig};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
 use super::{PlanError, PlanRequest, Smoothing};
@@ -16,9 +18,10 @@ pub fn task_for(policy: &Policy) -> Result<ReachTask, PlanError> {
             .map_err(|e| PlanError::TaskConfig(e.to_string()))?,
         _ => TaskConfig::default(),
     };
+    let names = observation_names(config.obstacle_observation);
     let task = ReachTask::new(config).map_err(|e| PlanError::TaskConfig(e.to_string()))?;
     let robot = task.robot();
-    policy.check_compatible(robot.name(), robot.urdf_xml(), OBSERVATION_NAMES)?;
+    policy.check_compatible(robot.name(), robot.urdf_xml(), &names)?;
     Ok(task)
 }
 
@@ -78,8 +81,21 @@ pub struct Episode {
 /// joints by IK from the task's home configuration, the target checked reachable with the
 /// same tool orientation. Every refusal is a [`PlanError`] naming the problem.
 pub fn start_episode(policy: &Policy, request: &PlanRequest) -> Result<Episode, PlanError> {
+    start_episode_in(policy, request, None)
+}
+
+/// [`start_episode`] among the obstacles of `scene` (beyond the table): the task's collision
+/// model, and the obstacle encoding of a policy that observes obstacles, see them.
+pub fn start_episode_in(
+    policy: &Policy,
+    request: &PlanRequest,
+    scene: Option<&Scene>,
+) -> Result<Episode, PlanError> {
     validate(request)?;
     let mut task = task_for(policy)?;
+    if let Some(scene) = scene {
+        task.set_scene(scene)?;
+    }
     let ws = task.config().workspace;
     if !ws.contains(request.start_m) {
         return Err(PlanError::StartOutsideWorkspace {

@@ -33,7 +33,7 @@ use m2acd_nurbs::NurbsError;
 use m2acd_sim::{ReachTask, SimError, StepFrame};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
-pub use episode::{start_episode, start_joints, task_for, Episode};
+pub use episode::{start_episode, start_episode_in, start_joints, task_for, Episode};
 
 use crate::policy::{Policy, PolicyError};
 
@@ -259,6 +259,26 @@ pub struct Plan {
 pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
     let clock = Instant::now();
     let Episode { mut task, rotation } = start_episode(policy, request)?;
+    finish(
+        policy,
+        &mut task,
+        &request.smoothing,
+        &request.limits,
+        rotation,
+        clock,
+    )
+}
+
+/// [`plan`] with the rollout among the obstacles of `scene` (beyond the table): a policy
+/// trained with the obstacle encoding sees them; the plan is not checked against them here
+/// (see [`crate::auto::plan_in_scene`]).
+pub fn plan_in(
+    policy: &Policy,
+    request: &PlanRequest,
+    scene: &m2acd_scene::Scene,
+) -> Result<Plan, PlanError> {
+    let clock = Instant::now();
+    let Episode { mut task, rotation } = start_episode_in(policy, request, Some(scene))?;
     finish(
         policy,
         &mut task,
