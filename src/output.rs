@@ -204,6 +204,30 @@ impl Drop for Staged {
     }
 }
 
+/// Records an MCAP file for `mcap_path` among the staged files: `record` writes
+/// `NAME.tmp` (itself through `NAME.tmp.tmp`, renamed when complete) and returns its path; it
+/// is renamed onto `mcap_path` with the others. A path that is no file name or a directory is
+/// refused before anything is written.
+fn stage_mcap(
+    staged: &mut Staged,
+    mcap_path: &Path,
+    record: impl FnOnce(&Path) -> Result<PathBuf, m2acd_sim::SimError>,
+) -> Result<(), OutputError> {
+    let refuse = |message: &str| OutputError::Mcap {
+        path: mcap_path.display().to_string(),
+        message: message.into(),
+    };
+    if mcap_path.file_name().is_none() || mcap_path.as_os_str().to_string_lossy().ends_with('/') {
+        return Err(refuse("not a file name"));
+    }
+    if mcap_path.is_dir() {
+        return Err(refuse("is a directory"));
+    }
+    let written = record(&tmp_path(mcap_path)).map_err(|e| refuse(&e.to_string()))?;
+    staged.files.push((written, mcap_path.to_path_buf()));
+    Ok(())
+}
+
 /// Writes the trajectory files into `out_dir` (created if missing) and, if `mcap` is given,
 /// the MCAP recording. Returns the final paths, in the order of the module docs.
 pub fn write_plan(
@@ -258,45 +282,20 @@ pub fn write_plan(
             .map_err(io_err(&tmp))?;
     }
     if let Some(request) = mcap {
-        let mcap_path = request.path;
-        if mcap_path.file_name().is_none() || mcap_path.as_os_str().to_string_lossy().ends_with('/')
-        {
-            return Err(OutputError::Mcap {
-                path: mcap_path.display().to_string(),
-                message: "not a file name".into(),
-            });
-        }
-        if mcap_path.is_dir() {
-            return Err(OutputError::Mcap {
-                path: mcap_path.display().to_string(),
-                message: "is a directory".into(),
-            });
-        }
-        let mcap_err = |e: m2acd_sim::SimError| OutputError::Mcap {
-            path: mcap_path.display().to_string(),
-            message: e.to_string(),
-        };
-        // The recorder writes `NAME.tmp.tmp` and renames it onto `NAME.tmp` when complete; we
-        // rename that with the others.
-        let staging = tmp_path(mcap_path);
-        let written = match request.profile {
-            McapProfile::Ros2 => ros2::record_plan(plan, request.robot, &request.scene, &staging)
-                .map_err(mcap_err)?,
+        stage_mcap(&mut staged, request.path, |staging| match request.profile {
+            McapProfile::Ros2 => ros2::record_plan(plan, request.robot, &request.scene, staging),
             McapProfile::Json => {
-                let mut rec = McapRecorder::create(&staging).map_err(mcap_err)?;
+                let mut rec = McapRecorder::create(staging)?;
                 for f in plan.frames() {
-                    rec.record(&f).map_err(mcap_err)?;
+                    rec.record(&f)?;
                 }
                 let smoothed: Vec<[f64; 3]> = plan.tcp_path.iter().map(|s| s.position_m).collect();
                 let end_s = plan.rollout.last().map_or(0.0, |f| f.time_s);
-                rec.record_path("/smoothed_path", end_s, &smoothed)
-                    .map_err(mcap_err)?;
-                rec.record_path("/raw_path", end_s, &plan.raw_tcp_m)
-                    .map_err(mcap_err)?;
-                rec.finish().map_err(mcap_err)?
+                rec.record_path("/smoothed_path", end_s, &smoothed)?;
+                rec.record_path("/raw_path", end_s, &plan.raw_tcp_m)?;
+                rec.finish()
             }
-        };
-        staged.files.push((written, mcap_path.to_path_buf()));
+        })?;
     }
     let mut finals = Vec::with_capacity(staged.files.len());
     for (tmp, path) in &staged.files {
@@ -321,6 +320,25 @@ pub struct CsvFile {
 /// Writes every file of `files` into `out_dir` (created if missing), all or nothing (each to
 /// `NAME.tmp` first, renamed when all were written). Returns the final paths in order.
 pub fn write_csv_files(out_dir: &Path, files: &[CsvFile]) -> Result<Vec<PathBuf>, OutputError> {
+    write_csv_files_and_mcap(out_dir, files, None)
+}
+
+/// A recording to write beside CSV files: its path and the function that records it to the
+/// staging path it is given (returning the path it wrote, see [`ros2::record_joint_trajectory`]).
+pub type McapWrite<'a> = (
+    &'a Path,
+    &'a dyn Fn(&Path) -> Result<PathBuf, m2acd_sim::SimError>,
+);
+
+/// [`write_csv_files`] and, if given, an MCAP recording, all or nothing: the CSV files and the
+/// recording are written to temporary names first and renamed only when every one succeeded
+/// (an unwritable `--mcap` path leaves no CSV file either). Returns the final paths in order,
+/// the recording last.
+pub fn write_csv_files_and_mcap(
+    out_dir: &Path,
+    files: &[CsvFile],
+    mcap: Option<McapWrite<'_>>,
+) -> Result<Vec<PathBuf>, OutputError> {
     std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
     let mut staged = Staged {
         files: Vec::new(),
@@ -339,6 +357,9 @@ pub fn write_csv_files(out_dir: &Path, files: &[CsvFile]) -> Result<Vec<PathBuf>
         file.write_all(text.as_bytes())
             .and_then(|_| file.sync_all())
             .map_err(io_err(&tmp))?;
+    }
+    if let Some((path, record)) = mcap {
+        stage_mcap(&mut staged, path, record)?;
     }
     let mut finals = Vec::with_capacity(staged.files.len());
     for (tmp, path) in &staged.files {

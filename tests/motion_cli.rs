@@ -301,3 +301,68 @@ fn plan_with_a_scene_says_which_planner_made_the_trajectory() {
     assert_eq!(o.status.code(), Some(3), "{o:?}");
     assert!(files_in(&out).is_empty());
 }
+
+/// `motion-plan --mcap`: a ROS 2 bag beside the CSV files (the topics of the timed trajectory,
+/// no rollout), byte-identical for the same command; an unwritable `--mcap` path is exit 2,
+/// one line, and leaves neither the recording nor the CSV files.
+#[test]
+fn motion_plan_records_a_ros2_bag_all_or_nothing() {
+    let dir = scratch("mcap");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ros2_scene.json");
+    let args = |out: &Path, mcap: &str| -> Vec<String> {
+        [
+            "motion-plan",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--start",
+            "0,0,0,0,0,0,0",
+            "--goal",
+            "0.4,0.3,0.2,0.5,0.1,0.3,0.2",
+            "--out",
+            out.to_str().unwrap(),
+            "--mcap",
+            mcap,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let mcap = |name: &str| dir.join(name).display().to_string();
+    for run in ["a", "b"] {
+        let o = run_s(&args(&dir.join(run), &mcap(&format!("{run}.mcap"))));
+        assert!(o.status.success(), "{o:?}");
+    }
+    let a = std::fs::read(dir.join("a.mcap")).unwrap();
+    assert_eq!(a, std::fs::read(dir.join("b.mcap")).unwrap());
+    let msgs = m2acd_sim::read_ros2_recording(dir.join("a.mcap")).unwrap();
+    let topics: std::collections::BTreeSet<&str> = msgs.iter().map(|m| m.topic.as_str()).collect();
+    assert_eq!(
+        topics.into_iter().collect::<Vec<_>>(),
+        [
+            "/joint_states",
+            "/m2acd/joint_trajectory",
+            "/m2acd/markers",
+            "/robot_description",
+            "/tf",
+            "/tf_static"
+        ]
+    );
+    let rows = std::fs::read_to_string(dir.join("a/joint_trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    let count = |t: &str| msgs.iter().filter(|m| m.topic == t).count();
+    assert_eq!((count("/joint_states"), count("/tf")), (rows, rows));
+    let out = dir.join("bad");
+    let missing = dir.join("no-such-dir").join("x.mcap");
+    let existing_dir = dir.join("a");
+    for (path, needle) in [
+        (missing.display().to_string(), "cannot record"),
+        (format!("{}/", mcap("c.mcap")), "not a file name"),
+        (existing_dir.display().to_string(), "is a directory"),
+    ] {
+        assert_fails(&args(&out, &path), 2, needle, &out);
+    }
+    assert!(!dir.join("c.mcap").exists() && !dir.join("no-such-dir").exists());
+}

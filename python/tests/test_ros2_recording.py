@@ -247,3 +247,130 @@ def test_env_recording_is_a_ros2_bag(tmp_path):
     with pytest.raises(ValueError, match="profile"):
         env.record_mcap(tmp_path / "x.mcap", profile="ros1")
     env.close()
+
+
+# --- scene obstacles on /m2acd/markers (`plan --scene`, `motion-plan --mcap`) -------------------
+
+SCENE = ROOT / "tests" / "data" / "ros2_scene.json"
+CUBE, SPHERE, CYLINDER, TRIANGLE_LIST = 1, 2, 3, 11  # visualization_msgs/msg/Marker constants
+
+
+def _rot(q_xyzw):
+    x, y, z, w = np.asarray(q_xyzw, float) / np.linalg.norm(q_xyzw)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _expected_obstacle_markers(scene: dict):
+    """[(type, scale, position, rotation matrix, points or None)] from the scene file itself:
+    a box's scale is its size, a sphere's its diameter, a cylinder's (diameter, diameter,
+    height); a capsule is a cylinder between two spheres at ±height/2 along its local z; a
+    mesh is a TRIANGLE_LIST of its triangles' vertices (in the mesh frame, scale 1)."""
+    out = []
+    for o in scene["obstacles"]:
+        p = np.array(o["position_m"], float)
+        R = _rot(o.get("quaternion_xyzw", [0, 0, 0, 1]))
+        t = o["type"]
+        if t == "box":
+            out.append((CUBE, o["size_m"], p, R, None))
+        elif t == "sphere":
+            out.append((SPHERE, [2 * o["radius_m"]] * 3, p, R, None))
+        elif t == "cylinder":
+            d = 2 * o["radius_m"]
+            out.append((CYLINDER, [d, d, o["height_m"]], p, R, None))
+        elif t == "capsule":
+            d, h = 2 * o["radius_m"], o["height_m"]
+            out.append((CYLINDER, [d, d, h], p, R, None))
+            for end in (-h / 2, h / 2):
+                out.append((SPHERE, [d] * 3, p + R @ [0, 0, end], R, None))
+        elif t == "mesh":
+            v = np.array(o["vertices_m"], float)
+            out.append((TRIANGLE_LIST, [1, 1, 1], p, R, v[np.array(o["triangles"]).ravel()]))
+        else:
+            raise AssertionError(t)
+    return out
+
+
+def _check_obstacle_markers(markers):
+    import json
+
+    scene = json.loads(SCENE.read_text())
+    got = [mk for mk in markers.markers if mk.ns == "obstacles"]
+    want = _expected_obstacle_markers(scene)
+    assert len(want) == 7 and len(got) == len(want)
+    for k, (mk, (kind, scale, pos, R, points)) in enumerate(zip(got, want)):
+        assert mk.header.frame_id == "base_link" and mk.id == k and mk.action == 0
+        assert mk.type == kind, (k, mk.type, kind)
+        np.testing.assert_allclose([mk.scale.x, mk.scale.y, mk.scale.z], scale, rtol=0, atol=1e-15)
+        np.testing.assert_allclose([mk.pose.position.x, mk.pose.position.y, mk.pose.position.z], pos, rtol=0, atol=1e-15)
+        o = mk.pose.orientation
+        np.testing.assert_allclose(_rot([o.x, o.y, o.z, o.w]), R, rtol=0, atol=1e-12)
+        assert abs(np.linalg.norm([o.x, o.y, o.z, o.w]) - 1) < 1e-12
+        if points is None:
+            assert len(mk.points) == 0
+        else:
+            assert np.array_equal(np.array([[q.x, q.y, q.z] for q in mk.points]), points)
+
+
+def _markers_of(path: Path):
+    msgs = _read(path)
+    _check_every_message(msgs)
+    (m, name), = [(m, n) for t, n, *_, m, _ in msgs if t == "/m2acd/markers"]
+    return msgs, JAZZY.deserialize_cdr(m.data, name)
+
+
+def test_plan_with_a_scene_records_its_obstacles(tmp_path):
+    binary = _binary()
+    cmd = [str(binary), "plan", "--start", *START, "--target", *TARGET, "--scene", str(SCENE)]
+    subprocess.run([*cmd, "--out", str(tmp_path / "o"), "--mcap", str(tmp_path / "p.mcap")], check=True, capture_output=True)
+    _, markers = _markers_of(tmp_path / "p.mcap")
+    _check_obstacle_markers(markers)
+    assert [mk.ns for mk in markers.markers][-3:] == ["tcp_raw", "tcp_smoothed", "target"]
+
+
+def test_motion_plan_recording_is_a_ros2_bag_with_the_scene(tmp_path):
+    binary = _binary()
+    goal = [0.4, 0.3, 0.2, 0.5, 0.1, 0.3, 0.2]
+    cmd = [str(binary), "motion-plan", "--scene", str(SCENE), "--start", "0,0,0,0,0,0,0", "--goal", ",".join(map(str, goal))]
+    for run in ("a", "b"):
+        subprocess.run([*cmd, "--out", str(tmp_path / run), "--mcap", str(tmp_path / f"{run}.mcap")], check=True, capture_output=True)
+    assert (tmp_path / "a.mcap").read_bytes() == (tmp_path / "b.mcap").read_bytes()
+    msgs, markers = _markers_of(tmp_path / "a.mcap")
+    assert {t: n for t, n, *_ in msgs} == {
+        t: n for t, n in TOPICS.items() if t != "/m2acd/rollout/joint_states"
+    }
+    _check_obstacle_markers(markers)
+    robot = m2acd.Robot.scr3()
+    ns = {mk.ns: mk for mk in markers.markers}
+    assert set(ns) == {"obstacles", "tcp_trajectory", "target"}
+    np.testing.assert_allclose(
+        [ns["target"].pose.position.x, ns["target"].pose.position.y, ns["target"].pose.position.z],
+        robot.fk(goal)[:3, 3],
+        rtol=0,
+        atol=1e-15,
+    )
+    csv = _csv(tmp_path / "a" / "joint_trajectory.csv")
+    tip = np.array([[p.x, p.y, p.z] for p in ns["tcp_trajectory"].points])
+    np.testing.assert_allclose(tip, [robot.fk(row[1:8])[:3, 3] for row in csv], rtol=0, atol=1e-12)
+    by = {}
+    for topic, name, *_, m, _ in msgs:
+        by.setdefault(topic, []).append((m, JAZZY.deserialize_cdr(m.data, name)))
+    (_, traj), = by["/m2acd/joint_trajectory"]
+    assert len(traj.points) == len(csv) == len(by["/joint_states"]) == len(by["/tf"])
+    for p, (m, js), row in zip(traj.points, by["/joint_states"], csv):
+        assert np.array_equal(p.positions, row[1:8]) and np.array_equal(p.velocities, row[8:15])
+        assert np.array_equal(js.position, row[1:8])
+        assert m.log_time == round(row[0] * 1e9)
+    (_, static), = by["/tf_static"]
+    fixed = {t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in static.transforms}
+    for (_, tf), row in list(zip(by["/tf"], csv))[:: max(1, len(csv) // 8)]:
+        frames = dict(fixed)
+        frames.update({t.child_frame_id: (t.header.frame_id, _matrix(t.transform)) for t in tf.transforms})
+        root, T = _compose(frames, "tcp")
+        assert root == "base_link"
+        np.testing.assert_allclose(T, robot.fk(row[1:8]), atol=1e-12)

@@ -8,11 +8,13 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use m2acd::output::{write_csv_files, CsvFile};
+use m2acd::output::ros2::record_joint_trajectory;
+use m2acd::output::{write_csv_files, write_csv_files_and_mcap, CsvFile};
 use m2acd_kinematics::Robot;
 use m2acd_planner::motion::{self, Budget, Goal, MotionError, MotionOptions, MotionRequest};
 use m2acd_planner::timing::{time_optimal, JointLimits, TimingOptions};
 use m2acd_scene::{CollisionModel, CollisionOptions, MotionPlanRequest, Scene};
+use m2acd_sim::JointSampleRef;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
 use super::{parse_list, CliError};
@@ -113,6 +115,12 @@ pub struct MotionPlanArgs {
     /// 16 ms).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Also record the timed trajectory to this MCAP file, a ROS 2 bag: `/robot_description`,
+    /// `/joint_states` + `/tf` every 16 ms, `/m2acd/joint_trajectory`, and `/m2acd/markers`
+    /// with the scene's obstacles, the tip's path and the goal (written with the CSV files,
+    /// all or nothing).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
     /// Print the result as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -253,10 +261,29 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
         columns,
         rows,
     };
-    let files = write_csv_files(
-        &args.out,
-        &[joint_path_file(&robot, &plan.path_rad), trajectory_file],
-    )?;
+    let csv = [joint_path_file(&robot, &plan.path_rad), trajectory_file];
+    let files = match &args.mcap {
+        None => write_csv_files(&args.out, &csv)?,
+        Some(path) => {
+            let samples: Vec<JointSampleRef<'_>> = (0..traj.time_s.len())
+                .map(|k| JointSampleRef {
+                    time_s: traj.time_s[k],
+                    q_rad: &traj.q_rad[k],
+                    qd_rad_s: &traj.qd_rad_s[k],
+                })
+                .collect();
+            // The goal marker: the goal pose's position, or the tip at the goal joints.
+            let goal_m = match &request.goal {
+                Goal::Pose(p) => Some(p.translation.vector),
+                Goal::Joints(q) => robot.fk(q).ok().map(|p| p.translation.vector),
+            }
+            .map(|t| [t.x, t.y, t.z]);
+            let record = |staging: &Path| {
+                record_joint_trajectory(&robot, &scene.obstacles, &samples, goal_m, staging)
+            };
+            write_csv_files_and_mcap(&args.out, &csv, Some((path, &record)))?
+        }
+    };
     let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     if args.json {
         println!(

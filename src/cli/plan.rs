@@ -8,9 +8,8 @@ use m2acd::plan::{replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLim
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
 use m2acd_planner::auto::{plan_in_scene, PlannerChoice, SceneOptions};
-use m2acd_scene::Scene;
-use m2acd_sim::{ObstaclePrimitive, PrimitiveShape, TaskConfig};
-use nalgebra::Isometry3;
+use m2acd_scene::{Obstacle, Scene};
+use m2acd_sim::{box_obstacles, TaskConfig};
 
 use super::CliError;
 
@@ -165,6 +164,7 @@ impl OutputArgs {
         policy: &Policy,
         plan: &Plan,
         scene: Option<&SceneReport<'_>>,
+        scene_obstacles: &[Obstacle],
     ) -> Result<(), CliError> {
         let format = match self.format {
             FormatArg::Csv => Format::Csv,
@@ -182,16 +182,10 @@ impl OutputArgs {
                     _ => TaskConfig::default(),
                 };
                 let robot = Robot::scr3();
-                let obstacles: Vec<ObstaclePrimitive> = config
-                    .obstacles
-                    .iter()
-                    .map(|o| ObstaclePrimitive {
-                        shape: PrimitiveShape::Box {
-                            half_extents_m: o.half_extents_m,
-                        },
-                        pose: Isometry3::translation(o.center_m[0], o.center_m[1], o.center_m[2]),
-                    })
-                    .collect();
+                // The markers show the task's own boxes and the `--scene` obstacles, not the
+                // table the robot stands on (Foxglove draws a ground grid there).
+                let mut obstacles = box_obstacles(&config.obstacles);
+                obstacles.extend(scene_obstacles.iter().cloned());
                 let request = McapRequest {
                     path,
                     profile: match self.mcap_profile {
@@ -310,6 +304,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
             min_clearance_m: result.min_clearance_m,
             policy_rejected: result.policy_rejected.as_deref(),
         }),
+        &scene.obstacles,
     )
 }
 
@@ -322,5 +317,5 @@ pub fn run_replay(args: &ReplayArgs) -> Result<(), CliError> {
         &args.output.smoothing(),
         &args.output.limits(),
     )?;
-    args.output.report(&policy, &plan, None)
+    args.output.report(&policy, &plan, None, &[])
 }

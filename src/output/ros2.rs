@@ -13,9 +13,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use m2acd_kinematics::Robot;
+use m2acd_scene::Obstacle;
 use m2acd_sim::record::ros2::{
-    JointSampleRef, MarkerScene, ObstaclePrimitive, PathMarker, RobotModel, Ros2Recorder,
-    TOPIC_JOINT_STATES, TOPIC_JOINT_TRAJECTORY, TOPIC_ROLLOUT_JOINT_STATES,
+    JointSampleRef, MarkerScene, PathMarker, RobotModel, Ros2Recorder, TOPIC_JOINT_STATES,
+    TOPIC_JOINT_TRAJECTORY, TOPIC_ROLLOUT_JOINT_STATES,
 };
 use m2acd_sim::SimError;
 
@@ -24,8 +25,8 @@ use crate::plan::Plan;
 /// The scene around a plan, for the recording's markers.
 #[derive(Debug, Clone, Copy)]
 pub struct SceneInfo<'a> {
-    /// Obstacles in the base frame.
-    pub obstacles: &'a [ObstaclePrimitive],
+    /// Obstacles in the base frame (drawn as `Ros2Recorder::markers` describes).
+    pub obstacles: &'a [Obstacle],
     /// Radius of the target sphere, m (the task's success radius).
     pub target_radius_m: f64,
 }
@@ -95,12 +96,7 @@ pub fn record_plan(
             _ => false,
         };
         if take_final {
-            let s = &trajectory[i];
-            rec.joint_state(TOPIC_JOINT_STATES, s)?;
-            let poses = robot
-                .link_poses(s.q_rad)
-                .map_err(|e| SimError::Record(e.to_string()))?;
-            rec.link_poses(s.time_s, &poses)?;
+            record_sample(&mut rec, robot, &trajectory[i])?;
             i += 1;
         } else {
             let f = &plan.rollout[j];
@@ -114,6 +110,73 @@ pub fn record_plan(
             )?;
             j += 1;
         }
+    }
+    rec.finish()
+}
+
+/// The link poses of `s` (FK) on `/tf`, after its `/joint_states`.
+fn record_sample(
+    rec: &mut Ros2Recorder,
+    robot: &Robot,
+    s: &JointSampleRef<'_>,
+) -> Result<(), SimError> {
+    rec.joint_state(TOPIC_JOINT_STATES, s)?;
+    let poses = robot
+        .link_poses(s.q_rad)
+        .map_err(|e| SimError::Record(e.to_string()))?;
+    rec.link_poses(s.time_s, &poses)
+}
+
+/// Radius of the goal sphere of a motion-plan recording, m (only drawn, not a tolerance).
+pub const GOAL_MARKER_RADIUS_M: f64 = 0.01;
+
+/// Writes the ROS 2 recording of a timed joint trajectory without a policy rollout (`m2acd
+/// motion-plan --mcap`) to `path` (through `path.tmp`, renamed by the recorder):
+/// * t = 0: `/robot_description`, `/m2acd/markers` (the scene's obstacles as given, the tip's
+///   path — FK of every sample — in blue as `tcp_trajectory`, and, when `goal_m` is given, a
+///   green sphere of [`GOAL_MARKER_RADIUS_M`] there as `target`), `/m2acd/joint_trajectory`,
+///   `/tf_static`;
+/// * every sample: `/joint_states` and `/tf`.
+///
+/// `samples` are in the robot's joint order (rad, rad/s, times from 0 s).
+pub fn record_joint_trajectory(
+    robot: &Robot,
+    obstacles: &[Obstacle],
+    samples: &[JointSampleRef<'_>],
+    goal_m: Option<[f64; 3]>,
+    path: &Path,
+) -> Result<PathBuf, SimError> {
+    let fixed = robot.link_is_fixed();
+    let mut rec = Ros2Recorder::create(path, &RobotModel::new(robot, &fixed))?;
+    let tip_m = samples
+        .iter()
+        .map(|s| {
+            let t = robot
+                .fk(s.q_rad)
+                .map_err(|e| SimError::Record(e.to_string()))?
+                .translation
+                .vector;
+            Ok([t.x, t.y, t.z])
+        })
+        .collect::<Result<Vec<[f64; 3]>, SimError>>()?;
+    let path_marker = [PathMarker {
+        ns: "tcp_trajectory",
+        points_m: &tip_m,
+        rgba: [0.1, 0.35, 0.9, 1.0],
+        width_m: 0.004,
+    }];
+    rec.markers(
+        0.0,
+        &MarkerScene {
+            obstacles,
+            paths: if tip_m.len() > 1 { &path_marker } else { &[] },
+            target_m: goal_m,
+            target_radius_m: GOAL_MARKER_RADIUS_M,
+        },
+    )?;
+    rec.joint_trajectory(TOPIC_JOINT_TRAJECTORY, 0.0, samples)?;
+    for s in samples {
+        record_sample(&mut rec, robot, s)?;
     }
     rec.finish()
 }

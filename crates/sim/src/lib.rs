@@ -31,12 +31,12 @@ pub use error::SimError;
 pub use m2acd_scene::{CollisionModel, ContactSummary};
 pub use observation::{ACTION_DIM, OBSERVATION_NAMES, OBS_DIM};
 pub use record::ros2::{
-    read_ros2_recording, JointSampleRef, MarkerScene, ObstaclePrimitive, PathMarker,
-    PrimitiveShape, RobotModel, Ros2Message, Ros2Recorder,
+    read_ros2_recording, JointSampleRef, MarkerScene, PathMarker, RobotModel, Ros2Message,
+    Ros2Recorder,
 };
 pub use record::ros2_episode::Ros2EpisodeRecorder;
 pub use record::{read_recording, McapRecorder, RecordedMessage, StepFrame};
 pub use reward::{RewardBreakdown, RewardConfig, RewardKind, StepEvents};
 pub use task::{ReachTask, SharedIk, StepInfo, StepOutcome};
 pub use vec_env::VecEnv;
-pub use world::{collision_model, task_scene, RobotWorld};
+pub use world::{box_obstacles, collision_model, task_scene, RobotWorld};

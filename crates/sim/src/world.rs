@@ -78,17 +78,25 @@ pub fn task_scene(obstacles: &[BoxObstacle]) -> Scene {
         support: true,
     };
     let mut scene = Scene::new().with(table);
-    for (i, o) in obstacles.iter().enumerate() {
-        scene.obstacles.push(Obstacle {
+    scene.obstacles.extend(box_obstacles(obstacles));
+    scene
+}
+
+/// The task's box obstacles as scene obstacles (`obstacle_0`, `obstacle_1`, …, axis-aligned
+/// boxes at their centres), without the table.
+pub fn box_obstacles(obstacles: &[BoxObstacle]) -> Vec<Obstacle> {
+    obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| Obstacle {
             name: format!("obstacle_{i}"),
             shape: Shape::Box {
                 half_extents_m: o.half_extents_m,
             },
             pose: Isometry3::translation(o.center_m[0], o.center_m[1], o.center_m[2]),
             support: false,
-        });
-    }
-    scene
+        })
+        .collect()
 }
 
 /// The collision model of the task (the one of `m2acd-scene`): `robot` among [`task_scene`],

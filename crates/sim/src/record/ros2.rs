@@ -10,8 +10,8 @@
 //! * link poses `base → link` per sample → `/tf` (`tf2_msgs/msg/TFMessage`, one transform
 //!   parent link → link per movable joint) and, once, `/tf_static` (the fixed joints);
 //! * a whole timed trajectory → `trajectory_msgs/msg/JointTrajectory`;
-//! * a [`MarkerScene`] (obstacles as [`ObstaclePrimitive`] primitives, TCP paths, the target) →
-//!   `visualization_msgs/msg/MarkerArray`.
+//! * a [`MarkerScene`] (the scene's obstacles, [`m2acd_scene::Obstacle`], TCP paths, the
+//!   target) → `visualization_msgs/msg/MarkerArray`.
 //!
 //! Every pose and point is in the robot's base frame, which is the URDF's base link
 //! (`base_link` for the SCR3); markers name it as their `frame_id`. Times are the caller's
@@ -24,6 +24,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use m2acd_scene::{Obstacle, Shape};
 use nalgebra::Isometry3;
 use serde::Serialize;
 
@@ -82,50 +83,6 @@ impl<'a> RobotModel<'a> {
     }
 }
 
-/// An obstacle primitive's shape, dimensions in metres (half sizes, as the collision scene
-/// describes them). Cylinders and capsules are along their pose's local z axis.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PrimitiveShape {
-    /// A box.
-    Box {
-        /// Half side lengths along x, y, z, m.
-        half_extents_m: [f64; 3],
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius, m.
-        radius_m: f64,
-    },
-    /// A cylinder from `z = -half_height_m` to `+half_height_m`.
-    Cylinder {
-        /// Radius, m.
-        radius_m: f64,
-        /// Half the length along z, m.
-        half_height_m: f64,
-    },
-    /// The points within `radius_m` of the segment `z ∈ [-half_height_m, half_height_m]`.
-    Capsule {
-        /// Radius, m.
-        radius_m: f64,
-        /// Half the length of the segment between the cap centres, m (≥ 0).
-        half_height_m: f64,
-    },
-    /// A triangle mesh in the obstacle's frame (drawn as a `TRIANGLE_LIST`).
-    Mesh {
-        /// Triangles, three vertices each, m.
-        triangles_m: Vec<[[f64; 3]; 3]>,
-    },
-}
-
-/// An obstacle of the scene: a shape at a pose `base → obstacle`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObstaclePrimitive {
-    /// The shape.
-    pub shape: PrimitiveShape,
-    /// Pose of the shape's frame in the base frame.
-    pub pose: Isometry3<f64>,
-}
-
 /// A polyline to draw, in the base frame.
 #[derive(Debug, Clone, Copy)]
 pub struct PathMarker<'a> {
@@ -142,8 +99,9 @@ pub struct PathMarker<'a> {
 /// Everything of the scene drawn on `/m2acd/markers`.
 #[derive(Debug, Clone, Copy)]
 pub struct MarkerScene<'a> {
-    /// Obstacles (namespace `obstacles`, id = index).
-    pub obstacles: &'a [ObstaclePrimitive],
+    /// Obstacles of the scene, poses in the base frame (namespace `obstacles`; the marker of
+    /// each shape: [`Ros2Recorder::markers`]).
+    pub obstacles: &'a [Obstacle],
     /// TCP paths (one `LINE_STRIP` each).
     pub paths: &'a [PathMarker<'a>],
     /// Target position, m (namespace `target`, a sphere of `target_radius_m`).
@@ -457,7 +415,17 @@ impl Ros2Recorder {
     }
 
     /// Records the scene on [`TOPIC_MARKERS`] at `time_s` (latched, so a late subscriber and
-    /// Foxglove's seek see it): obstacles, paths, target.
+    /// Foxglove's seek see it): one `visualization_msgs/msg/MarkerArray`, all in the base frame, of
+    /// * obstacles, namespace `obstacles`, ids 0, 1, … in order, each at the obstacle's pose
+    ///   (the shape's local frame is the marker's, both with cylinders along local z):
+    ///   box of half extents `h` → `CUBE`, scale `2h` (the box's size); sphere of radius `r` →
+    ///   `SPHERE`, scale `(2r, 2r, 2r)`; cylinder of radius `r`, half height `h` → `CYLINDER`,
+    ///   scale `(2r, 2r, 2h)` (diameter, diameter, height); capsule → a `CYLINDER` of scale
+    ///   `(2r, 2r, 2h)` (none when `h = 0`) and two `SPHERE`s of scale `2r` at `pose · (0, 0, ∓h)`;
+    ///   mesh → `TRIANGLE_LIST`, scale 1, three points per triangle (its vertices in the mesh's
+    ///   frame, in index order);
+    /// * one `LINE_STRIP` per path (scale.x = line width);
+    /// * the target sphere (namespace `target`).
     pub fn markers(&mut self, time_s: f64, scene: &MarkerScene<'_>) -> Result<(), SimError> {
         let ns = time_ns(time_s)?;
         let m = MarkerArray {
@@ -515,8 +483,7 @@ fn positive(what: &str, v: f64) -> Result<f64, SimError> {
     }
 }
 
-/// The markers of a scene: obstacles (a capsule is a cylinder plus two spheres, all in
-/// namespace `obstacles`), one line strip per path, the target sphere.
+/// The markers of a scene (see [`Ros2Recorder::markers`]).
 fn scene_markers(header: &Header, scene: &MarkerScene<'_>) -> Result<Vec<Marker>, SimError> {
     let mut out = Vec::new();
     let base = |ns: &str, id: usize, kind: i32, pose: Pose, scale: Vector3, rgba| Marker {
@@ -550,36 +517,30 @@ fn scene_markers(header: &Header, scene: &MarkerScene<'_>) -> Result<Vec<Marker>
             out.push(base("obstacles", id, kind, pose, scale, OBSTACLE_RGBA));
             id += 1;
         };
+        o.shape
+            .validate()
+            .map_err(|e| SimError::Record(format!("obstacle `{}`: {e}", o.name)))?;
         match &o.shape {
-            PrimitiveShape::Box { half_extents_m: h } => {
-                for s in h {
-                    positive("box half extent", *s)?;
-                }
+            Shape::Box { half_extents_m: h } => {
                 push(Marker::CUBE, p, v(2.0 * h[0], 2.0 * h[1], 2.0 * h[2]));
             }
-            PrimitiveShape::Sphere { radius_m } => {
-                let d = 2.0 * positive("sphere radius", *radius_m)?;
+            Shape::Sphere { radius_m } => {
+                let d = 2.0 * radius_m;
                 push(Marker::SPHERE, p, v(d, d, d));
             }
-            PrimitiveShape::Cylinder {
+            Shape::Cylinder {
                 radius_m,
                 half_height_m,
             } => {
-                let d = 2.0 * positive("cylinder radius", *radius_m)?;
-                let l = 2.0 * positive("cylinder half height", *half_height_m)?;
-                push(Marker::CYLINDER, p, v(d, d, l));
+                let d = 2.0 * radius_m;
+                push(Marker::CYLINDER, p, v(d, d, 2.0 * half_height_m));
             }
-            PrimitiveShape::Capsule {
+            Shape::Capsule {
                 radius_m,
                 half_height_m,
             } => {
-                let d = 2.0 * positive("capsule radius", *radius_m)?;
+                let d = 2.0 * radius_m;
                 let h = *half_height_m;
-                if !(h.is_finite() && h >= 0.0) {
-                    return Err(SimError::Record(format!(
-                        "capsule half height = {h} m must be ≥ 0"
-                    )));
-                }
                 if h > 0.0 {
                     push(Marker::CYLINDER, p, v(d, d, 2.0 * h));
                 }
@@ -588,16 +549,20 @@ fn scene_markers(header: &Header, scene: &MarkerScene<'_>) -> Result<Vec<Marker>
                     push(Marker::SPHERE, pose(&cap), v(d, d, d));
                 }
             }
-            PrimitiveShape::Mesh { triangles_m } => {
-                finite("mesh", triangles_m.as_flattened().as_flattened())?;
+            Shape::Mesh(mesh) => {
+                // `validate` checked the indices and that the vertices are finite.
                 out.push(Marker {
-                    points: triangles_m
-                        .as_flattened()
+                    points: mesh
+                        .triangles
                         .iter()
-                        .map(|q| msg::Point {
-                            x: q[0],
-                            y: q[1],
-                            z: q[2],
+                        .flatten()
+                        .map(|&i| {
+                            let q = mesh.vertices_m[i as usize];
+                            msg::Point {
+                                x: q[0],
+                                y: q[1],
+                                z: q[2],
+                            }
                         })
                         .collect(),
                     ..base(

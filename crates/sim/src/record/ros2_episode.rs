@@ -4,32 +4,18 @@
 //! walked so far added (at [`Ros2EpisodeRecorder::finish`]).
 use std::path::{Path, PathBuf};
 
-use nalgebra::Isometry3;
+use m2acd_scene::Obstacle;
 
 use super::ros2::{
-    JointSampleRef, MarkerScene, ObstaclePrimitive, PathMarker, PrimitiveShape, RobotModel,
-    Ros2Recorder, TOPIC_JOINT_STATES,
+    JointSampleRef, MarkerScene, PathMarker, RobotModel, Ros2Recorder, TOPIC_JOINT_STATES,
 };
+use crate::world::box_obstacles;
 use crate::{ReachTask, SimError};
-
-/// The box obstacles of a task as recorder primitives.
-pub fn task_obstacles(task: &ReachTask) -> Vec<ObstaclePrimitive> {
-    task.config()
-        .obstacles
-        .iter()
-        .map(|o| ObstaclePrimitive {
-            shape: PrimitiveShape::Box {
-                half_extents_m: o.half_extents_m,
-            },
-            pose: Isometry3::translation(o.center_m[0], o.center_m[1], o.center_m[2]),
-        })
-        .collect()
-}
 
 /// Records one episode of a [`ReachTask`] as a ROS 2 bag (see the module docs).
 pub struct Ros2EpisodeRecorder {
     rec: Ros2Recorder,
-    obstacles: Vec<ObstaclePrimitive>,
+    obstacles: Vec<Obstacle>,
     target_m: Option<[f64; 3]>,
     target_radius_m: f64,
     tcp_m: Vec<[f64; 3]>,
@@ -44,7 +30,7 @@ impl Ros2EpisodeRecorder {
         let rec = Ros2Recorder::create(path, &RobotModel::new(robot, &fixed))?;
         Ok(Self {
             rec,
-            obstacles: task_obstacles(task),
+            obstacles: box_obstacles(&task.config().obstacles),
             target_m: None,
             target_radius_m: task.config().success_radius_m,
             tcp_m: Vec::new(),
