@@ -118,9 +118,16 @@ pub struct Robot {
 
 impl Robot {
     /// The SIASUN SCR3 model shipped in `robots/scr3.urdf`, base `base_link`, tip `tcp`.
+    ///
+    /// The URDF is parsed once per process (≈ 6 M instructions, more than a whole policy
+    /// rollout); every call returns a clone of that model.
     pub fn scr3() -> Robot {
-        Self::from_urdf_str(crate::SCR3_URDF, "base_link", "tcp")
-            .expect("the embedded scr3.urdf is valid (checked by the tests)")
+        static SCR3: std::sync::OnceLock<Robot> = std::sync::OnceLock::new();
+        SCR3.get_or_init(|| {
+            Self::from_urdf_str(crate::SCR3_URDF, "base_link", "tcp")
+                .expect("the embedded scr3.urdf is valid (checked by the tests)")
+        })
+        .clone()
     }
 
     /// The Franka Emika Panda model shipped in `robots/panda.urdf`, base `panda_link0`, tip

@@ -29,9 +29,9 @@ use nalgebra::Isometry3;
 use serde::Serialize;
 
 use super::ros2_msgs::{
-    self as msg, schema_text, to_cdr, ColorRgba, Header, JointState, JointTrajectory,
-    JointTrajectoryPoint, Marker, MarkerArray, MsgType, Pose, Quaternion, StringMsg, TfMessage,
-    Time, Transform, TransformStamped, Vector3,
+    self as msg, borrowed, schema_text, to_cdr_into, ColorRgba, Header, JointTrajectory,
+    JointTrajectoryPoint, Marker, MarkerArray, MsgType, Pose, Quaternion, StringMsg, Time,
+    Transform, Vector3,
 };
 use crate::SimError;
 
@@ -159,6 +159,31 @@ fn pose(p: &Isometry3<f64>) -> Pose {
     }
 }
 
+fn cdr_err(e: cdr_encoding::Error) -> SimError {
+    SimError::Record(e.to_string())
+}
+
+/// The transforms parent link → link `k` of `rel` whose link is (or is not) on a fixed joint.
+fn stamped<'a>(
+    rel: &[(usize, Transform)],
+    ns: u64,
+    names: &'a [String],
+    fixed: &[bool],
+    want_fixed: bool,
+) -> Vec<borrowed::TransformStamped<'a>> {
+    rel.iter()
+        .filter(|(k, _)| fixed[*k] == want_fixed)
+        .map(|&(k, transform)| borrowed::TransformStamped {
+            header: borrowed::Header {
+                stamp: Time::from_ns(ns),
+                frame_id: &names[k - 1],
+            },
+            child_frame_id: &names[k],
+            transform,
+        })
+        .collect()
+}
+
 fn rec_err(e: mcap::McapError) -> SimError {
     SimError::Record(e.to_string())
 }
@@ -183,6 +208,8 @@ pub struct Ros2Recorder {
     channels: BTreeMap<String, u16>,
     sequence: u32,
     tf_static_written: bool,
+    /// The CDR of the message being written (one buffer for all messages).
+    buf: Vec<u8>,
 }
 
 impl Ros2Recorder {
@@ -201,8 +228,15 @@ impl Ros2Recorder {
         tmp.push(".tmp");
         let tmp_path = PathBuf::from(tmp);
         let file = File::create(&tmp_path)?;
+        // Chunks are not compressed: compression was most of the recording's cost. On the
+        // README example zstd (the crate's default level 3 with one worker thread per core)
+        // took 6.8 M of the recording's 10.5 M instructions and level 1 still 4.4 M, and on
+        // the loaded 2-core box the CPU time of `plan --mcap` rose 14 % with level 1 against
+        // 8 % uncompressed (BENCHMARKS.md). The file is 200 KiB instead of 73 KiB; every
+        // reader (ros2 bag, rosbags, Foxglove, mcap) reads uncompressed chunks, and
+        // `mcap compress` shrinks a file that is kept.
         let writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
+            .compression(None)
             .profile("ros2")
             .library("m2acd-sim")
             .create(BufWriter::new(file));
@@ -224,6 +258,7 @@ impl Ros2Recorder {
             channels: BTreeMap::new(),
             sequence: 0,
             tf_static_written: false,
+            buf: Vec::new(),
         };
         rec.write(
             TOPIC_ROBOT_DESCRIPTION,
@@ -281,8 +316,19 @@ impl Ros2Recorder {
         time_ns: u64,
         message: &T,
     ) -> Result<(), SimError> {
+        to_cdr_into(&mut self.buf, message).map_err(cdr_err)?;
+        self.write_buf(topic, ty, latched, time_ns)
+    }
+
+    /// Writes the CDR in `self.buf` as the next message on `topic`.
+    fn write_buf(
+        &mut self,
+        topic: &str,
+        ty: MsgType,
+        latched: bool,
+        time_ns: u64,
+    ) -> Result<(), SimError> {
         let channel_id = self.channel(topic, ty, latched)?;
-        let bytes = to_cdr(message).map_err(|e| SimError::Record(e.to_string()))?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -290,8 +336,10 @@ impl Ros2Recorder {
             publish_time: time_ns,
         };
         self.sequence += 1;
-        self.writer()?
-            .write_to_known_channel(&header, &bytes)
+        self.writer
+            .as_mut()
+            .ok_or_else(|| SimError::Record("recorder already finished".into()))?
+            .write_to_known_channel(&header, &self.buf)
             .map_err(rec_err)
     }
 
@@ -316,14 +364,18 @@ impl Ros2Recorder {
         }
         finite("joint sample", s.q_rad)?;
         finite("joint sample", s.qd_rad_s)?;
-        let m = JointState {
-            header: self.header(ns, ""),
-            name: self.joint_names.clone(),
-            position: s.q_rad.to_vec(),
-            velocity: s.qd_rad_s.to_vec(),
-            effort: Vec::new(),
+        let m = borrowed::JointState {
+            header: borrowed::Header {
+                stamp: Time::from_ns(ns),
+                frame_id: "",
+            },
+            name: &self.joint_names,
+            position: s.q_rad,
+            velocity: s.qd_rad_s,
+            effort: &[],
         };
-        self.write(topic, MsgType::JointState, false, ns, &m)
+        to_cdr_into(&mut self.buf, &m).map_err(cdr_err)?;
+        self.write_buf(topic, MsgType::JointState, false, ns)
     }
 
     /// Records the link poses `base → link` (parallel to the model's links) at `time_s`:
@@ -338,11 +390,9 @@ impl Ros2Recorder {
                 self.link_names.len()
             )));
         }
-        let mut moving = Vec::new();
-        let mut fixed = Vec::new();
+        let mut rel = Vec::with_capacity(poses.len());
         for k in 1..poses.len() {
-            let rel = poses[k - 1].inv_mul(&poses[k]);
-            let t = transform(&rel);
+            let t = transform(&poses[k - 1].inv_mul(&poses[k]));
             finite(
                 "link pose",
                 &[
@@ -355,24 +405,27 @@ impl Ros2Recorder {
                     t.rotation.w,
                 ],
             )?;
-            let ts = TransformStamped {
-                header: self.header(ns, &self.link_names[k - 1]),
-                child_frame_id: self.link_names[k].clone(),
-                transform: t,
-            };
-            if self.link_is_fixed[k] {
-                fixed.push(ts);
-            } else {
-                moving.push(ts);
-            }
+            rel.push((k, t));
         }
+        // parent link → link k, borrowing the names (serialised, then dropped before writing).
         if !self.tf_static_written {
             self.tf_static_written = true;
-            let m = TfMessage { transforms: fixed };
-            self.write(TOPIC_TF_STATIC, MsgType::TfMessage, true, ns, &m)?;
+            let fixed = stamped(&rel, ns, &self.link_names, &self.link_is_fixed, true);
+            to_cdr_into(&mut self.buf, &borrowed::TfMessage { transforms: &fixed })
+                .map_err(cdr_err)?;
+            drop(fixed);
+            self.write_buf(TOPIC_TF_STATIC, MsgType::TfMessage, true, ns)?;
         }
-        let m = TfMessage { transforms: moving };
-        self.write(TOPIC_TF, MsgType::TfMessage, false, ns, &m)
+        let moving = stamped(&rel, ns, &self.link_names, &self.link_is_fixed, false);
+        to_cdr_into(
+            &mut self.buf,
+            &borrowed::TfMessage {
+                transforms: &moving,
+            },
+        )
+        .map_err(cdr_err)?;
+        drop(moving);
+        self.write_buf(TOPIC_TF, MsgType::TfMessage, false, ns)
     }
 
     /// Records a whole timed trajectory as one `trajectory_msgs/msg/JointTrajectory` on

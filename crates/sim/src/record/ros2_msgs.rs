@@ -479,9 +479,55 @@ pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 /// Serialises `msg` as a ROS 2 CDR payload: the `CDR_LE` header, then the little-endian CDR
 /// of the fields (alignment counted from after the header, as ROS 2 does).
 pub fn to_cdr<T: Serialize>(msg: &T) -> Result<Vec<u8>, cdr_encoding::Error> {
-    let mut out = CDR_LE_HEADER.to_vec();
-    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut out, msg)?;
+    let mut out = Vec::new();
+    to_cdr_into(&mut out, msg)?;
     Ok(out)
+}
+
+/// [`to_cdr`] into `out` (cleared first), so that a recorder reuses one buffer.
+pub fn to_cdr_into<T: Serialize>(out: &mut Vec<u8>, msg: &T) -> Result<(), cdr_encoding::Error> {
+    out.clear();
+    out.extend_from_slice(&CDR_LE_HEADER);
+    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(out, msg)
+}
+
+/// Borrowing twins of the messages the recorder writes per sample, serialised to the same CDR
+/// bytes as the owning structs (serde writes a `&str` as a `String` and a slice as a `Vec`),
+/// without cloning the joint and frame names for every message.
+pub(crate) mod borrowed {
+    use super::{Time, Transform};
+    use serde::Serialize;
+
+    /// `std_msgs/msg/Header`.
+    #[derive(Serialize)]
+    pub(crate) struct Header<'a> {
+        pub stamp: Time,
+        pub frame_id: &'a str,
+    }
+
+    /// `sensor_msgs/msg/JointState`.
+    #[derive(Serialize)]
+    pub(crate) struct JointState<'a> {
+        pub header: Header<'a>,
+        pub name: &'a [String],
+        pub position: &'a [f64],
+        pub velocity: &'a [f64],
+        pub effort: &'a [f64],
+    }
+
+    /// `geometry_msgs/msg/TransformStamped`.
+    #[derive(Serialize)]
+    pub(crate) struct TransformStamped<'a> {
+        pub header: Header<'a>,
+        pub child_frame_id: &'a str,
+        pub transform: Transform,
+    }
+
+    /// `tf2_msgs/msg/TFMessage`.
+    #[derive(Serialize)]
+    pub(crate) struct TfMessage<'a> {
+        pub transforms: &'a [TransformStamped<'a>],
+    }
 }
 
 /// Parses a ROS 2 CDR payload written by [`to_cdr`] (little-endian only).
