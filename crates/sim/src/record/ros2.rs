@@ -10,8 +10,8 @@
 //! * link poses `base → link` per sample → `/tf` (`tf2_msgs/msg/TFMessage`, one transform
 //!   parent link → link per movable joint) and, once, `/tf_static` (the fixed joints);
 //! * a whole timed trajectory → `trajectory_msgs/msg/JointTrajectory`;
-//! * a [`MarkerScene`] (obstacles as [`ObstaclePrimitive`] primitives, TCP paths, the target) →
-//!   `visualization_msgs/msg/MarkerArray`.
+//! * a [`MarkerScene`] (the scene's obstacles, [`m2acd_scene::Obstacle`], TCP paths, the
+//!   target) → `visualization_msgs/msg/MarkerArray`.
 //!
 //! Every pose and point is in the robot's base frame, which is the URDF's base link
 //! (`base_link` for the SCR3); markers name it as their `frame_id`. Times are the caller's
@@ -24,13 +24,14 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use m2acd_scene::{Obstacle, Shape};
 use nalgebra::Isometry3;
 use serde::Serialize;
 
 use super::ros2_msgs::{
-    self as msg, schema_text, to_cdr, ColorRgba, Header, JointState, JointTrajectory,
-    JointTrajectoryPoint, Marker, MarkerArray, MsgType, Pose, Quaternion, StringMsg, TfMessage,
-    Time, Transform, TransformStamped, Vector3,
+    self as msg, borrowed, schema_text, to_cdr_into, ColorRgba, Header, JointTrajectory,
+    JointTrajectoryPoint, Marker, MarkerArray, MsgType, Pose, Quaternion, StringMsg, Time,
+    Transform, Vector3,
 };
 use crate::SimError;
 
@@ -82,50 +83,6 @@ impl<'a> RobotModel<'a> {
     }
 }
 
-/// An obstacle primitive's shape, dimensions in metres (half sizes, as the collision scene
-/// describes them). Cylinders and capsules are along their pose's local z axis.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PrimitiveShape {
-    /// A box.
-    Box {
-        /// Half side lengths along x, y, z, m.
-        half_extents_m: [f64; 3],
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius, m.
-        radius_m: f64,
-    },
-    /// A cylinder from `z = -half_height_m` to `+half_height_m`.
-    Cylinder {
-        /// Radius, m.
-        radius_m: f64,
-        /// Half the length along z, m.
-        half_height_m: f64,
-    },
-    /// The points within `radius_m` of the segment `z ∈ [-half_height_m, half_height_m]`.
-    Capsule {
-        /// Radius, m.
-        radius_m: f64,
-        /// Half the length of the segment between the cap centres, m (≥ 0).
-        half_height_m: f64,
-    },
-    /// A triangle mesh in the obstacle's frame (drawn as a `TRIANGLE_LIST`).
-    Mesh {
-        /// Triangles, three vertices each, m.
-        triangles_m: Vec<[[f64; 3]; 3]>,
-    },
-}
-
-/// An obstacle of the scene: a shape at a pose `base → obstacle`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObstaclePrimitive {
-    /// The shape.
-    pub shape: PrimitiveShape,
-    /// Pose of the shape's frame in the base frame.
-    pub pose: Isometry3<f64>,
-}
-
 /// A polyline to draw, in the base frame.
 #[derive(Debug, Clone, Copy)]
 pub struct PathMarker<'a> {
@@ -142,8 +99,9 @@ pub struct PathMarker<'a> {
 /// Everything of the scene drawn on `/m2acd/markers`.
 #[derive(Debug, Clone, Copy)]
 pub struct MarkerScene<'a> {
-    /// Obstacles (namespace `obstacles`, id = index).
-    pub obstacles: &'a [ObstaclePrimitive],
+    /// Obstacles of the scene, poses in the base frame (namespace `obstacles`; the marker of
+    /// each shape: [`Ros2Recorder::markers`]).
+    pub obstacles: &'a [Obstacle],
     /// TCP paths (one `LINE_STRIP` each).
     pub paths: &'a [PathMarker<'a>],
     /// Target position, m (namespace `target`, a sphere of `target_radius_m`).
@@ -201,6 +159,31 @@ fn pose(p: &Isometry3<f64>) -> Pose {
     }
 }
 
+fn cdr_err(e: cdr_encoding::Error) -> SimError {
+    SimError::Record(e.to_string())
+}
+
+/// The transforms parent link → link `k` of `rel` whose link is (or is not) on a fixed joint.
+fn stamped<'a>(
+    rel: &[(usize, Transform)],
+    ns: u64,
+    names: &'a [String],
+    fixed: &[bool],
+    want_fixed: bool,
+) -> Vec<borrowed::TransformStamped<'a>> {
+    rel.iter()
+        .filter(|(k, _)| fixed[*k] == want_fixed)
+        .map(|&(k, transform)| borrowed::TransformStamped {
+            header: borrowed::Header {
+                stamp: Time::from_ns(ns),
+                frame_id: &names[k - 1],
+            },
+            child_frame_id: &names[k],
+            transform,
+        })
+        .collect()
+}
+
 fn rec_err(e: mcap::McapError) -> SimError {
     SimError::Record(e.to_string())
 }
@@ -225,6 +208,8 @@ pub struct Ros2Recorder {
     channels: BTreeMap<String, u16>,
     sequence: u32,
     tf_static_written: bool,
+    /// The CDR of the message being written (one buffer for all messages).
+    buf: Vec<u8>,
 }
 
 impl Ros2Recorder {
@@ -243,8 +228,15 @@ impl Ros2Recorder {
         tmp.push(".tmp");
         let tmp_path = PathBuf::from(tmp);
         let file = File::create(&tmp_path)?;
+        // Chunks are not compressed: compression was most of the recording's cost. On the
+        // README example zstd (the crate's default level 3 with one worker thread per core)
+        // took 6.8 M of the recording's 10.5 M instructions and level 1 still 4.4 M, and on
+        // the loaded 2-core box the CPU time of `plan --mcap` rose 14 % with level 1 against
+        // 8 % uncompressed (BENCHMARKS.md). The file is 200 KiB instead of 73 KiB; every
+        // reader (ros2 bag, rosbags, Foxglove, mcap) reads uncompressed chunks, and
+        // `mcap compress` shrinks a file that is kept.
         let writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
+            .compression(None)
             .profile("ros2")
             .library("m2acd-sim")
             .create(BufWriter::new(file));
@@ -266,6 +258,7 @@ impl Ros2Recorder {
             channels: BTreeMap::new(),
             sequence: 0,
             tf_static_written: false,
+            buf: Vec::new(),
         };
         rec.write(
             TOPIC_ROBOT_DESCRIPTION,
@@ -323,8 +316,19 @@ impl Ros2Recorder {
         time_ns: u64,
         message: &T,
     ) -> Result<(), SimError> {
+        to_cdr_into(&mut self.buf, message).map_err(cdr_err)?;
+        self.write_buf(topic, ty, latched, time_ns)
+    }
+
+    /// Writes the CDR in `self.buf` as the next message on `topic`.
+    fn write_buf(
+        &mut self,
+        topic: &str,
+        ty: MsgType,
+        latched: bool,
+        time_ns: u64,
+    ) -> Result<(), SimError> {
         let channel_id = self.channel(topic, ty, latched)?;
-        let bytes = to_cdr(message).map_err(|e| SimError::Record(e.to_string()))?;
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -332,8 +336,10 @@ impl Ros2Recorder {
             publish_time: time_ns,
         };
         self.sequence += 1;
-        self.writer()?
-            .write_to_known_channel(&header, &bytes)
+        self.writer
+            .as_mut()
+            .ok_or_else(|| SimError::Record("recorder already finished".into()))?
+            .write_to_known_channel(&header, &self.buf)
             .map_err(rec_err)
     }
 
@@ -358,14 +364,18 @@ impl Ros2Recorder {
         }
         finite("joint sample", s.q_rad)?;
         finite("joint sample", s.qd_rad_s)?;
-        let m = JointState {
-            header: self.header(ns, ""),
-            name: self.joint_names.clone(),
-            position: s.q_rad.to_vec(),
-            velocity: s.qd_rad_s.to_vec(),
-            effort: Vec::new(),
+        let m = borrowed::JointState {
+            header: borrowed::Header {
+                stamp: Time::from_ns(ns),
+                frame_id: "",
+            },
+            name: &self.joint_names,
+            position: s.q_rad,
+            velocity: s.qd_rad_s,
+            effort: &[],
         };
-        self.write(topic, MsgType::JointState, false, ns, &m)
+        to_cdr_into(&mut self.buf, &m).map_err(cdr_err)?;
+        self.write_buf(topic, MsgType::JointState, false, ns)
     }
 
     /// Records the link poses `base → link` (parallel to the model's links) at `time_s`:
@@ -380,11 +390,9 @@ impl Ros2Recorder {
                 self.link_names.len()
             )));
         }
-        let mut moving = Vec::new();
-        let mut fixed = Vec::new();
+        let mut rel = Vec::with_capacity(poses.len());
         for k in 1..poses.len() {
-            let rel = poses[k - 1].inv_mul(&poses[k]);
-            let t = transform(&rel);
+            let t = transform(&poses[k - 1].inv_mul(&poses[k]));
             finite(
                 "link pose",
                 &[
@@ -397,24 +405,27 @@ impl Ros2Recorder {
                     t.rotation.w,
                 ],
             )?;
-            let ts = TransformStamped {
-                header: self.header(ns, &self.link_names[k - 1]),
-                child_frame_id: self.link_names[k].clone(),
-                transform: t,
-            };
-            if self.link_is_fixed[k] {
-                fixed.push(ts);
-            } else {
-                moving.push(ts);
-            }
+            rel.push((k, t));
         }
+        // parent link → link k, borrowing the names (serialised, then dropped before writing).
         if !self.tf_static_written {
             self.tf_static_written = true;
-            let m = TfMessage { transforms: fixed };
-            self.write(TOPIC_TF_STATIC, MsgType::TfMessage, true, ns, &m)?;
+            let fixed = stamped(&rel, ns, &self.link_names, &self.link_is_fixed, true);
+            to_cdr_into(&mut self.buf, &borrowed::TfMessage { transforms: &fixed })
+                .map_err(cdr_err)?;
+            drop(fixed);
+            self.write_buf(TOPIC_TF_STATIC, MsgType::TfMessage, true, ns)?;
         }
-        let m = TfMessage { transforms: moving };
-        self.write(TOPIC_TF, MsgType::TfMessage, false, ns, &m)
+        let moving = stamped(&rel, ns, &self.link_names, &self.link_is_fixed, false);
+        to_cdr_into(
+            &mut self.buf,
+            &borrowed::TfMessage {
+                transforms: &moving,
+            },
+        )
+        .map_err(cdr_err)?;
+        drop(moving);
+        self.write_buf(TOPIC_TF, MsgType::TfMessage, false, ns)
     }
 
     /// Records a whole timed trajectory as one `trajectory_msgs/msg/JointTrajectory` on
@@ -457,7 +468,17 @@ impl Ros2Recorder {
     }
 
     /// Records the scene on [`TOPIC_MARKERS`] at `time_s` (latched, so a late subscriber and
-    /// Foxglove's seek see it): obstacles, paths, target.
+    /// Foxglove's seek see it): one `visualization_msgs/msg/MarkerArray`, all in the base frame, of
+    /// * obstacles, namespace `obstacles`, ids 0, 1, … in order, each at the obstacle's pose
+    ///   (the shape's local frame is the marker's, both with cylinders along local z):
+    ///   box of half extents `h` → `CUBE`, scale `2h` (the box's size); sphere of radius `r` →
+    ///   `SPHERE`, scale `(2r, 2r, 2r)`; cylinder of radius `r`, half height `h` → `CYLINDER`,
+    ///   scale `(2r, 2r, 2h)` (diameter, diameter, height); capsule → a `CYLINDER` of scale
+    ///   `(2r, 2r, 2h)` (none when `h = 0`) and two `SPHERE`s of scale `2r` at `pose · (0, 0, ∓h)`;
+    ///   mesh → `TRIANGLE_LIST`, scale 1, three points per triangle (its vertices in the mesh's
+    ///   frame, in index order);
+    /// * one `LINE_STRIP` per path (scale.x = line width);
+    /// * the target sphere (namespace `target`).
     pub fn markers(&mut self, time_s: f64, scene: &MarkerScene<'_>) -> Result<(), SimError> {
         let ns = time_ns(time_s)?;
         let m = MarkerArray {
@@ -515,8 +536,7 @@ fn positive(what: &str, v: f64) -> Result<f64, SimError> {
     }
 }
 
-/// The markers of a scene: obstacles (a capsule is a cylinder plus two spheres, all in
-/// namespace `obstacles`), one line strip per path, the target sphere.
+/// The markers of a scene (see [`Ros2Recorder::markers`]).
 fn scene_markers(header: &Header, scene: &MarkerScene<'_>) -> Result<Vec<Marker>, SimError> {
     let mut out = Vec::new();
     let base = |ns: &str, id: usize, kind: i32, pose: Pose, scale: Vector3, rgba| Marker {
@@ -550,36 +570,30 @@ fn scene_markers(header: &Header, scene: &MarkerScene<'_>) -> Result<Vec<Marker>
             out.push(base("obstacles", id, kind, pose, scale, OBSTACLE_RGBA));
             id += 1;
         };
+        o.shape
+            .validate()
+            .map_err(|e| SimError::Record(format!("obstacle `{}`: {e}", o.name)))?;
         match &o.shape {
-            PrimitiveShape::Box { half_extents_m: h } => {
-                for s in h {
-                    positive("box half extent", *s)?;
-                }
+            Shape::Box { half_extents_m: h } => {
                 push(Marker::CUBE, p, v(2.0 * h[0], 2.0 * h[1], 2.0 * h[2]));
             }
-            PrimitiveShape::Sphere { radius_m } => {
-                let d = 2.0 * positive("sphere radius", *radius_m)?;
+            Shape::Sphere { radius_m } => {
+                let d = 2.0 * radius_m;
                 push(Marker::SPHERE, p, v(d, d, d));
             }
-            PrimitiveShape::Cylinder {
+            Shape::Cylinder {
                 radius_m,
                 half_height_m,
             } => {
-                let d = 2.0 * positive("cylinder radius", *radius_m)?;
-                let l = 2.0 * positive("cylinder half height", *half_height_m)?;
-                push(Marker::CYLINDER, p, v(d, d, l));
+                let d = 2.0 * radius_m;
+                push(Marker::CYLINDER, p, v(d, d, 2.0 * half_height_m));
             }
-            PrimitiveShape::Capsule {
+            Shape::Capsule {
                 radius_m,
                 half_height_m,
             } => {
-                let d = 2.0 * positive("capsule radius", *radius_m)?;
+                let d = 2.0 * radius_m;
                 let h = *half_height_m;
-                if !(h.is_finite() && h >= 0.0) {
-                    return Err(SimError::Record(format!(
-                        "capsule half height = {h} m must be ≥ 0"
-                    )));
-                }
                 if h > 0.0 {
                     push(Marker::CYLINDER, p, v(d, d, 2.0 * h));
                 }
@@ -588,16 +602,20 @@ fn scene_markers(header: &Header, scene: &MarkerScene<'_>) -> Result<Vec<Marker>
                     push(Marker::SPHERE, pose(&cap), v(d, d, d));
                 }
             }
-            PrimitiveShape::Mesh { triangles_m } => {
-                finite("mesh", triangles_m.as_flattened().as_flattened())?;
+            Shape::Mesh(mesh) => {
+                // `validate` checked the indices and that the vertices are finite.
                 out.push(Marker {
-                    points: triangles_m
-                        .as_flattened()
+                    points: mesh
+                        .triangles
                         .iter()
-                        .map(|q| msg::Point {
-                            x: q[0],
-                            y: q[1],
-                            z: q[2],
+                        .flatten()
+                        .map(|&i| {
+                            let q = mesh.vertices_m[i as usize];
+                            msg::Point {
+                                x: q[0],
+                                y: q[1],
+                                z: q[2],
+                            }
                         })
                         .collect(),
                     ..base(
