@@ -1,0 +1,152 @@
+//! The planners on the held-out problems of the scene families (issue 13), one table row per
+//! family and planner:
+//!
+//! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]`
+//!
+//! - `straight`: the straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`) in the obstacle
+//!   task (Kinematic mode, every step's motion checked); success = reached with no contact.
+//! - `rrt-connect`: `plan_in_scene` with RRT-Connect (1 s budget), to the target pose.
+//! - `policy` / `auto`: `plan_in_scene` with the policy of `--policy` (default: the embedded
+//!   one) alone, or with the RRT-Connect fallback.
+//!
+//! Success of a planner: a trajectory whose every sample is collision-free (re-checked by
+//! `plan_in_scene`) ending at the target. Times are wall-clock medians over the solved
+//! problems; lengths are of the output TCP path; G1 of the output TCP path (paper Eq. 30); jerk
+//! is the largest |third difference| of the output joint samples per s³.
+
+use std::time::Instant;
+
+use m2acd_planner::auto::{plan_in_scene, PlannerChoice, SceneOptions};
+use m2acd_planner::plan::{PlanRequest, Smoothing, TrajectoryLimits};
+use m2acd_planner::Policy;
+use m2acd_sim::families::TEST_SEED_OFFSET;
+use m2acd_sim::{ControlMode, Family, ProblemGenerator, ReachTask, TaskConfig};
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
+    let mut worst = 0.0f64;
+    for w in joints.windows(4) {
+        let dt = w[1].time_s - w[0].time_s;
+        if dt <= 0.0 {
+            continue;
+        }
+        for j in 0..w[0].q_rad.len() {
+            let d3 = w[3].q_rad[j] - 3.0 * w[2].q_rad[j] + 3.0 * w[1].q_rad[j] - w[0].q_rad[j];
+            worst = worst.max(d3.abs() / dt.powi(3));
+        }
+    }
+    worst
+}
+
+#[derive(Default)]
+struct Row {
+    solved: usize,
+    tried: usize,
+    time_ms: Vec<f64>,
+    length_m: Vec<f64>,
+    g1: Vec<f64>,
+    jerk: Vec<f64>,
+    duration_s: Vec<f64>,
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let per_family: u64 = arg("--per-family").and_then(|v| v.parse().ok()).unwrap_or(20);
+    let policy = match arg("--policy") {
+        Some(dir) => Policy::load_dir(&dir).expect("policy"),
+        None => m2acd_planner::default_policy().expect("embedded policy"),
+    };
+    let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
+    let mut straight_task =
+        ReachTask::new(TaskConfig::obstacles(ControlMode::Kinematic)).expect("task");
+    println!(
+        "| family | planner | solved | median ms | median TCP path m | median G1 | median max jerk rad/s³ | median duration s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for family in Family::ALL {
+        let mut rows: Vec<(&str, Row)> = ["straight", "policy", "rrt-connect", "auto"]
+            .into_iter()
+            .map(|n| (n, Row::default()))
+            .collect();
+        for k in 0..per_family {
+            let p = generator
+                .generate(family, TEST_SEED_OFFSET + k)
+                .expect("problem");
+            // The straight line in the task.
+            straight_task.reset_to_problem(&p).expect("reset");
+            let t = Instant::now();
+            let success = loop {
+                let o = straight_task.observation();
+                let d = [o[20], o[21], o[22]];
+                let step = straight_task.config().max_step_m as f32;
+                let inf = d.iter().fold(step, |m, v| m.max(v.abs()));
+                let out = straight_task.step(d.map(|v| v / inf)).expect("step");
+                if out.terminated || out.truncated {
+                    break out.info.success;
+                }
+            };
+            let row = &mut rows[0].1;
+            row.tried += 1;
+            if success {
+                row.solved += 1;
+                row.time_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            let request = PlanRequest {
+                start_m: p.start_m,
+                start_rpy_rad: None,
+                target_m: p.target_m,
+                smoothing: Smoothing::Keypoints(11),
+                limits: TrajectoryLimits::default(),
+            };
+            for (slot, choice) in [
+                (1, PlannerChoice::Policy),
+                (2, PlannerChoice::RrtConnect),
+                (3, PlannerChoice::Auto),
+            ] {
+                let options = SceneOptions {
+                    planner: choice,
+                    ..SceneOptions::default()
+                };
+                let t = Instant::now();
+                let result = plan_in_scene(&policy, &request, &p.scene, &options);
+                let ms = t.elapsed().as_secs_f64() * 1e3;
+                let row = &mut rows[slot].1;
+                row.tried += 1;
+                if let Ok(sp) = result {
+                    let d = &sp.plan.diagnostics;
+                    row.solved += 1;
+                    row.time_ms.push(ms);
+                    row.length_m.push(d.path_length_m);
+                    row.g1.push(d.g1_smoothed);
+                    row.jerk.push(max_jerk(&sp.plan.joints));
+                    row.duration_s.push(d.duration_s);
+                }
+            }
+        }
+        for (name, mut r) in rows {
+            println!(
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.0} | {:.2} |",
+                family.name(),
+                r.solved,
+                r.tried,
+                median(&mut r.time_ms),
+                median(&mut r.length_m),
+                median(&mut r.g1),
+                median(&mut r.jerk),
+                median(&mut r.duration_s)
+            );
+        }
+    }
+}
