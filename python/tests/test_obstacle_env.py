@@ -101,3 +101,17 @@ def test_vector_env_matches_single_envs():
     for i, e in enumerate(singles):
         o, *_ = e.step(a[i])
         np.testing.assert_array_equal(o, obs[i])
+
+
+def test_training_evaluates_on_the_held_out_split_and_exports_the_encoding_names():
+    from m2acd.agents.loop import env_metadata, eval_env_kwargs, make_vec_env
+
+    env = make_vec_env(KIN, 1, {"scene_families": ["bin"]})
+    assert eval_env_kwargs(env, {"scene_families": ["bin"]}) == {"scene_families": ["bin"], "scene_split": "test"}
+    meta = env_metadata(KIN, {}, 42, env)
+    assert meta["observation_names"] == list(OBSERVATION_NAMES + OBSTACLE_OBSERVATION_NAMES)
+    free = make_vec_env("m2acd/SCR3ReachKinematic-v0", 1, {})
+    assert eval_env_kwargs(free, {}) == {}
+    single = gym.make(KIN, scene_split="test")
+    _, info = single.reset(seed=1)
+    assert info["problem_seed"] >= m2acd.TEST_SEED_OFFSET
