@@ -95,8 +95,8 @@ fn paper_fig10_task_succeeds_and_writes_every_file() {
     for w in rows.windows(2) {
         let dt = w[1][0] - w[0][0];
         assert!(dt > 0.0, "time does not increase");
-        for j in 1..8 {
-            fd_max = fd_max.max((w[1][j] - w[0][j]).abs() / dt);
+        for (a, b) in w[0][1..8].iter().zip(&w[1][1..8]) {
+            fd_max = fd_max.max((b - a).abs() / dt);
         }
     }
     assert!(

@@ -354,11 +354,9 @@ fn front(rng: &mut ChaCha8Rng, z: [f64; 2]) -> [f64; 3] {
 
 fn in_front(p: [f64; 3]) -> bool {
     let r = p[0].hypot(p[1]);
-    r >= RADIUS_RANGE_M[0]
-        && r <= RADIUS_RANGE_M[1]
+    (RADIUS_RANGE_M[0]..=RADIUS_RANGE_M[1]).contains(&r)
         && p[1].atan2(p[0]).abs() <= AZIMUTH_MAX_RAD
-        && p[2] >= HEIGHT_RANGE_M[0]
-        && p[2] <= HEIGHT_RANGE_M[1]
+        && (HEIGHT_RANGE_M[0]..=HEIGHT_RANGE_M[1]).contains(&p[2])
 }
 
 fn horizontal(a: [f64; 3], b: [f64; 3]) -> ([f64; 2], [f64; 2], f64) {

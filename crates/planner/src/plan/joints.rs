@@ -37,7 +37,7 @@ pub(super) fn time_and_solve(
     };
     let mut slowdowns = 0;
     let (samples, q_path, max_ratio) = loop {
-        let samples = resample(&curve, &timing)?;
+        let samples = resample(curve, &timing)?;
         let poses: Vec<Isometry3<f64>> = samples
             .iter()
             .map(|s| pose([s.position.x, s.position.y, s.position.z], rotation))
