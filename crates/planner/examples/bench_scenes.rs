@@ -63,7 +63,9 @@ fn main() {
             .position(|a| a == name)
             .and_then(|i| args.get(i + 1).cloned())
     };
-    let per_family: u64 = arg("--per-family").and_then(|v| v.parse().ok()).unwrap_or(20);
+    let per_family: u64 = arg("--per-family")
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
     let policy = match arg("--policy") {
         Some(dir) => Policy::load_dir(&dir).expect("policy"),
         None => m2acd_planner::default_policy().expect("embedded policy"),
