@@ -74,6 +74,9 @@ def sb3(job: dict) -> dict:
                 clock["train"] += time.perf_counter() - clock["t0"]
                 evals.append({"env_steps": self.num_timesteps, "train_wall_s": clock["train"],
                               "success_rate": _eval_sb3(self.model, job["eval_episodes"])})
+                # one line per evaluation, so that a run cut short by a timeout still reports its curve
+                print(f"  {job['run']} seed {job['seed']}: {evals[-1]['success_rate']:.2f} at {self.num_timesteps} "
+                      f"env steps, train {clock['train']:.0f} s", flush=True)
                 clock["t0"] = time.perf_counter()
             return True
 
