@@ -150,3 +150,39 @@ fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot(
     }
     println!("{pairs} reachable pairs, {by_policy} by the policy, {refused} draws refused");
 }
+
+/// Held-out scene-family problems on which RRT-Connect once failed its final validation
+/// ("segment 19 of the final path collides", "the timed trajectory collides"): conservative
+/// advancement rested on parry's distances of the SCR3's cylinder pairs, which can be long.
+/// Each must now plan, and its trajectory must be free when re-checked independently.
+#[test]
+fn scene_family_problems_that_broke_conservative_advancement_plan() {
+    use m2acd_sim::families::TEST_SEED_OFFSET;
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+    let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let policy = default_policy().unwrap();
+    for (family, seed) in [
+        (Family::Cage, 1),
+        (Family::Cage, 4),
+        (Family::Wall, 15),
+        (Family::Clutter, 12),
+    ] {
+        let p = gen.generate(family, TEST_SEED_OFFSET + seed).unwrap();
+        let options = SceneOptions {
+            planner: PlannerChoice::RrtConnect,
+            ..SceneOptions::default()
+        };
+        let sp = plan_in_scene(&policy, &request(p.start_m, p.target_m), &p.scene, &options)
+            .unwrap_or_else(|e| panic!("{} {seed}: {e}", family.name()));
+        let model = gen.model_with(&p.scene).unwrap();
+        let mut ws = model.workspace();
+        for w in sp.plan.joints.windows(2) {
+            assert!(model
+                .motion_valid(&mut ws, &w[0].q_rad, &w[1].q_rad)
+                .unwrap());
+        }
+        let end = sp.plan.joints.last().unwrap();
+        let tcp = model.robot().fk(&end.q_rad).unwrap().translation.vector;
+        assert!((tcp - nalgebra::Vector3::from(p.target_m)).norm() < 0.01);
+    }
+}

@@ -440,6 +440,9 @@ pub struct CollisionWorkspace {
     certified: Vec<bool>,
     /// `sweep[c]`: Σ rᵢ|Δqᵢ| over the joints above chain link `c` ([`CollisionModel::safe_step`]).
     sweep: Vec<f64>,
+    /// Pairs parry would answer report their closed-form lower bound instead (set by
+    /// [`CollisionModel::safe_step`]: parry's positive distances can be long).
+    lower_bounds_only: bool,
 }
 
 /// The collision model of a robot in a scene; see the module docs.
@@ -749,6 +752,7 @@ impl CollisionModel {
             q: vec![0.0; self.robot.dof()],
             certified: Vec::new(),
             sweep: vec![0.0; n],
+            lower_bounds_only: false,
         }
     }
 
@@ -1003,7 +1007,7 @@ impl CollisionModel {
             }
         }
         let (lower, upper) = self.shape_obstacle_bounds(ws, k, o, cutoff + PARRY_MARGIN_M);
-        if lower > cutoff + PARRY_MARGIN_M {
+        if lower > cutoff + PARRY_MARGIN_M || ws.lower_bounds_only {
             return lower;
         }
         if !signed && upper < -OVERLAP_MARGIN_M {
@@ -1042,7 +1046,7 @@ impl CollisionModel {
             }
             _ => {
                 let (lower, upper) = self.shape_shape_bounds(ws, a, b, cutoff + PARRY_MARGIN_M);
-                if lower > cutoff + PARRY_MARGIN_M {
+                if lower > cutoff + PARRY_MARGIN_M || ws.lower_bounds_only {
                     return lower;
                 }
                 if !signed && upper < -OVERLAP_MARGIN_M {
@@ -1457,8 +1461,25 @@ impl CollisionModel {
     /// stays apart while `t < c / S_l`. A robot–robot pair `(a, b)` changes only through the
     /// joints between its links (the joints above both move them rigidly together):
     /// `S_ab = Σ_{i between a and b} rᵢ |dqᵢ|`. `t* = min over pairs of c / S`; the pairs are
-    /// culled by their bounds against the running minimum.
+    /// culled by their bounds against the running minimum. Pairs without a closed form
+    /// (cylinders, capsules, boxes of the robot) use their closed-form *lower bound* of the
+    /// distance, never parry's distance, which can be long.
     pub fn safe_step(
+        &self,
+        ws: &mut CollisionWorkspace,
+        q: &[f64],
+        dq: &[f64],
+    ) -> Result<f64, CollisionError> {
+        // A step may only rest on distances that are never long: parry's GJK distances run up
+        // to ~13 % long (see `bounds`), so the pairs it would answer use their closed-form
+        // lower bound here.
+        ws.lower_bounds_only = true;
+        let step = self.safe_step_bounded(ws, q, dq);
+        ws.lower_bounds_only = false;
+        step
+    }
+
+    fn safe_step_bounded(
         &self,
         ws: &mut CollisionWorkspace,
         q: &[f64],

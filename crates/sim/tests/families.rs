@@ -260,3 +260,55 @@ fn unknown_families_are_config_errors() {
     cfg.obstacle_range_m = 0.0;
     assert!(ReachTask::new(cfg).is_err());
 }
+
+#[test]
+fn safe_steps_of_the_scr3_among_family_obstacles_are_free_all_the_way() {
+    // The SCR3's links are cylinders: its pairs with boxes and cylinders have no closed form,
+    // and conservative advancement must not rest on parry's (sometimes long) distances.
+    // Configurations near the problems' starts and targets, dense grid along each safe step.
+    let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let robot = Robot::scr3();
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    let mut rng_state = 0x9e3779b97f4a7c15u64;
+    let mut uniform = move || {
+        rng_state ^= rng_state << 13;
+        rng_state ^= rng_state >> 7;
+        rng_state ^= rng_state << 17;
+        (rng_state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut tested = 0;
+    for family in [Family::Cage, Family::Wall, Family::Clutter, Family::Shelf] {
+        for seed in 0..6 {
+            let p = gen.generate(family, TEST_SEED_OFFSET + seed).unwrap();
+            let model = gen.model_with(&p.scene).unwrap();
+            let mut ws = model.workspace();
+            for base in [&p.start_q_rad, &p.target_q_rad] {
+                for _ in 0..15 {
+                    let q: Vec<f64> = (0..7)
+                        .map(|i| (base[i] + 0.3 * (uniform() - 0.5)).clamp(lo[i], hi[i]))
+                        .collect();
+                    let dq: Vec<f64> = (0..7).map(|_| 2.0 * uniform() - 1.0).collect();
+                    let t = model.safe_step(&mut ws, &q, &dq).unwrap();
+                    if !model.is_valid(&mut ws, &q).unwrap() || t < 1e-4 {
+                        continue;
+                    }
+                    tested += 1;
+                    let t_max = t.min(1.0);
+                    for k in 0..=400 {
+                        let s = t_max * k as f64 / 400.0;
+                        let qs: Vec<f64> = q.iter().zip(&dq).map(|(a, d)| a + d * s).collect();
+                        if !robot.within_limits(&qs) {
+                            break;
+                        }
+                        assert!(
+                            model.is_valid(&mut ws, &qs).unwrap(),
+                            "{} {seed}: q + {s}·dq collides within the safe step {t}",
+                            family.name()
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(tested > 300, "{tested} steps tested");
+}
