@@ -440,8 +440,8 @@ pub struct CollisionWorkspace {
     certified: Vec<bool>,
     /// `sweep[c]`: Σ rᵢ|Δqᵢ| over the joints above chain link `c` ([`CollisionModel::safe_step`]).
     sweep: Vec<f64>,
-    /// Pairs parry would answer report their closed-form lower bound instead (set by
-    /// [`CollisionModel::safe_step`]: parry's positive distances can be long).
+    /// Pairs parry answers report a shortened distance (set by [`CollisionModel::safe_step`]:
+    /// parry's positive distances can be long).
     lower_bounds_only: bool,
 }
 
@@ -1007,7 +1007,7 @@ impl CollisionModel {
             }
         }
         let (lower, upper) = self.shape_obstacle_bounds(ws, k, o, cutoff + PARRY_MARGIN_M);
-        if lower > cutoff + PARRY_MARGIN_M || ws.lower_bounds_only {
+        if lower > cutoff + PARRY_MARGIN_M {
             return lower;
         }
         if !signed && upper < -OVERLAP_MARGIN_M {
@@ -1015,7 +1015,11 @@ impl CollisionModel {
         }
         self.ensure_isometries(ws);
         let pose = to_parry_pose(&(ws.chain[self.links[s.link].chain_link] * s.parry_local));
-        parry_distance(&pose, &s.parry, &ob.parry_pose, &ob.parry, signed)
+        let d = parry_distance(&pose, &s.parry, &ob.parry_pose, &ob.parry, signed);
+        if ws.lower_bounds_only {
+            return shortened(lower, d);
+        }
+        d
     }
 
     /// Signed distance between robot shapes `a` and `b` (both placed); `cutoff` as for
@@ -1046,7 +1050,7 @@ impl CollisionModel {
             }
             _ => {
                 let (lower, upper) = self.shape_shape_bounds(ws, a, b, cutoff + PARRY_MARGIN_M);
-                if lower > cutoff + PARRY_MARGIN_M || ws.lower_bounds_only {
+                if lower > cutoff + PARRY_MARGIN_M {
                     return lower;
                 }
                 if !signed && upper < -OVERLAP_MARGIN_M {
@@ -1057,7 +1061,11 @@ impl CollisionModel {
                     to_parry_pose(&(ws.chain[self.links[sa.link].chain_link] * sa.parry_local));
                 let pb =
                     to_parry_pose(&(ws.chain[self.links[sb.link].chain_link] * sb.parry_local));
-                parry_distance(&pa, &sa.parry, &pb, &sb.parry, signed)
+                let d = parry_distance(&pa, &sa.parry, &pb, &sb.parry, signed);
+                if ws.lower_bounds_only {
+                    return shortened(lower, d);
+                }
+                d
             }
         }
     }
@@ -1462,17 +1470,16 @@ impl CollisionModel {
     /// joints between its links (the joints above both move them rigidly together):
     /// `S_ab = Σ_{i between a and b} rᵢ |dqᵢ|`. `t* = min over pairs of c / S`; the pairs are
     /// culled by their bounds against the running minimum. Pairs without a closed form
-    /// (cylinders, capsules, boxes of the robot) use their closed-form *lower bound* of the
-    /// distance, never parry's distance, which can be long.
+    /// (cylinders, capsules, boxes of the robot) use the larger of their closed-form lower
+    /// bound and 80 % of parry's distance, which can be long.
     pub fn safe_step(
         &self,
         ws: &mut CollisionWorkspace,
         q: &[f64],
         dq: &[f64],
     ) -> Result<f64, CollisionError> {
-        // A step may only rest on distances that are never long: parry's GJK distances run up
-        // to ~13 % long (see `bounds`), so the pairs it would answer use their closed-form
-        // lower bound here.
+        // A step must not rest on distances that are long: parry's GJK distances run up to
+        // ~13 % long (see `bounds`), so the pairs it answers are shortened here (`shortened`).
         ws.lower_bounds_only = true;
         let step = self.safe_step_bounded(ws, q, dq);
         ws.lower_bounds_only = false;
@@ -1838,6 +1845,24 @@ fn compile_obstacles(scene: &Scene) -> Result<Vec<StaticObstacle>, CollisionErro
         });
     }
     Ok(obstacles)
+}
+
+/// How much of a positive parry distance conservative advancement trusts: parry 0.31's GJK
+/// distances run up to ~13 % long on the shapes we use (see `bounds`), so 80 %.
+const PARRY_TRUSTED_SHARE: f64 = 0.8;
+
+/// The distance conservative advancement may rest on for a pair parry answers with `d` and
+/// whose closed-form lower bound is `lower`: the larger of `lower` and the trusted share of a
+/// positive `d` (an overlap parry reports where `lower > 0` is one of its false contacts).
+/// Empirical for the parry part: every path the motion planner returns is re-validated at
+/// the model's resolution, so a step that trusted parry too far costs a failed plan, never a
+/// colliding one.
+fn shortened(lower: f64, d: f64) -> f64 {
+    if d > 0.0 {
+        lower.max(PARRY_TRUSTED_SHARE * d)
+    } else {
+        lower.max(d)
+    }
 }
 
 /// parry's distance (0 on overlap), or, with `signed`, minus the penetration depth.
