@@ -225,6 +225,11 @@ impl ProblemGenerator {
         })
     }
 
+    /// The collision model of the robot among the table and the config's boxes (no scene).
+    pub fn base_model(&self) -> &CollisionModel {
+        &self.base
+    }
+
     /// The collision model of the robot among the table and `scene`.
     pub fn model_with(&self, scene: &Scene) -> Result<CollisionModel, SimError> {
         let mut all = self.base_scene.clone();

@@ -328,7 +328,6 @@ impl ReachTask {
                     })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let collision = Arc::new(crate::world::collision_model(&robot, &config.obstacles)?);
         let families = config.families()?;
         let generator = ProblemGenerator::with_robot(
             &config,
@@ -336,6 +335,8 @@ impl ReachTask {
             Arc::clone(&ik),
             Arc::clone(&step_ik),
         )?;
+        // The task's model in free space is the generator's (built once).
+        let collision = Arc::new(generator.base_model().clone());
         let children = robot.joint_child_links();
         let encoding_links = [
             children.get(3).copied().unwrap_or(0),

@@ -257,16 +257,7 @@ pub struct Plan {
 
 /// Plans from `request.start_m` to `request.target_m` with `policy`.
 pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
-    let clock = Instant::now();
-    let Episode { mut task, rotation } = start_episode(policy, request)?;
-    finish(
-        policy,
-        &mut task,
-        &request.smoothing,
-        &request.limits,
-        rotation,
-        clock,
-    )
+    plan_among(policy, request, None)
 }
 
 /// [`plan`] with the rollout among the obstacles of `scene` (beyond the table): a policy
@@ -277,8 +268,16 @@ pub fn plan_in(
     request: &PlanRequest,
     scene: &m2acd_scene::Scene,
 ) -> Result<Plan, PlanError> {
+    plan_among(policy, request, Some(scene))
+}
+
+fn plan_among(
+    policy: &Policy,
+    request: &PlanRequest,
+    scene: Option<&m2acd_scene::Scene>,
+) -> Result<Plan, PlanError> {
     let clock = Instant::now();
-    let Episode { mut task, rotation } = start_episode_in(policy, request, Some(scene))?;
+    let Episode { mut task, rotation } = start_episode_in(policy, request, scene)?;
     finish(
         policy,
         &mut task,
