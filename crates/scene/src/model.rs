@@ -46,7 +46,11 @@
 //! neighbours free (see [`CollisionModel::motion_valid`]).
 
 mod nearest;
+mod pair_table;
 pub use nearest::NearestObstacle;
+use pair_table::{PairSource, PairTable};
+
+use std::sync::Arc;
 
 use m2acd_kinematics::Robot;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
@@ -464,6 +468,8 @@ pub struct CollisionModel {
     self_pairs: Vec<(usize, usize)>,
     /// `(R_a + R_b + padding + CULL_EPS_M)²` of each self pair's link balls.
     self_pair_reach2: Vec<f64>,
+    /// Each self pair's clearance table, where it has one (`pair_table`).
+    self_pair_tables: Arc<Vec<Option<PairTable>>>,
     padding_m: f64,
     motion_resolution_m: f64,
     /// `rᵢ` of the module docs, m per rad (m per m for prismatic joints).
@@ -709,12 +715,31 @@ impl CollisionModel {
                 (links[a].radius + links[b].radius + options.padding_m + CULL_EPS_M).powi(2)
             })
             .collect();
+        let shape_lx: Vec<f64> = shapes.iter().map(|s| s.local.translation.x).collect();
+        let shape_ly: Vec<f64> = shapes.iter().map(|s| s.local.translation.y).collect();
+        let shape_lz: Vec<f64> = shapes.iter().map(|s| s.local.translation.z).collect();
+        let shape_r: Vec<f64> = shapes.iter().map(|s| s.radius).collect();
+        let source = PairSource {
+            robot,
+            links: &links,
+            shape_l: (&shape_lx, &shape_ly, &shape_lz),
+            shape_r: &shape_r,
+            shapes: &shapes,
+            joint_child: &child,
+            step_m: &step,
+        };
+        let self_pair_tables = Arc::new(
+            self_pairs
+                .iter()
+                .map(|&(a, b)| source.table(a, b))
+                .collect(),
+        );
         Ok(Self {
             robot: robot.clone(),
-            shape_lx: shapes.iter().map(|s| s.local.translation.x).collect(),
-            shape_ly: shapes.iter().map(|s| s.local.translation.y).collect(),
-            shape_lz: shapes.iter().map(|s| s.local.translation.z).collect(),
-            shape_r: shapes.iter().map(|s| s.radius).collect(),
+            shape_lx,
+            shape_ly,
+            shape_lz,
+            shape_r,
             link_r: links.iter().map(|l| l.radius).collect(),
             links,
             shapes,
@@ -722,6 +747,7 @@ impl CollisionModel {
             obstacles,
             self_pair_reach2,
             self_pairs,
+            self_pair_tables,
             padding_m: options.padding_m,
             motion_resolution_m: options.motion_resolution_m,
             joint_reach_m,
@@ -866,6 +892,16 @@ impl CollisionModel {
     #[inline]
     fn link_center(&self, ws: &CollisionWorkspace, l: usize) -> Vector3<f64> {
         Vector3::new(ws.link_x[l], ws.link_y[l], ws.link_z[l])
+    }
+
+    /// Self pair `k`'s clearance-table bound at the placed configuration (`−∞` without a
+    /// table): the pair's signed distance is at least this.
+    #[inline]
+    fn self_pair_bound(&self, ws: &CollisionWorkspace, k: usize) -> f64 {
+        match &self.self_pair_tables[k] {
+            Some(t) => t.lower_bound(&ws.q_placed),
+            None => f64::NEG_INFINITY,
+        }
     }
 
     /// World rotation of robot shape `k`.
@@ -1295,7 +1331,15 @@ impl CollisionModel {
         if stop_at_first && s.any() {
             return s;
         }
-        for (&(a, b), &reach2) in self.self_pairs.iter().zip(&self.self_pair_reach2) {
+        for (k, (&(a, b), &reach2)) in self
+            .self_pairs
+            .iter()
+            .zip(&self.self_pair_reach2)
+            .enumerate()
+        {
+            if self.self_pair_bound(ws, k) > pad + CULL_EPS_M {
+                continue;
+            }
             let (dx, dy, dz) = (
                 ws.link_x[a] - ws.link_x[b],
                 ws.link_y[a] - ws.link_y[b],
@@ -1411,10 +1455,10 @@ impl CollisionModel {
             let reach = r + best + CULL_EPS_M;
             reach <= 0.0 || d2 >= reach * reach
         };
-        for &(a, b) in &self.self_pairs {
+        for (k, &(a, b)) in self.self_pairs.iter().enumerate() {
             let (la, lb) = (&self.links[a], &self.links[b]);
             let d2 = (self.link_center(ws, a) - self.link_center(ws, b)).norm_squared();
-            if beyond(d2, la.radius + lb.radius, best_d) {
+            if beyond(d2, la.radius + lb.radius, best_d) || self.self_pair_bound(ws, k) >= best_d {
                 continue;
             }
             self.place_link(ws, a);
@@ -1531,11 +1575,14 @@ impl CollisionModel {
                 best = best.min((d - pad) / sl);
             }
         }
-        for &(a, b) in &self.self_pairs {
+        for (k, &(a, b)) in self.self_pairs.iter().enumerate() {
             let (la, lb) = (&self.links[a], &self.links[b]);
             let (ca, cb) = (la.chain_link, lb.chain_link);
             let s = (ws.sweep[ca.max(cb)] - ws.sweep[ca.min(cb)]).max(0.0);
             let lim = limit(best, s);
+            if self.self_pair_bound(ws, k) > lim {
+                continue;
+            }
             if (self.link_center(ws, a) - self.link_center(ws, b)).norm()
                 - la.radius
                 - lb.radius
@@ -1709,7 +1756,10 @@ impl CollisionModel {
                 }
             }
         }
-        for &(a, b) in &self.self_pairs {
+        for (k, &(a, b)) in self.self_pairs.iter().enumerate() {
+            if self.self_pair_bound(ws, k) >= c {
+                continue;
+            }
             let (la, lb) = (&self.links[a], &self.links[b]);
             let reach = la.radius + lb.radius + c + CULL_EPS_M;
             if (self.link_center(ws, a) - self.link_center(ws, b)).norm_squared() >= reach * reach {
