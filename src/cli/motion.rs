@@ -345,6 +345,10 @@ pub struct BenchMbmArgs {
     /// Longest RRT-Connect extension, rad.
     #[arg(long, default_value_t = m2acd_planner::motion::RrtConnect::default().range_rad)]
     pub range: f64,
+    /// Certify every tree edge as it is added, instead of only the edges of candidate paths
+    /// (RRT-Connect without lazy edges; for comparison)
+    #[arg(long)]
+    pub eager_edges: bool,
     /// Joint step of the independent re-check of every returned path, rad.
     #[arg(long, default_value_t = 0.005)]
     pub recheck_step: f64,
@@ -471,6 +475,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
         measure_clearance: false,
         planner: motion::RrtConnect {
             range_rad: args.range,
+            lazy: !args.eager_edges,
         },
         ..MotionOptions::default()
     };

@@ -7,11 +7,15 @@
 //! If configuration `q(t)` has clearance `c = d − padding > 0` (its smallest signed distance
 //! `d` over every tested pair, [`CollisionModel::min_distance`]), no pair can close a gap of
 //! `c` while every point moves less than `c / 2` (a robot–robot pair moves at both ends), so
-//! the whole interval `[t, t + c / (2S)]` is free. Where the clearance is below the model's
-//! `motion_resolution_m` the step is that resolution instead, exactly the guarantee of
-//! [`CollisionModel::motion_valid`] (no point moves more than the resolution between two
-//! checked configurations). The segment is advanced from both ends towards the middle, after
-//! a plain test of the far end.
+//! the whole interval `[t − c / (2S), t + c / (2S)]` is free (the bound does not depend on the
+//! direction of travel). [`CollisionModel::safe_step`] gives a larger radius where it can: per
+//! pair, `c / S_pair` with only the joints that move the pair. Where the radius is below half
+//! the model's `motion_resolution_m` (in swept distance) it is that half instead, exactly the
+//! guarantee of [`CollisionModel::motion_valid`] (no point moves more than the resolution
+//! between two checked configurations). The ends are certified first, then the middle of each
+//! interval still uncovered, depth first; before all that, plain contact tests of the far end
+//! and of configurations 10 cm of sweep apart ([`Checker::coarse_free`]) fail most colliding
+//! segments cheaply.
 //!
 //! Far from obstacles a step is the clearance, not 3 mm: a free 1 rad extension of the Panda
 //! takes tens of distance queries instead of hundreds of contact tests.
@@ -29,7 +33,8 @@ const COARSE_M: f64 = 0.1;
 pub(crate) struct Checker {
     q: Vec<f64>,
     dq: Vec<f64>,
-    dq_back: Vec<f64>,
+    /// Uncovered parameter intervals of [`Checker::certify`].
+    stack: Vec<(f64, f64)>,
     /// Distance queries made (for the search statistics).
     pub queries: usize,
 }
@@ -39,13 +44,28 @@ impl Checker {
         Self {
             q: vec![0.0; dof],
             dq: vec![0.0; dof],
-            dq_back: vec![0.0; dof],
+            stack: Vec::with_capacity(64),
             queries: 0,
         }
     }
 
-    /// Whether every configuration of `q0 → q1` is free (see the module docs).
+    /// Whether every configuration of `q0 → q1` is free (see the module docs): the coarse
+    /// tests of [`Self::coarse_free`], then the advancement of [`Self::certify`].
     pub(crate) fn segment_free(
+        &mut self,
+        model: &CollisionModel,
+        ws: &mut CollisionWorkspace,
+        q0: &[f64],
+        q1: &[f64],
+    ) -> Result<bool, MotionError> {
+        Ok(self.coarse_free(model, ws, q0, q1)? && self.certify(model, ws, q0, q1)?)
+    }
+
+    /// The plain contact tests of `q1` and of configurations of `q0 → q1` spaced by at most
+    /// `COARSE_M` of swept distance, in bisection order: `false` proves a collision, `true`
+    /// proves nothing between the tested configurations (a lazy planner's edge test; see
+    /// [`Self::certify`]).
+    pub(crate) fn coarse_free(
         &mut self,
         model: &CollisionModel,
         ws: &mut CollisionWorkspace,
@@ -82,41 +102,72 @@ impl Checker {
             }
             stride = half;
         }
-        // Conservative advancement from both ends.
-        for ((f, b), (a, c)) in self
-            .dq
-            .iter_mut()
-            .zip(self.dq_back.iter_mut())
-            .zip(q0.iter().zip(q1))
-        {
-            *f = c - a;
-            *b = a - c;
+        Ok(true)
+    }
+
+    /// Conservative advancement (see the module docs): `true` certifies every configuration
+    /// of `q0 → q1` free.
+    pub(crate) fn certify(
+        &mut self,
+        model: &CollisionModel,
+        ws: &mut CollisionWorkspace,
+        q0: &[f64],
+        q1: &[f64],
+    ) -> Result<bool, MotionError> {
+        let res = model.motion_resolution_m();
+        let sweep = model.motion_intervals(q0, q1)? as f64 * res;
+        for (d, (a, b)) in self.dq.iter_mut().zip(q0.iter().zip(q1)) {
+            *d = b - a;
         }
-        let min_step = res / sweep;
-        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-        let mut from_start = true;
-        while lo < hi {
-            let t = if from_start { lo } else { hi };
+        // Half the resolution step: configurations checked this close cover the gap between
+        // them with the guarantee of `motion_valid`.
+        let min_half = res / sweep / 2.0;
+        // The ends, then the middles of what is left uncovered, depth first.
+        let mut covered = [0.0_f64; 2];
+        for (end, t) in [(0, 0.0), (1, 1.0)] {
+            match self.certified_radius(model, ws, q0, q1, t)? {
+                Some(h) => covered[end] = h.max(min_half),
+                None => return Ok(false),
+            }
+        }
+        self.stack.clear();
+        self.stack.push((covered[0], 1.0 - covered[1]));
+        while let Some((lo, hi)) = self.stack.pop() {
+            if lo >= hi {
+                continue;
+            }
+            let t = 0.5 * (lo + hi);
+            let Some(h) = self.certified_radius(model, ws, q0, q1, t)? else {
+                return Ok(false);
+            };
+            let h = h.max(min_half);
+            self.stack.push((t + h, hi));
+            self.stack.push((lo, t - h));
+        }
+        Ok(true)
+    }
+
+    /// The `h` such that every `q(t')`, `|t' − t| ≤ h`, is free (`None` when `q(t)` is in
+    /// contact): [`CollisionModel::safe_step`] along `q1 − q0`, which depends on the
+    /// direction's magnitudes only and so holds backwards as well.
+    fn certified_radius(
+        &mut self,
+        model: &CollisionModel,
+        ws: &mut CollisionWorkspace,
+        q0: &[f64],
+        q1: &[f64],
+        t: f64,
+    ) -> Result<Option<f64>, MotionError> {
+        if t == 1.0 {
+            self.q.copy_from_slice(q1);
+        } else {
             for ((v, a), b) in self.q.iter_mut().zip(q0).zip(q1) {
                 *v = a + (b - a) * t;
             }
-            if t == 1.0 {
-                self.q.copy_from_slice(q1);
-            }
-            self.queries += 1;
-            let dq = if from_start { &self.dq } else { &self.dq_back };
-            let step = model.safe_step(ws, &self.q, dq)?;
-            if step <= 0.0 {
-                return Ok(false);
-            }
-            if from_start {
-                lo += step.max(min_step);
-            } else {
-                hi -= step.max(min_step);
-            }
-            from_start = !from_start;
         }
-        Ok(true)
+        self.queries += 1;
+        let step = model.safe_step(ws, &self.q, &self.dq)?;
+        Ok((step > 0.0).then_some(step))
     }
 }
 

@@ -122,6 +122,8 @@ pub struct SearchStats {
     pub motion_checks: usize,
     /// Collision queries (distance and contact) of the search.
     pub collision_queries: usize,
+    /// Edges of candidate paths that failed certification and were cut (lazy search).
+    pub rejected_edges: usize,
 }
 
 /// A planned path and how it was made.

@@ -12,6 +12,15 @@
 //!    or a motion collides,
 //! 4. swaps the trees.
 //!
+//! **Lazy edges** ([`RrtConnect::lazy`], the default). While the trees grow, an edge gets only
+//! the coarse contact tests of the segment check (its end and configurations at most 10 cm of
+//! swept distance apart: a colliding edge usually fails there). When the trees meet, the
+//! edges of the path between the two roots are certified by the conservative advancement
+//! (the full segment check), from each root outwards; an edge that fails is cut from its tree
+//! with everything below it, and the search goes on. The returned path is certified edge by
+//! edge exactly as without laziness; the difference is that the many tree edges that never
+//! lie on the path are not certified (most of the work in cluttered scenes).
+//!
 //! Nearest neighbours are found by a linear scan over a flat, row-major node array — exact,
 //! allocation-free and faster than a k-d tree at the few thousand nodes these problems need.
 
@@ -24,26 +33,36 @@ use rand_chacha::ChaCha8Rng;
 use super::checker::Checker;
 use super::{Budget, MotionError, MotionPlanner, SearchStats};
 
-/// The RRT-Connect planner and its one parameter.
+/// The RRT-Connect planner and its parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RrtConnect {
     /// Longest extension, rad (Euclidean norm of the joint step; default 1.0).
     pub range_rad: f64,
+    /// Certify only the edges of a candidate path (see the module docs; default `true`).
+    /// `false` certifies every edge as it is added.
+    pub lazy: bool,
 }
 
 impl Default for RrtConnect {
     fn default() -> Self {
-        Self { range_rad: 1.0 }
+        Self {
+            range_rad: 1.0,
+            lazy: true,
+        }
     }
 }
 
 const NO_PARENT: u32 = u32::MAX;
 
-/// A tree: nodes as rows of a flat array, each with its parent's index.
+/// A tree: nodes as rows of a flat array, each with its parent's index (parents come
+/// first), whether the edge from its parent is certified, and whether it is still in the
+/// tree (a node below a rejected edge is not).
 struct Tree {
     dof: usize,
     q: Vec<f64>,
     parent: Vec<u32>,
+    certified: Vec<bool>,
+    alive: Vec<bool>,
 }
 
 impl Tree {
@@ -52,6 +71,19 @@ impl Tree {
             dof,
             q: Vec::with_capacity(dof * 1024),
             parent: Vec::with_capacity(1024),
+            certified: Vec::with_capacity(1024),
+            alive: Vec::with_capacity(1024),
+        }
+    }
+
+    /// Removes node `k` and every node below it.
+    fn cut(&mut self, k: usize) {
+        self.alive[k] = false;
+        for i in k + 1..self.len() {
+            let p = self.parent[i];
+            if p != NO_PARENT && !self.alive[p as usize] {
+                self.alive[i] = false;
+            }
         }
     }
 
@@ -63,19 +95,21 @@ impl Tree {
         &self.q[i * self.dof..(i + 1) * self.dof]
     }
 
-    fn push(&mut self, q: &[f64], parent: u32) -> usize {
+    fn push(&mut self, q: &[f64], parent: u32, certified: bool) -> usize {
         self.q.extend_from_slice(q);
         self.parent.push(parent);
+        self.certified.push(certified);
+        self.alive.push(true);
         self.parent.len() - 1
     }
 
-    /// Index of the node nearest to `x` (squared Euclidean distance; the first on ties).
+    /// Index of the live node nearest to `x` (squared Euclidean distance; the first on ties).
     fn nearest(&self, x: &[f64]) -> usize {
         let mut best = 0;
         let mut best_d = f64::INFINITY;
         for (i, row) in self.q.chunks_exact(self.dof).enumerate() {
             let d: f64 = row.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
-            if d < best_d {
+            if d < best_d && self.alive[i] {
                 best_d = d;
                 best = i;
             }
@@ -83,11 +117,11 @@ impl Tree {
         best
     }
 
-    /// The nodes from node `i` up to its root.
-    fn branch(&self, mut i: usize) -> Vec<Vec<f64>> {
+    /// The node indices from node `i` up to its root.
+    fn branch(&self, mut i: usize) -> Vec<usize> {
         let mut out = Vec::new();
         loop {
-            out.push(self.node(i).to_vec());
+            out.push(i);
             let p = self.parent[i];
             if p == NO_PARENT {
                 return out;
@@ -112,6 +146,7 @@ struct Search<'a> {
     model: &'a CollisionModel,
     ws: &'a mut CollisionWorkspace,
     range_rad: f64,
+    lazy: bool,
     q_new: Vec<f64>,
     ck: Checker,
     stats: SearchStats,
@@ -138,18 +173,42 @@ impl Search<'_> {
             }
         }
         self.stats.motion_checks += 1;
-        if !self
-            .ck
-            .segment_free(self.model, self.ws, q_near, &self.q_new)?
-        {
+        let free = if self.lazy {
+            self.ck
+                .coarse_free(self.model, self.ws, q_near, &self.q_new)?
+        } else {
+            self.ck
+                .segment_free(self.model, self.ws, q_near, &self.q_new)?
+        };
+        if !free {
             return Ok(Extend::Trapped);
         }
-        let i = tree.push(&self.q_new, near as u32);
+        let i = tree.push(&self.q_new, near as u32, !self.lazy);
         Ok(if reached {
             Extend::Reached(i)
         } else {
             Extend::Advanced(i)
         })
+    }
+
+    /// Certifies the uncertified edges from the root of `tree` down to node `i` (`branch`
+    /// lists `i` first); cuts the first edge that fails, with everything below it.
+    fn certify_branch(&mut self, tree: &mut Tree, branch: &[usize]) -> Result<bool, MotionError> {
+        for &k in branch.iter().rev() {
+            if tree.certified[k] {
+                continue;
+            }
+            let p = tree.parent[k] as usize;
+            let (a, b) = (tree.node(p).to_vec(), tree.node(k).to_vec());
+            if self.ck.certify(self.model, self.ws, &a, &b)? {
+                tree.certified[k] = true;
+            } else {
+                tree.cut(k);
+                self.stats.rejected_edges += 1;
+                return Ok(false);
+            }
+        }
+        Ok(true)
     }
 
     /// Extensions of `tree` towards `target` until reached or trapped (paper: CONNECT).
@@ -202,9 +261,9 @@ impl MotionPlanner for RrtConnect {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut a = Tree::new(dof);
         let mut b = Tree::new(dof);
-        a.push(start, NO_PARENT);
+        a.push(start, NO_PARENT, true);
         for g in goals {
-            b.push(g, NO_PARENT);
+            b.push(g, NO_PARENT, true);
         }
         // `a` is the start tree while `a_is_start`.
         let mut a_is_start = true;
@@ -212,6 +271,7 @@ impl MotionPlanner for RrtConnect {
             model,
             ws,
             range_rad: self.range_rad,
+            lazy: self.lazy,
             q_new: vec![0.0; dof],
             ck: Checker::new(dof),
             stats: SearchStats::default(),
@@ -239,16 +299,20 @@ impl MotionPlanner for RrtConnect {
                 let q = a.node(i).to_vec();
                 if let Extend::Reached(j) = search.connect(&mut b, &q)? {
                     // `a` node `i` and `b` node `j` hold the same configuration.
-                    let mut from_a = a.branch(i);
-                    let from_b = b.branch(j);
-                    from_a.reverse();
-                    from_a.extend(from_b.into_iter().skip(1));
-                    if !a_is_start {
-                        from_a.reverse();
+                    let (branch_a, branch_b) = (a.branch(i), b.branch(j));
+                    if search.certify_branch(&mut a, &branch_a)?
+                        && search.certify_branch(&mut b, &branch_b)?
+                    {
+                        let mut path: Vec<Vec<f64>> =
+                            branch_a.iter().rev().map(|&k| a.node(k).to_vec()).collect();
+                        path.extend(branch_b.iter().skip(1).map(|&k| b.node(k).to_vec()));
+                        if !a_is_start {
+                            path.reverse();
+                        }
+                        search.stats.nodes = a.len() + b.len();
+                        search.stats.collision_queries = search.ck.queries;
+                        return Ok((path, search.stats));
                     }
-                    search.stats.nodes = a.len() + b.len();
-                    search.stats.collision_queries = search.ck.queries;
-                    return Ok((from_a, search.stats));
                 }
             }
             std::mem::swap(&mut a, &mut b);
