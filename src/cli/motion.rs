@@ -529,6 +529,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
                 line["simplify_time_s"] = plan.simplify_time_s.into();
                 line["iterations"] = plan.stats.iterations.into();
                 line["collision_queries"] = plan.stats.collision_queries.into();
+                line["rejected_edges"] = plan.stats.rejected_edges.into();
                 line["nodes"] = plan.stats.nodes.into();
                 line["waypoints"] = plan.path_rad.len().into();
                 line["path_length_rad"] = plan.path_length_rad().into();

@@ -78,11 +78,18 @@ fn mbm_problems_are_solved_and_every_path_is_free_when_rechecked() {
         },
         ..Default::default()
     };
+    let mut rejected = 0;
     for family in families {
         for k in 1..=3 {
             let (model, request) = problem(family, k);
             let plan = motion::motion_plan(&model, &request, &options)
                 .unwrap_or_else(|e| panic!("{family} {k}: {e}"));
+            rejected += plan.stats.rejected_edges;
+            // The lazy search certifies the path it returns, edge by edge.
+            assert!(
+                dense_free(&model, &plan.raw_path_rad, 0.005),
+                "{family} {k}: the search's path collides when re-checked at 0.005 rad"
+            );
             let Goal::Joints(goal) = &request.goal else {
                 unreachable!()
             };
@@ -101,6 +108,12 @@ fn mbm_problems_are_solved_and_every_path_is_free_when_rechecked() {
             );
         }
     }
+    // Some candidate paths passed the coarse tests and failed certification (an edge grazing
+    // a shelf board between two tested configurations), so the cut was exercised above.
+    assert!(
+        rejected > 0,
+        "no edge was rejected: the lazy path was not exercised"
+    );
 }
 
 #[test]

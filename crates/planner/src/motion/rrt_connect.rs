@@ -320,3 +320,28 @@ impl MotionPlanner for RrtConnect {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cut removes the node and exactly its descendants, and `nearest` no longer returns
+    /// them.
+    #[test]
+    fn cut_removes_the_subtree_only() {
+        // 0 ─ 1 ─ 2 ─ 4
+        //   └ 3     └ 5 (child of 2)
+        let mut t = Tree::new(1);
+        t.push(&[0.0], NO_PARENT, true);
+        t.push(&[1.0], 0, false);
+        t.push(&[2.0], 1, false);
+        t.push(&[-1.0], 0, false);
+        t.push(&[3.0], 2, false);
+        t.push(&[2.5], 2, false);
+        assert_eq!(t.nearest(&[2.1]), 2);
+        t.cut(1);
+        assert_eq!(t.alive, [true, false, false, true, false, false]);
+        assert_eq!(t.nearest(&[2.1]), 0);
+        assert_eq!(t.nearest(&[-0.9]), 3);
+    }
+}
