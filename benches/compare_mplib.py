@@ -193,11 +193,11 @@ def run_plan(args) -> None:
         goal_free = not world.is_state_colliding()
         planner.robot.set_qpos(start, True)
 
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         status, raw = planner.planner.plan(
             start, [goal], time=args.time_limit, range=args.rrt_range, simplify=False
         )
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.thread_time()
         line = {
             "family": family,
             "index": index,
@@ -205,6 +205,7 @@ def run_plan(args) -> None:
             "status": status,
             "success": status == "Exact solution",
             "planning_time_s": t1 - t0,
+            "planning_cpu_s": c1 - c0,  # below the wall time when the machine is loaded
             "start_free_mplib": start_free,
             "goal_free_mplib": goal_free,
         }
@@ -307,7 +308,7 @@ def run_report(args) -> None:
             for planner, rows in (("mplib", mp), ("m2acd", ours)):
                 for r in rows:
                     keep = {k: v for k, v in r.items() if not k.endswith("path_rad")}
-                    print(json.dumps({"planner": planner, **keep}), file=f)
+                    print(json.dumps({"bench": planner, **keep}), file=f)
 
     print("| family | planner | problems | solved % | planning median ms | planning p95 ms "
           "| simplification median ms | search + simplification median ms | paths passing the 0.005 rad re-check | deepest penetration mm |")
@@ -335,6 +336,9 @@ def run_report(args) -> None:
               f"RRT-Connect paths pass ours; {unfree} problems with a start or goal in collision "
               f"for mplib; median {quantile([r['waypoints'] for r in solved], 0.5)} waypoints "
               f"(raw {quantile([r['raw_waypoints'] for r in solved], 0.5)}).")
+        if all("planning_cpu_s" in r for r in mp):
+            cpu = sum(r["planning_cpu_s"] for r in mp) / sum(r["planning_time_s"] for r in mp)
+            print(f"mplib search: CPU time {100 * cpu:.0f} % of wall time (100 % on an idle core).")
     theirs = [r["m2acd_path_free_mplib"] for r in mp if "m2acd_path_free_mplib" in r]
     if theirs:
         print(f"m2acd: {sum(theirs)}/{len(theirs)} of our paths pass mplib's FCL re-check at "
