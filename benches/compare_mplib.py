@@ -1,36 +1,40 @@
 """MotionBenchMaker against mplib (OMPL RRT-Connect + FCL, C++), issue 12.
 
-Two steps, two virtual environments (mplib 0.2.1 needs numpy < 2, so it gets its own):
+Our ``m2acd bench-mbm --json --out DIR`` runs first; then this script's two steps, in two
+virtual environments (mplib 0.2.1 needs numpy < 2, so it gets its own):
 
 1. ``plan`` runs in the mplib venv. For every problem under DIR (``sceneNNNN.yaml`` +
    ``requestNNNN.yaml``), the MoveIt scene's boxes, cylinders and spheres become FCL objects,
    and mplib's OMPL RRT-Connect plans in joint space from the request's start state to its
    joint goal with the settings of ``mplib.Planner.plan_qpos``: 1 s time limit, RRT range
-   0.1, OMPL's path simplification (``simplifyMax``) on, OMPL's default state validity
-   resolution (1 % of the space's extent). It calls ``Planner.planner.plan`` (what
-   ``plan_qpos`` calls before its TOPP-RA time parametrisation) without simplification, then
+   0.1, OMPL's path simplification (``simplifyMax``) on, OMPL's default motion check
+   resolution (1 % of each joint's range, see ``ompl_points_free``). It calls
+   ``Planner.planner.plan`` (what ``plan_qpos`` calls before its TOPP-RA time
+   parametrisation) without simplification, then
    ``simplify_path`` on the result, so that search and simplification are timed apart and the
    waypoints come before time parametrisation. Then, outside the timings, every returned path
-   is re-checked with mplib's own FCL world every 0.005 rad. One JSON line per problem.
+   is re-checked with mplib's own FCL world every 0.005 rad, and so is our path of the same
+   problem (``--check-ours DIR``). One JSON line per problem.
 
 2. ``report`` runs in our venv. It re-checks every mplib path with our collision model
    (``m2acd.CollisionModel``, same URDF and SRDF): each segment cut so that no joint moves
    more than 0.005 rad between checked configurations, all checked with ``are_valid``; the
    depth of the deepest failing configuration comes from ``min_distances``. Our own paths
-   (``m2acd bench-mbm --json --out``, run first on the same problems) are re-checked the same
-   way, and by mplib's FCL in step 1 (``--check-ours``). Prints a Markdown table of both.
+   (``--ours``: bench-mbm's JSON lines) are re-checked the same way. Prints a Markdown table
+   of both, per family.
 
-Commands (repository root, one core; ``make develop`` builds the Python module)::
+Commands (repository root, one core; ``make develop`` builds the Python module; ``nice -n -10``
+only where the box is shared)::
 
     python3 -m venv /work/venv-mplib
     /work/venv-mplib/bin/pip install "mplib==0.2.1" "numpy<2" pyyaml
     cargo build --release -p m2acd && make develop
     mkdir -p out
-    taskset -c 1 target/release/m2acd bench-mbm tests/data/mbm/problems \
-        --robot tests/data/mbm/robot/panda_spherized.urdf --srdf tests/data/mbm/robot/panda.srdf \
-        --json --out out/m2acd > out/m2acd.jsonl
-    taskset -c 1 env OMP_NUM_THREADS=1 /work/venv-mplib/bin/python benches/compare_mplib.py \
-        plan tests/data/mbm/problems --check-ours out/m2acd --out out/mplib.jsonl
+    nice -n -10 taskset -c 1 target/release/m2acd bench-mbm tests/data/mbm/problems \
+        --robot tests/data/mbm/robot/panda_spherized.urdf \
+        --srdf tests/data/mbm/robot/panda.srdf --json --out out/m2acd > out/m2acd.jsonl
+    nice -n -10 taskset -c 1 env OMP_NUM_THREADS=1 /work/venv-mplib/bin/python \
+        benches/compare_mplib.py plan tests/data/mbm/problems --check-ours out/m2acd --out out/mplib.jsonl
     PYTHONPATH=python .venv/bin/python benches/compare_mplib.py \
         report out/mplib.jsonl --ours out/m2acd.jsonl --details out/compare_mplib.jsonl
 
@@ -42,7 +46,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -104,7 +107,8 @@ def mplib_objects(scene_file: Path):
 
     doc = yaml.safe_load(scene_file.read_text())
     # The robot stands at the world origin in every MBM scene; refuse anything else.
-    for t in (doc.get("robot_state", {}).get("multi_dof_joint_state", {}) or {}).get("transforms", []):
+    joints = doc.get("robot_state", {}).get("multi_dof_joint_state", {}) or {}
+    for t in joints.get("transforms", []):
         assert _identity(t), f"{scene_file}: robot base not at the world origin"
     for f in doc.get("fixed_frame_transforms", []) or []:
         assert _identity(f.get("transform", {})), f"{scene_file}: non-identity frame {f}"
@@ -311,16 +315,18 @@ def run_report(args) -> None:
                     print(json.dumps({"bench": planner, **keep}), file=f)
 
     print("| family | planner | problems | solved % | planning median ms | planning p95 ms "
-          "| simplification median ms | search + simplification median ms | paths passing the 0.005 rad re-check | deepest penetration mm |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| simplification median ms | search + simplification median ms "
+          "| paths passing the 0.005 rad re-check | deepest penetration mm |")
+    print("|---" * 10 + "|")
     tables = [("mplib", summarize(mp))] + ([("m2acd", summarize(ours))] if ours else [])
-    for i, base in enumerate(tables[0][1]):
+    for i in range(len(tables[0][1])):
         for planner, t in tables:
             row = t[i]
             share = 100.0 * row["pass"] / row["checked"] if row["checked"] else float("nan")
-            print(f"| {row['family'] if planner == 'mplib' else ''} | {planner} | {row['problems']} "
-                  f"| {row['solved_pct']:.1f} | {row['plan_med_ms']:.1f} | {row['plan_p95_ms']:.1f} "
-                  f"| {row['simp_med_ms']:.1f} | {row['total_med_ms']:.1f} | {row['pass']}/{row['checked']} ({share:.0f} %) "
+            print(f"| {row['family'] if planner == 'mplib' else ''} | {planner} "
+                  f"| {row['problems']} | {row['solved_pct']:.1f} | {row['plan_med_ms']:.1f} "
+                  f"| {row['plan_p95_ms']:.1f} | {row['simp_med_ms']:.1f} "
+                  f"| {row['total_med_ms']:.1f} | {row['pass']}/{row['checked']} ({share:.0f} %) "
                   f"| {row['deepest_mm']:.1f} |")
 
     solved = [r for r in mp if r["success"]]
@@ -331,10 +337,11 @@ def run_report(args) -> None:
         between = sum(r["ompl_points_free"] for r in solved if not r["mplib_recheck_free"])
         unfree = sum(not (r["start_free_mplib"] and r["goal_free_mplib"]) for r in mp)
         print(f"\nmplib: {own}/{len(solved)} simplified paths pass mplib's own FCL re-check at "
-              f"0.005 rad (our verdict agrees on {agree}; of the failing ones, {between} are free at "
-              f"every configuration OMPL's motion validator checks); {raw}/{len(solved)} raw (unsimplified) "
-              f"RRT-Connect paths pass ours; {unfree} problems with a start or goal in collision "
-              f"for mplib; median {quantile([r['waypoints'] for r in solved], 0.5)} waypoints "
+              f"0.005 rad (our verdict agrees on {agree}; of the failing ones, {between} are "
+              f"free at every configuration OMPL's motion validator checks); "
+              f"{raw}/{len(solved)} raw (unsimplified) RRT-Connect paths pass ours; {unfree} "
+              f"problems with a start or goal in collision for mplib; median "
+              f"{quantile([r['waypoints'] for r in solved], 0.5)} waypoints "
               f"(raw {quantile([r['raw_waypoints'] for r in solved], 0.5)}).")
         if all("planning_cpu_s" in r for r in mp):
             cpu = sum(r["planning_cpu_s"] for r in mp) / sum(r["planning_time_s"] for r in mp)
@@ -354,12 +361,11 @@ def main() -> None:
     p.add_argument("--rrt-range", type=float, default=0.1, help="plan_qpos's default")
     p.add_argument("--out", help="JSON lines file (default stdout)")
     p.add_argument("--check-ours", help="bench-mbm --out folder: check its paths with FCL too")
-    r = sub.add_parser("report", help="re-check mplib's paths, run bench-mbm, print the table")
+    r = sub.add_parser("report", help="re-check both planners' paths, print the table (our venv)")
     r.add_argument("mplib_jsonl")
     r.add_argument("--ours", help="bench-mbm --json output (its joint_path files must exist)")
     r.add_argument("--details", help="write the per-problem records (without paths) here")
     args = ap.parse_args()
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     run_plan(args) if args.cmd == "plan" else run_report(args)
 
 
