@@ -34,7 +34,8 @@ only where the box is shared)::
         --robot tests/data/mbm/robot/panda_spherized.urdf \
         --srdf tests/data/mbm/robot/panda.srdf --json --out out/m2acd > out/m2acd.jsonl
     nice -n -10 taskset -c 1 env OMP_NUM_THREADS=1 /work/venv-mplib/bin/python \
-        benches/compare_mplib.py plan tests/data/mbm/problems --check-ours out/m2acd --out out/mplib.jsonl
+        benches/compare_mplib.py plan tests/data/mbm/problems --check-ours out/m2acd \
+        --out out/mplib.jsonl
     PYTHONPATH=python .venv/bin/python benches/compare_mplib.py \
         report out/mplib.jsonl --ours out/m2acd.jsonl --details out/compare_mplib.jsonl
 
