@@ -355,7 +355,7 @@ def run_report(args) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub = ap.add_subparsers(dest="cmd")
     p = sub.add_parser("plan", help="plan every problem with mplib (mplib venv)")
     p.add_argument("dir", nargs="?", default=str(MBM / "problems"))
     p.add_argument("--time-limit", type=float, default=1.0)
@@ -367,6 +367,10 @@ def main() -> None:
     r.add_argument("--ours", help="bench-mbm --json output (its joint_path files must exist)")
     r.add_argument("--details", help="write the per-problem records (without paths) here")
     args = ap.parse_args()
+    if args.cmd is None:  # `make bench` runs every script bare, in our venv: mplib is not there
+        print("compare_mplib: skipped, it needs mplib's own venv; the commands are in its "
+              "docstring (python benches/compare_mplib.py -h for the steps)")
+        return
     run_plan(args) if args.cmd == "plan" else run_report(args)
 
 
