@@ -25,8 +25,11 @@
 //! distance of its centre to world AABBs (no rotation, no square root) — the union box of a
 //! chunk of four neighbouring obstacles, then each member's — then by the exact signed
 //! distance of its centre; only then are its shapes placed and tested, its spheres in one
-//! branch-free loop per obstacle kind. Robot–robot pairs: link balls, then each shape's ball
-//! against the other link's, then the shape pairs, squared distances first. A pair parry
+//! branch-free loop per obstacle kind. Robot–robot pairs: a pair of sphere-only links one or
+//! two revolute joints apart first looks up a precomputed lower bound of its distance over a
+//! grid of those joints (`pair_table`: the Panda's wrist against its hand and fingers, close
+//! in most configurations); then link balls, each shape's ball against the other link's, and
+//! the shape pairs, squared distances first. A pair parry
 //! would answer (cylinders, capsules, boxes, meshes) is first bounded in closed form (capsule,
 //! separating-axis and support-point lower bounds): it is skipped when the lower bound clears
 //! the threshold by `PARRY_MARGIN_M` (0.1 mm), and in contact tests called touching when an
