@@ -21,8 +21,9 @@
 //! edge exactly as without laziness; the difference is that the many tree edges that never
 //! lie on the path are not certified (most of the work in cluttered scenes).
 //!
-//! Nearest neighbours are found by a linear scan over a flat, row-major node array — exact,
-//! allocation-free and faster than a k-d tree at the few thousand nodes these problems need.
+//! Nearest neighbours are found by a linear scan — exact, allocation-free and faster than a
+//! k-d tree at the few thousand nodes these problems need — over a copy of the nodes stored
+//! joint by joint, so that the distances of a block of nodes are computed side by side.
 
 use std::time::Instant;
 
@@ -59,7 +60,10 @@ const NO_PARENT: u32 = u32::MAX;
 /// tree (a node below a rejected edge is not).
 struct Tree {
     dof: usize,
+    /// Node configurations, row-major.
     q: Vec<f64>,
+    /// The same by joint: `by_joint[j][i]` is joint `j` of node `i` (the nearest-node scan).
+    by_joint: Vec<Vec<f64>>,
     parent: Vec<u32>,
     certified: Vec<bool>,
     alive: Vec<bool>,
@@ -70,6 +74,7 @@ impl Tree {
         Self {
             dof,
             q: Vec::with_capacity(dof * 1024),
+            by_joint: vec![Vec::with_capacity(1024); dof],
             parent: Vec::with_capacity(1024),
             certified: Vec::with_capacity(1024),
             alive: Vec::with_capacity(1024),
@@ -97,22 +102,39 @@ impl Tree {
 
     fn push(&mut self, q: &[f64], parent: u32, certified: bool) -> usize {
         self.q.extend_from_slice(q);
+        for (col, &v) in self.by_joint.iter_mut().zip(q) {
+            col.push(v);
+        }
         self.parent.push(parent);
         self.certified.push(certified);
         self.alive.push(true);
         self.parent.len() - 1
     }
 
-    /// Index of the live node nearest to `x` (squared Euclidean distance; the first on ties).
+    /// Index of the live node nearest to `x` (squared Euclidean distance, summed joint by
+    /// joint in order; the first on ties).
     fn nearest(&self, x: &[f64]) -> usize {
+        const BLOCK: usize = 16;
         let mut best = 0;
         let mut best_d = f64::INFINITY;
-        for (i, row) in self.q.chunks_exact(self.dof).enumerate() {
-            let d: f64 = row.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
-            if d < best_d && self.alive[i] {
-                best_d = d;
-                best = i;
+        let n = self.len();
+        let mut start = 0;
+        while start < n {
+            let len = BLOCK.min(n - start);
+            let mut d = [0.0_f64; BLOCK];
+            for (col, &xj) in self.by_joint.iter().zip(x) {
+                for (dk, &c) in d[..len].iter_mut().zip(&col[start..start + len]) {
+                    let e = c - xj;
+                    *dk += e * e;
+                }
             }
+            for (k, &dk) in d[..len].iter().enumerate() {
+                if dk < best_d && self.alive[start + k] {
+                    best_d = dk;
+                    best = start + k;
+                }
+            }
+            start += len;
         }
         best
     }
