@@ -23,7 +23,8 @@ integration as ours). Two toppra columns:
   further over the limits between grid points.
 
 Neither toppra variant checks the limits between grid points; ours does and pays for it (the
-refinement round and ``limit_stretch``), so ours is expected a few 0.01 % slower than *interp*.
+``limit_stretch``, and the refinement round with ``--refine-rounds 1``), so ours is expected up
+to a few 0.1 % slower than *interp* (a few 0.01 % with one round).
 
 Speed: median wall time of ``--repeats`` calls of ``time_optimal`` (waypoints to samples every
 16 ms, everything included) against the median of ``--toppra-repeats`` runs of toppra's
@@ -125,7 +126,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid", type=int, default=1000, help="TimingOptions::grid_intervals")
     ap.add_argument("--tolerance", type=float, default=None, help="TimingOptions::polyline_tolerance_rad")
-    ap.add_argument("--refine-rounds", type=int, default=1, help="TimingOptions::refine_rounds")
+    ap.add_argument("--refine-rounds", type=int, default=0, help="TimingOptions::refine_rounds (default 0, as the library)")
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--toppra-repeats", type=int, default=5)
     args = ap.parse_args()

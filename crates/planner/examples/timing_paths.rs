@@ -2,7 +2,7 @@
 //!
 //! Reads one JSON object from stdin:
 //! `{"max_velocity_rad_s": [...], "max_acceleration_rad_s2": [...], "grid_intervals": 1000,
-//!   "polyline_tolerance_rad": null, "refine_rounds": 1, "repeats": 20,
+//!   "polyline_tolerance_rad": null, "refine_rounds": 0, "repeats": 20,
 //!   "paths": [[[q...], ...], ...]}`
 //! and prints one JSON object: per path the duration, the stretch, the deviation from the
 //! polyline, the knots and grid (so the script rebuilds the same spline and grid for
@@ -46,7 +46,7 @@ fn main() {
     let options = TimingOptions {
         grid_intervals: input["grid_intervals"].as_u64().unwrap_or(1000) as usize,
         polyline_tolerance_rad: input["polyline_tolerance_rad"].as_f64(),
-        refine_rounds: input["refine_rounds"].as_u64().unwrap_or(1) as usize,
+        refine_rounds: input["refine_rounds"].as_u64().unwrap_or(0) as usize,
         ..TimingOptions::default()
     };
     let repeats = input["repeats"].as_u64().unwrap_or(20).max(1) as usize;

@@ -477,9 +477,13 @@ fn local_refinement_is_shorter_than_the_stretch_alone_and_both_keep_the_limits()
         refine_rounds: 0,
         ..TimingOptions::default()
     };
+    let one_round = TimingOptions {
+        refine_rounds: 1,
+        ..TimingOptions::default()
+    };
     for seed in 20..25u64 {
         let path = random_path(seed, 8);
-        let refined = time_optimal(&path, &limits, &TimingOptions::default()).unwrap();
+        let refined = time_optimal(&path, &limits, &one_round).unwrap();
         let stretched = time_optimal(&path, &limits, &stretch_only).unwrap();
         for traj in [&refined, &stretched] {
             let (rv, ra) = finite_difference_ratios(traj, &limits);

@@ -52,11 +52,11 @@
 //! `q̈_j = 0` (`d(q̇_j²)/ds = 2 q'_j q̈_j`), i.e. at the ends or at a root of that quadratic.
 //! Where a limit is exceeded it is lowered at both grid points of the interval by the excess
 //! (acceleration rows are added only there) and the problem is solved again
-//! ([`TimingOptions::refine_rounds`] times, default once). If the largest ratio
+//! ([`TimingOptions::refine_rounds`] times, default none). If the largest ratio
 //! `ρ = max(|q̇_j|/v_j, √(|q̈_j|/a_j))` is still above one, the time is stretched by `ρ`
 //! (`t → ρ t`, `q̇ → q̇/ρ`, `q̈ → q̈/ρ²`), which keeps the path and brings every joint within
-//! its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ` (1.0000–1.0005 after
-//! one round on the paths of `benches/compare_timing.py`, 1.0003–1.003 without).
+//! its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ` (1.0003–1.003 on the
+//! paths of `benches/compare_timing.py`, 1.0000–1.0005 after one round).
 //!
 //! # Sampling
 //!
@@ -152,12 +152,14 @@ pub struct TimingOptions {
     /// within `ε` rad (Euclidean, joint space) of the polyline, measured at 16 points per
     /// spline piece. `None` (default): the spline through the waypoints as they are.
     pub polyline_tolerance_rad: Option<f64>,
-    /// Rounds of local tightening after the first solve (default 1): where the continuous
+    /// Rounds of local tightening after the first solve (default 0): where the continuous
     /// trajectory exceeds a limit between two grid points, that limit is lowered at both
     /// points by the excess and the problem solved again. What is left after the last round
-    /// is removed by the global time stretch. 0: one solve, stretch only (about 1.4× as fast,
-    /// 0.03–0.3 % longer on the paths of `benches/compare_timing.py`). The rounds stop early
-    /// once every limit holds.
+    /// is removed by the global time stretch, so the limits hold everywhere either way. 0:
+    /// one solve and the stretch; 1 costs a second solve (about 1.4× the time) for
+    /// trajectories 0.03–0.3 % shorter on the paths of `benches/compare_timing.py` (with 0 they
+    /// are +0.14 % mean, +0.30 % max against toppra's). The rounds stop early once every limit
+    /// holds.
     pub refine_rounds: usize,
 }
 
@@ -167,7 +169,7 @@ impl Default for TimingOptions {
             period_s: 0.016,
             grid_intervals: 1000,
             polyline_tolerance_rad: None,
-            refine_rounds: 1,
+            refine_rounds: 0,
         }
     }
 }
