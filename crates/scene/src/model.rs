@@ -35,8 +35,10 @@
 //! the threshold by `PARRY_MARGIN_M` (0.1 mm), and in contact tests called touching when an
 //! upper bound shows 2 mm of overlap. parry's distances are never short (its witnesses are
 //! points of the shapes) but its GJK sometimes reports 0 for pairs millimetres apart (1 in
-//! ~30,000 near-contact poses of a cylinder and a box, up to 6.9 mm); those pairs no longer
-//! reach it, which is the one way the culls change an answer.
+//! ~30,000 near-contact poses of a cylinder and a box, up to 6.9 mm); most of those pairs no
+//! longer reach it, and where one does (its lower bound within 0.1 mm of the threshold), an
+//! answer of parry's below the closed-form lower bound is replaced by that bound: these are
+//! the ways the culls change an answer.
 //!
 //! **Motions.** [`CollisionModel::motion_valid`] checks the joint-space segment `q0 → q1` at
 //! `n + 1` evenly spaced configurations, `n = ⌈Σᵢ rᵢ |Δqᵢ| / motion_resolution_m⌉`, where `rᵢ`
@@ -1054,7 +1056,9 @@ impl CollisionModel {
         }
         self.ensure_isometries(ws);
         let pose = to_parry_pose(&(ws.chain[self.links[s.link].chain_link] * s.parry_local));
-        let d = parry_distance(&pose, &s.parry, &ob.parry_pose, &ob.parry, signed);
+        // parry's distances are never short except its false contacts (0 for shapes apart):
+        // the closed-form lower bound is rigorous, so it overrules a parry value below it.
+        let d = parry_distance(&pose, &s.parry, &ob.parry_pose, &ob.parry, signed).max(lower);
         if ws.lower_bounds_only {
             return shortened(lower, d);
         }
@@ -1100,7 +1104,8 @@ impl CollisionModel {
                     to_parry_pose(&(ws.chain[self.links[sa.link].chain_link] * sa.parry_local));
                 let pb =
                     to_parry_pose(&(ws.chain[self.links[sb.link].chain_link] * sb.parry_local));
-                let d = parry_distance(&pa, &sa.parry, &pb, &sb.parry, signed);
+                // A parry value below the rigorous lower bound is one of its false contacts.
+                let d = parry_distance(&pa, &sa.parry, &pb, &sb.parry, signed).max(lower);
                 if ws.lower_bounds_only {
                     return shortened(lower, d);
                 }

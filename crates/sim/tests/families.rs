@@ -312,3 +312,28 @@ fn safe_steps_of_the_scr3_among_family_obstacles_are_free_all_the_way() {
     }
     assert!(tested > 300, "{tested} steps tested");
 }
+
+/// A configuration of the held-out cage problem 13 (sample 63 of its RRT-Connect trajectory,
+/// 2026-12-20) where parry's GJK reported distance 0 for the flange's cylinder and bar 9 while
+/// the pair is free: `min_distance` said 0 (and the planner's `min_clearance_m` with it) while
+/// `is_valid` said free. The closed-form lower bound now overrules parry's false contact.
+#[test]
+fn a_false_parry_contact_does_not_make_min_distance_zero() {
+    let gen = ProblemGenerator::new(&TaskConfig::obstacles(ControlMode::Kinematic)).unwrap();
+    let p = gen.generate(Family::Cage, TEST_SEED_OFFSET + 13).unwrap();
+    let model =
+        CollisionModel::new(&Robot::scr3(), &p.scene, &CollisionOptions::default()).unwrap();
+    let mut ws = model.workspace();
+    let q = [
+        -0.14156964176705644,
+        0.35607245892067796,
+        -0.5511986895085283,
+        1.2834634890439116,
+        0.08051780979208582,
+        1.1233946609683683,
+        -0.3337809205210936,
+    ];
+    assert!(model.is_valid(&mut ws, &q).unwrap());
+    let d = model.min_distance(&mut ws, &q).unwrap();
+    assert!(d.distance_m > 1e-4, "{d}");
+}
