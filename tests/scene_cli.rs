@@ -101,6 +101,41 @@ fn a_generated_problem_plans_with_plan_scene() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // Without --start/--target the file's problem is used: the same plan, byte for byte.
+    let from_file = dir.join("out-from-file");
+    let out = run(&[
+        "plan",
+        "--scene",
+        file.to_str().unwrap(),
+        "--out",
+        from_file.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for name in ["joint_trajectory.csv", "tcp_smoothed.csv"] {
+        assert_eq!(
+            std::fs::read(plan_dir.join(name)).unwrap(),
+            std::fs::read(from_file.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    // Neither given nor in the file: exit 2 naming the flag, nothing written.
+    let none = dir.join("out-none");
+    let out = run(&[
+        "plan",
+        "--target",
+        "0.4",
+        "0.2",
+        "0.3",
+        "--out",
+        none.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--start X Y Z is required"));
+    assert!(!none.exists());
 }
 
 #[test]

@@ -86,12 +86,14 @@ pub struct OutputArgs {
 /// Arguments of `m2acd plan`.
 #[derive(Debug, Clone, Args)]
 pub struct PlanArgs {
-    /// Start TCP position X Y Z, m, base frame.
-    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true, required = true)]
-    pub start: Vec<f64>,
-    /// Target TCP position X Y Z, m, base frame.
-    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true, required = true)]
-    pub target: Vec<f64>,
+    /// Start TCP position X Y Z, m, base frame (required unless the `--scene` file has a
+    /// `problem.start_m`, as `m2acd scene generate` writes).
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true)]
+    pub start: Option<Vec<f64>>,
+    /// Target TCP position X Y Z, m, base frame (required unless the `--scene` file has a
+    /// `problem.target_m`).
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true)]
+    pub target: Option<Vec<f64>>,
     /// Start tool orientation roll pitch yaw, rad (default: suction cup pointing down).
     #[arg(long, num_args = 3, value_names = ["R", "P", "Y"], allow_hyphen_values = true)]
     pub start_rpy: Option<Vec<f64>>,
@@ -274,13 +276,53 @@ impl OutputArgs {
     }
 }
 
+/// The `problem` object of a JSON scene file (`m2acd scene generate`), if it has one.
+fn scene_problem(path: &std::path::Path) -> Option<serde_json::Value> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut doc: serde_json::Value = serde_json::from_str(&text).ok()?;
+    doc.get_mut("problem").map(serde_json::Value::take)
+}
+
+/// `given`, else `problem[key]` (three finite numbers), else an argument error naming `flag`.
+fn point_or_problem(
+    given: Option<&[f64]>,
+    problem: Option<&serde_json::Value>,
+    key: &str,
+    flag: &str,
+) -> Result<[f64; 3], CliError> {
+    if let Some(v) = given {
+        return Ok(three(v));
+    }
+    let from_file = problem.and_then(|p| p.get(key)).and_then(|v| {
+        let a = v.as_array()?;
+        let x: Vec<f64> = a.iter().filter_map(serde_json::Value::as_f64).collect();
+        (a.len() == 3 && x.len() == 3 && x.iter().all(|c| c.is_finite())).then(|| three(&x))
+    });
+    from_file.ok_or_else(|| {
+        CliError::Argument(format!(
+            "--{flag} X Y Z is required (or a --scene JSON file with `problem.{key}`, as `m2acd scene generate` writes)"
+        ))
+    })
+}
+
 /// Runs `m2acd plan`.
 pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
+    let problem = match &args.scene {
+        Some(p) if args.start.is_none() || args.target.is_none() => scene_problem(p),
+        _ => None,
+    };
+    let start_m = point_or_problem(args.start.as_deref(), problem.as_ref(), "start_m", "start")?;
+    let target_m = point_or_problem(
+        args.target.as_deref(),
+        problem.as_ref(),
+        "target_m",
+        "target",
+    )?;
     let policy = args.output.policy()?;
     let request = PlanRequest {
-        start_m: three(&args.start),
+        start_m,
         start_rpy_rad: args.start_rpy.as_deref().map(three),
-        target_m: three(&args.target),
+        target_m,
         smoothing: args.output.smoothing(),
         limits: args.output.limits(),
     };
