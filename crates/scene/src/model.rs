@@ -720,15 +720,9 @@ impl CollisionModel {
                 (links[a].radius + links[b].radius + options.padding_m + CULL_EPS_M).powi(2)
             })
             .collect();
-        let shape_lx: Vec<f64> = shapes.iter().map(|s| s.local.translation.x).collect();
-        let shape_ly: Vec<f64> = shapes.iter().map(|s| s.local.translation.y).collect();
-        let shape_lz: Vec<f64> = shapes.iter().map(|s| s.local.translation.z).collect();
-        let shape_r: Vec<f64> = shapes.iter().map(|s| s.radius).collect();
         let source = PairSource {
             robot,
             links: &links,
-            shape_l: (&shape_lx, &shape_ly, &shape_lz),
-            shape_r: &shape_r,
             shapes: &shapes,
             joint_child: &child,
             step_m: &step,
@@ -741,10 +735,10 @@ impl CollisionModel {
         );
         Ok(Self {
             robot: robot.clone(),
-            shape_lx,
-            shape_ly,
-            shape_lz,
-            shape_r,
+            shape_lx: shapes.iter().map(|s| s.local.translation.x).collect(),
+            shape_ly: shapes.iter().map(|s| s.local.translation.y).collect(),
+            shape_lz: shapes.iter().map(|s| s.local.translation.z).collect(),
+            shape_r: shapes.iter().map(|s| s.radius).collect(),
             link_r: links.iter().map(|l| l.radius).collect(),
             links,
             shapes,
@@ -1056,13 +1050,11 @@ impl CollisionModel {
         }
         self.ensure_isometries(ws);
         let pose = to_parry_pose(&(ws.chain[self.links[s.link].chain_link] * s.parry_local));
-        // parry's distances are never short except its false contacts (0 for shapes apart):
-        // the closed-form lower bound is rigorous, so it overrules a parry value below it.
-        let d = parry_distance(&pose, &s.parry, &ob.parry_pose, &ob.parry, signed).max(lower);
-        if ws.lower_bounds_only {
-            return shortened(lower, d);
-        }
-        d
+        parry_answer(
+            ws,
+            lower,
+            parry_distance(&pose, &s.parry, &ob.parry_pose, &ob.parry, signed),
+        )
     }
 
     /// Signed distance between robot shapes `a` and `b` (both placed); `cutoff` as for
@@ -1104,12 +1096,11 @@ impl CollisionModel {
                     to_parry_pose(&(ws.chain[self.links[sa.link].chain_link] * sa.parry_local));
                 let pb =
                     to_parry_pose(&(ws.chain[self.links[sb.link].chain_link] * sb.parry_local));
-                // A parry value below the rigorous lower bound is one of its false contacts.
-                let d = parry_distance(&pa, &sa.parry, &pb, &sb.parry, signed).max(lower);
-                if ws.lower_bounds_only {
-                    return shortened(lower, d);
-                }
-                d
+                parry_answer(
+                    ws,
+                    lower,
+                    parry_distance(&pa, &sa.parry, &pb, &sb.parry, signed),
+                )
             }
         }
     }
@@ -1915,6 +1906,19 @@ const PARRY_TRUSTED_SHARE: f64 = 0.8;
 /// Empirical for the parry part: every path the motion planner returns is re-validated at
 /// the model's resolution, so a step that trusted parry too far costs a failed plan, never a
 /// colliding one.
+/// What a query takes from parry's distance `d` of a pair with the closed-form lower bound
+/// `lower`. parry's distances are never short except its false contacts (0 for shapes apart),
+/// and `lower` is rigorous, so a parry value below it is replaced by it; `safe_step` further
+/// shortens the answer ([`shortened`]).
+fn parry_answer(ws: &CollisionWorkspace, lower: f64, d: f64) -> f64 {
+    let d = d.max(lower);
+    if ws.lower_bounds_only {
+        shortened(lower, d)
+    } else {
+        d
+    }
+}
+
 fn shortened(lower: f64, d: f64) -> f64 {
     if d > 0.0 {
         lower.max(PARRY_TRUSTED_SHARE * d)

@@ -76,8 +76,7 @@ impl Checker {
         if !model.is_valid(ws, q1)? {
             return Ok(false);
         }
-        let res = model.motion_resolution_m();
-        let sweep = model.motion_intervals(q0, q1)? as f64 * res;
+        let sweep = sweep_m(model, q0, q1)?;
         // Coarse contact tests first, in bisection order (a colliding segment usually fails
         // here, cheaply), down to a spacing of `COARSE_M` of sweep.
         let mut parts = 2usize;
@@ -90,10 +89,7 @@ impl Checker {
             let mut k = half;
             while k < parts {
                 // Odd multiples of `half` only: the coarser levels were tested before.
-                let t = k as f64 / parts as f64;
-                for ((v, a), b) in self.q.iter_mut().zip(q0).zip(q1) {
-                    *v = a + (b - a) * t;
-                }
+                self.set_q(q0, q1, k as f64 / parts as f64);
                 self.queries += 1;
                 if !model.is_valid(ws, &self.q)? {
                     return Ok(false);
@@ -114,14 +110,12 @@ impl Checker {
         q0: &[f64],
         q1: &[f64],
     ) -> Result<bool, MotionError> {
-        let res = model.motion_resolution_m();
-        let sweep = model.motion_intervals(q0, q1)? as f64 * res;
         for (d, (a, b)) in self.dq.iter_mut().zip(q0.iter().zip(q1)) {
             *d = b - a;
         }
         // Half the resolution step: configurations checked this close cover the gap between
         // them with the guarantee of `motion_valid`.
-        let min_half = res / sweep / 2.0;
+        let min_half = model.motion_resolution_m() / sweep_m(model, q0, q1)? / 2.0;
         // The ends, then the middles of what is left uncovered, depth first.
         let mut covered = [0.0_f64; 2];
         for (end, t) in [(0, 0.0), (1, 1.0)] {
@@ -158,6 +152,14 @@ impl Checker {
         q1: &[f64],
         t: f64,
     ) -> Result<Option<f64>, MotionError> {
+        self.set_q(q0, q1, t);
+        self.queries += 1;
+        let step = model.safe_step(ws, &self.q, &self.dq)?;
+        Ok((step > 0.0).then_some(step))
+    }
+
+    /// `q(t) = q0 + t (q1 − q0)` into `self.q` (`q1` itself at `t = 1`).
+    fn set_q(&mut self, q0: &[f64], q1: &[f64], t: f64) {
         if t == 1.0 {
             self.q.copy_from_slice(q1);
         } else {
@@ -165,10 +167,13 @@ impl Checker {
                 *v = a + (b - a) * t;
             }
         }
-        self.queries += 1;
-        let step = model.safe_step(ws, &self.q, &self.dq)?;
-        Ok((step > 0.0).then_some(step))
     }
+}
+
+/// `S` of the module docs: the model's bound on how far a collision point moves along
+/// `q0 → q1`, m (a whole number of resolution steps).
+fn sweep_m(model: &CollisionModel, q0: &[f64], q1: &[f64]) -> Result<f64, MotionError> {
+    Ok(model.motion_intervals(q0, q1)? as f64 * model.motion_resolution_m())
 }
 
 /// A model, a workspace and the checker: what the simplification and smoothing steps query.

@@ -221,8 +221,10 @@ impl Search<'_> {
                 continue;
             }
             let p = tree.parent[k] as usize;
-            let (a, b) = (tree.node(p).to_vec(), tree.node(k).to_vec());
-            if self.ck.certify(self.model, self.ws, &a, &b)? {
+            if self
+                .ck
+                .certify(self.model, self.ws, tree.node(p), tree.node(k))?
+            {
                 tree.certified[k] = true;
             } else {
                 tree.cut(k);

@@ -94,9 +94,6 @@ impl PairTable {
 pub(super) struct PairSource<'a> {
     pub robot: &'a Robot,
     pub links: &'a [RobotLink],
-    /// Sphere centres in their chain link's frame and radii, by shape.
-    pub shape_l: (&'a [f64], &'a [f64], &'a [f64]),
-    pub shape_r: &'a [f64],
     pub shapes: &'a [RobotShape],
     pub joint_child: &'a [usize],
     /// `step[c]`: distance between the origins of chain links `c − 1` and `c`.
@@ -140,10 +137,7 @@ impl PairSource<'_> {
                     .sum();
                 far.shapes
                     .clone()
-                    .map(|k| {
-                        let l = (self.shape_l.0[k], self.shape_l.1[k], self.shape_l.2[k]);
-                        along + (l.0 * l.0 + l.1 * l.1 + l.2 * l.2).sqrt()
-                    })
+                    .map(|k| along + self.shapes[k].local.translation.vector.norm())
                     .fold(0.0, f64::max)
             })
             .collect();
@@ -212,16 +206,11 @@ impl PairSource<'_> {
 
 /// `x − ROUND_DOWN_M` as `f32`, never above `x`.
 fn round_down(x: f64) -> f32 {
-    let v = (x - ROUND_DOWN_M) as f32;
-    if f64::from(v) > x {
-        f32::from_bits(if v > 0.0 {
-            v.to_bits() - 1
-        } else {
-            v.to_bits() + 1
-        })
-    } else {
-        v
+    let mut v = (x - ROUND_DOWN_M) as f32;
+    while f64::from(v) > x {
+        v = v.next_down();
     }
+    v
 }
 
 fn unravel(mut k: usize, dims: &[usize]) -> Vec<usize> {
@@ -268,11 +257,8 @@ impl<'s, 'a> PairEval<'s, 'a> {
             .expect("the neutral configuration with in-limit joints is valid");
         let place = |l: &RobotLink, k: usize| -> [f64; 3] {
             let f = &self.frames[l.chain_link];
-            let (x, y, z) = (
-                self.src.shape_l.0[k],
-                self.src.shape_l.1[k],
-                self.src.shape_l.2[k],
-            );
+            let l = &self.src.shapes[k].local.translation;
+            let (x, y, z) = (l.x, l.y, l.z);
             [
                 f[0] * x + f[1] * y + f[2] * z + f[3],
                 f[4] * x + f[5] * y + f[6] * z + f[7],
@@ -285,11 +271,11 @@ impl<'s, 'a> PairEval<'s, 'a> {
         pb.extend(
             lb.shapes
                 .clone()
-                .map(|k| (place(lb, k), self.src.shape_r[k])),
+                .map(|k| (place(lb, k), self.src.shapes[k].radius)),
         );
         let mut best = f64::INFINITY;
         for i in la.shapes.clone() {
-            let (ci, ri) = (place(la, i), self.src.shape_r[i]);
+            let (ci, ri) = (place(la, i), self.src.shapes[i].radius);
             for (cj, rj) in &pb {
                 let d =
                     ((ci[0] - cj[0]).powi(2) + (ci[1] - cj[1]).powi(2) + (ci[2] - cj[2]).powi(2))
