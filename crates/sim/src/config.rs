@@ -50,6 +50,111 @@ impl Aabb {
     }
 }
 
+/// A cylindrical sector about the `base` frame's z axis: points whose horizontal radius
+/// `r = √(x² + y²)`, azimuth `a = atan2(y, x)` (from +x towards +y, rad) and height `z` lie in
+/// the given closed ranges. The region "in front of the robot above the table" is
+/// [`Sector::FRONT`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sector {
+    /// Smallest horizontal distance from the z axis, m (≥ 0).
+    pub min_radius_m: f64,
+    /// Largest horizontal distance from the z axis, m.
+    pub max_radius_m: f64,
+    /// Smallest azimuth, rad (≥ −π).
+    pub min_azimuth_rad: f64,
+    /// Largest azimuth, rad (≤ π).
+    pub max_azimuth_rad: f64,
+    /// Lowest height, m.
+    pub min_z_m: f64,
+    /// Highest height, m.
+    pub max_z_m: f64,
+}
+
+impl Sector {
+    /// In front of the robot above the table: r ∈ [0.3, 0.65] m, a ∈ [−90°, 90°],
+    /// z ∈ [0.05, 0.55] m (the region of issue 13's whole-workspace goal).
+    pub const FRONT: Sector = Sector {
+        min_radius_m: 0.3,
+        max_radius_m: 0.65,
+        min_azimuth_rad: -std::f64::consts::FRAC_PI_2,
+        max_azimuth_rad: std::f64::consts::FRAC_PI_2,
+        min_z_m: 0.05,
+        max_z_m: 0.55,
+    };
+
+    /// True when `p` lies in the sector (boundary included).
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        let r = p[0].hypot(p[1]);
+        let a = p[1].atan2(p[0]);
+        (self.min_radius_m..=self.max_radius_m).contains(&r)
+            && (self.min_azimuth_rad..=self.max_azimuth_rad).contains(&a)
+            && (self.min_z_m..=self.max_z_m).contains(&p[2])
+    }
+
+    /// The point at radius `r_m`, azimuth `a_rad` and height `z_m`:
+    /// `(r cos a, r sin a, z)`.
+    pub fn point(r_m: f64, a_rad: f64, z_m: f64) -> [f64; 3] {
+        [r_m * a_rad.cos(), r_m * a_rad.sin(), z_m]
+    }
+
+    /// The smallest box around the sector (its corners and, where the azimuth range holds
+    /// them, the axis directions at the largest radius).
+    pub fn bounding_box(&self) -> Aabb {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        let mut add = |r: f64, a: f64| {
+            let p = Self::point(r, a, 0.0);
+            for i in 0..2 {
+                lo[i] = lo[i].min(p[i]);
+                hi[i] = hi[i].max(p[i]);
+            }
+        };
+        for r in [self.min_radius_m, self.max_radius_m] {
+            add(r, self.min_azimuth_rad);
+            add(r, self.max_azimuth_rad);
+        }
+        let pi = std::f64::consts::PI;
+        for k in -2..=2 {
+            let a = k as f64 * pi / 2.0;
+            if a >= self.min_azimuth_rad && a <= self.max_azimuth_rad {
+                add(self.max_radius_m, a);
+            }
+        }
+        Aabb {
+            min_m: [lo[0], lo[1], self.min_z_m],
+            max_m: [hi[0], hi[1], self.max_z_m],
+        }
+    }
+
+    fn validate(&self, what: &str) -> Result<(), SimError> {
+        let pi = std::f64::consts::PI;
+        let ok = [
+            self.min_radius_m,
+            self.max_radius_m,
+            self.min_azimuth_rad,
+            self.max_azimuth_rad,
+            self.min_z_m,
+            self.max_z_m,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+            && self.min_radius_m >= 0.0
+            && self.min_radius_m < self.max_radius_m
+            && self.min_azimuth_rad >= -pi
+            && self.min_azimuth_rad < self.max_azimuth_rad
+            && self.max_azimuth_rad <= pi
+            && self.min_z_m < self.max_z_m;
+        if ok {
+            Ok(())
+        } else {
+            Err(SimError::InvalidConfig(format!(
+                "{what}: need finite 0 <= min_radius_m < max_radius_m, \
+                 -pi <= min_azimuth_rad < max_azimuth_rad <= pi and min_z_m < max_z_m, got {self:?}"
+            )))
+        }
+    }
+}
+
 /// A fixed box obstacle (a rapier cuboid collider) in the `base` frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoxObstacle {
@@ -134,6 +239,13 @@ pub struct TaskConfig {
     /// y ∈ [−0.35, 0.35] m, z ∈ [0.04, 0.55] m: in front of the robot, above the table; it
     /// contains the paper's Fig. 10 start and target).
     pub sampling_region: Aabb,
+    /// Draw start TCP positions and targets in this sector instead of `sampling_region`
+    /// (default none). Each is drawn uniformly in radius, azimuth and height — not in volume:
+    /// the inner radius is drawn as often as the outer, as the planner's whole-workspace check
+    /// draws its pairs — the start first, then the target independently of it, redrawn until
+    /// its distance from the start lies in `[min, max]_target_distance_m` (set
+    /// `max_target_distance_m` to the sector's diameter or more for "any distance").
+    pub sampling_sector: Option<Sector>,
     /// Fixed box obstacles (default none).
     pub obstacles: Vec<BoxObstacle>,
     /// Radius of the target marker sphere (a sensor collider), metres (default 0.01 m).
@@ -189,6 +301,7 @@ impl Default for TaskConfig {
                 min_m: [0.3, -0.35, 0.04],
                 max_m: [0.7, 0.35, 0.55],
             },
+            sampling_sector: None,
             obstacles: Vec::new(),
             target_marker_radius_m: 0.01,
             gravity_m_s2: 9.81,
@@ -319,6 +432,17 @@ impl TaskConfig {
                 || self.sampling_region.max_m[i] > self.workspace.max_m[i]
             {
                 return bad("sampling_region must lie inside workspace".into());
+            }
+        }
+        if let Some(sector) = &self.sampling_sector {
+            sector.validate("sampling_sector")?;
+            let b = sector.bounding_box();
+            for i in 0..3 {
+                if b.min_m[i] < self.workspace.min_m[i] || b.max_m[i] > self.workspace.max_m[i] {
+                    return bad(format!(
+                        "sampling_sector must lie inside workspace (its bounding box is {b:?})"
+                    ));
+                }
             }
         }
         for (k, o) in self.obstacles.iter().enumerate() {

@@ -29,7 +29,7 @@ pub mod task;
 pub mod vec_env;
 pub mod world;
 
-pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, SceneSplit, TaskConfig};
+pub use config::{Aabb, BoxObstacle, ControlMode, MotorGains, SceneSplit, Sector, TaskConfig};
 pub use error::SimError;
 pub use families::{Family, Problem, ProblemGenerator};
 pub use m2acd_scene::{CollisionModel, ContactSummary};

@@ -25,7 +25,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::{ControlMode, SceneSplit, TaskConfig};
+use crate::config::{ControlMode, SceneSplit, Sector, TaskConfig};
 use crate::families::{Family, Problem, ProblemGenerator, TEST_SEED_OFFSET};
 use crate::observation::{self, OBSTACLE_DIM, OBS_DIM, OBS_JOINTS, OBS_MAX_DIM};
 use crate::reward::{RewardBreakdown, StepEvents};
@@ -630,8 +630,12 @@ impl ReachTask {
 
     /// Draws a start configuration (tool down, TCP uniform in the sampling region) and a target
     /// at a uniform distance in `[min, max]_target_distance_m` along a uniform direction, inside
-    /// the sampling region, reachable tool-down and collision-free.
+    /// the sampling region, reachable tool-down and collision-free. With a `sampling_sector`,
+    /// see [`Self::sample_sector_episode`].
     fn sample_episode(&mut self) -> Result<(Vec<f64>, [f64; 3]), SimError> {
+        if let Some(sector) = self.config.sampling_sector {
+            return self.sample_sector_episode(sector);
+        }
         let region = self.config.sampling_region;
         let home = self.home_q_rad.clone();
         let mut reason = String::from("no attempt");
@@ -664,6 +668,54 @@ impl ReachTask {
                 reason = "target outside the sampling region".into();
                 continue;
             }
+            match self.reachable(target, &q_start) {
+                Ok(_) => return Ok((q_start, target)),
+                Err(e) => reason = format!("target: {e}"),
+            }
+        }
+        Err(SimError::SamplingFailed {
+            attempts: self.config.max_sampling_attempts,
+            reason,
+        })
+    }
+
+    /// A point uniform in radius, azimuth and height of `sector`.
+    fn uniform_in_sector(&mut self, sector: &Sector) -> [f64; 3] {
+        let r = self
+            .rng
+            .random_range(sector.min_radius_m..=sector.max_radius_m);
+        let a = self
+            .rng
+            .random_range(sector.min_azimuth_rad..=sector.max_azimuth_rad);
+        let z = self.rng.random_range(sector.min_z_m..=sector.max_z_m);
+        Sector::point(r, a, z)
+    }
+
+    /// Start and target each uniform in radius, azimuth and height of `sector` (the target
+    /// redrawn until its distance from the start lies in `[min, max]_target_distance_m`), both
+    /// reachable tool-down and collision-free; one attempt is one start and one target draw.
+    fn sample_sector_episode(&mut self, sector: Sector) -> Result<(Vec<f64>, [f64; 3]), SimError> {
+        let home = self.home_q_rad.clone();
+        let (lo, hi) = (
+            self.config.min_target_distance_m,
+            self.config.max_target_distance_m,
+        );
+        let mut reason = String::from("no attempt");
+        for _ in 0..self.config.max_sampling_attempts {
+            let start_p = self.uniform_in_sector(&sector);
+            let target = self.uniform_in_sector(&sector);
+            let d = dist(start_p, target);
+            if !(lo..=hi).contains(&d) {
+                reason = format!("target {d:.3} m from the start, outside [{lo}, {hi}] m");
+                continue;
+            }
+            let q_start = match self.reachable(start_p, &home) {
+                Ok(q) => q,
+                Err(e) => {
+                    reason = format!("start: {e}");
+                    continue;
+                }
+            };
             match self.reachable(target, &q_start) {
                 Ok(_) => return Ok((q_start, target)),
                 Err(e) => reason = format!("target: {e}"),

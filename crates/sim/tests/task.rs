@@ -2,7 +2,7 @@
 
 use m2acd_sim::{
     observation::{DELTA_OFFSET, PREV_ACTION_OFFSET},
-    ControlMode, ReachTask, SimError, TaskConfig, OBS_DIM,
+    Aabb, ControlMode, ReachTask, Sector, SimError, TaskConfig, OBS_DIM,
 };
 
 /// A straight-line "oracle" policy: full steps along target − TCP, scaled down near the target.
@@ -79,6 +79,148 @@ fn sampled_episodes_are_valid() {
         assert!(z.z < -0.999, "seed {seed}: tool axis {z:?}");
         assert!(!task.contacts().any());
         assert_eq!(task.observation().len(), OBS_DIM);
+    }
+}
+
+/// With a `sampling_sector`, starts and targets come from the whole sector: both sides of the
+/// robot, distances beyond the box's 0.4 m, every pose tool-down, reached and collision-free.
+#[test]
+fn sector_episodes_cover_the_front_of_the_robot() {
+    let cfg = TaskConfig {
+        sampling_sector: Some(Sector::FRONT),
+        max_target_distance_m: 2.0,
+        ..TaskConfig::kinematic()
+    };
+    let s = Sector::FRONT;
+    // 1e-6 m: the sampling IK's acceptance tolerance is far below it.
+    let inside = |p: [f64; 3]| {
+        let r = p[0].hypot(p[1]);
+        let a = p[1].atan2(p[0]);
+        r > s.min_radius_m - 1e-6
+            && r < s.max_radius_m + 1e-6
+            && a.abs() < s.max_azimuth_rad + 1e-5
+            && p[2] > s.min_z_m - 1e-6
+            && p[2] < s.max_z_m + 1e-6
+    };
+    let mut task = ReachTask::new(cfg).unwrap();
+    let (mut left, mut right, mut far) = (0, 0, 0);
+    for seed in 0..60 {
+        task.reset(seed).unwrap();
+        let tcp = task.tcp_position_m();
+        let target = task.target_m();
+        assert!(inside(tcp), "seed {seed}: start {tcp:?}");
+        assert!(inside(target), "seed {seed}: target {target:?}");
+        let z = task.tcp_pose().rotation * nalgebra::Vector3::z();
+        assert!(z.z < -0.999, "seed {seed}: tool axis {z:?}");
+        assert!(!task.contacts().any(), "seed {seed}");
+        left += (tcp[1].atan2(tcp[0]) > 1.0) as u32;
+        right += (target[1].atan2(target[0]) < -1.0) as u32;
+        far += (task.distance_m() > 0.6) as u32;
+    }
+    // Uniform azimuth: P(a > 1 rad) = 0.18 each; P(d > 0.6 m) ≈ 0.3. Binomial(60, ·) ≥ 3
+    // fails with probability < 1e-3 for each.
+    assert!(left >= 3 && right >= 3 && far >= 3, "{left} {right} {far}");
+    // The sector replaces the box: a box that holds none of these starts changes nothing.
+    let mut other = ReachTask::new(TaskConfig {
+        sampling_sector: Some(Sector::FRONT),
+        max_target_distance_m: 2.0,
+        sampling_region: Aabb {
+            min_m: [0.3, -0.1, 0.3],
+            max_m: [0.4, 0.0, 0.4],
+        },
+        ..TaskConfig::kinematic()
+    })
+    .unwrap();
+    task.reset(7).unwrap();
+    other.reset(7).unwrap();
+    assert_eq!(task.observation(), other.observation());
+}
+
+#[test]
+fn bad_sectors_are_refused() {
+    let with = |s: Sector| TaskConfig {
+        sampling_sector: Some(s),
+        ..TaskConfig::kinematic()
+    };
+    let f = Sector::FRONT;
+    for (what, bad) in [
+        (
+            "radius order",
+            Sector {
+                min_radius_m: 0.7,
+                ..f
+            },
+        ),
+        (
+            "azimuth beyond pi",
+            Sector {
+                max_azimuth_rad: 3.5,
+                ..f
+            },
+        ),
+        (
+            "NaN",
+            Sector {
+                min_z_m: f64::NAN,
+                ..f
+            },
+        ),
+        (
+            "outside the workspace",
+            Sector {
+                max_radius_m: 1.0,
+                ..f
+            },
+        ),
+    ] {
+        match ReachTask::new(with(bad)) {
+            Err(SimError::InvalidConfig(m)) => {
+                assert!(m.contains("sampling_sector"), "{what}: {m}")
+            }
+            other => panic!("{what}: {:?}", other.map(|_| ())),
+        }
+    }
+}
+
+/// The bounding box against a dense sampling of the sector's boundary.
+#[test]
+fn sector_bounding_box_is_the_tightest_box() {
+    for s in [
+        Sector::FRONT,
+        Sector {
+            min_azimuth_rad: 0.3,
+            max_azimuth_rad: 2.9,
+            ..Sector::FRONT
+        },
+        Sector {
+            min_radius_m: 0.0,
+            min_azimuth_rad: -3.0,
+            max_azimuth_rad: -0.2,
+            ..Sector::FRONT
+        },
+    ] {
+        let b = s.bounding_box();
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for i in 0..=20_000 {
+            let a =
+                s.min_azimuth_rad + (s.max_azimuth_rad - s.min_azimuth_rad) * i as f64 / 20_000.0;
+            for r in [s.min_radius_m, s.max_radius_m] {
+                let p = Sector::point(r, a, 0.0);
+                for k in 0..2 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+        }
+        for k in 0..2 {
+            assert!((b.min_m[k] - lo[k]).abs() < 1e-6, "{s:?}: {b:?} vs {lo:?}");
+            assert!((b.max_m[k] - hi[k]).abs() < 1e-6, "{s:?}: {b:?} vs {hi:?}");
+        }
+        // Just inside and just outside a corner (atan2 may round the corner itself out).
+        let a = s.max_azimuth_rad - 1e-9;
+        assert!(s.contains(Sector::point(s.max_radius_m - 1e-9, a, s.min_z_m)));
+        assert!(!s.contains(Sector::point(s.max_radius_m + 1e-6, a, s.min_z_m)));
+        assert!(!s.contains(Sector::point(s.max_radius_m - 1e-9, a + 1e-6, s.min_z_m)));
     }
 }
 

@@ -109,7 +109,9 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
     - any ``TaskConfig`` field: ``mode`` (``"dynamic"`` | ``"kinematic"``), ``max_steps``,
       ``success_radius_m``, ``min_target_distance_m``, ``max_target_distance_m``,
       ``max_step_m``, ``control_period_s``, ``max_substep_s``, ``max_joint_speed_rad_s``,
-      ``workspace`` / ``sampling_region`` (dict or ``(min_m, max_m)``), ``obstacles`` (dicts or
+      ``workspace`` / ``sampling_region`` (dict or ``(min_m, max_m)``), ``sampling_sector`` (a dict
+      ``min_radius_m``, ``max_radius_m``, ``min_azimuth_rad``, ``max_azimuth_rad``, ``min_z_m``,
+      ``max_z_m``: starts and targets drawn there instead, see ``TaskConfig``), ``obstacles`` (dicts or
       ``(center_m, half_extents_m)`` pairs), ``target_marker_radius_m``, ``gravity_m_s2``,
       ``motor`` (dict), ``terminate_on_collision``, ``max_sampling_attempts``,
       ``scene_families`` (names of ``m2acd.SCENE_FAMILIES``), ``obstacle_observation``,
