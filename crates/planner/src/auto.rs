@@ -196,6 +196,13 @@ fn first_collision(
 /// Why the policy's plan cannot be used in the scene, if it cannot.
 fn check_policy_plan(model: &CollisionModel, p: &Plan) -> Result<Option<String>, MotionError> {
     if !p.diagnostics.success {
+        // A task that ends episodes on contact stops the rollout there: say so.
+        if let Some(k) = p.rollout.iter().position(|f| f.collided) {
+            return Ok(Some(format!(
+                "the policy's rollout collides at step {k} (the episode ended there, {:.4} m from the target)",
+                p.diagnostics.final_error_m
+            )));
+        }
         return Ok(Some(format!(
             "the policy did not reach the target (final distance {:.4} m after {} steps)",
             p.diagnostics.final_error_m, p.diagnostics.steps

@@ -65,7 +65,11 @@ fn a_wall_in_the_way_makes_auto_fall_back_and_the_result_is_free() {
     );
     let out = plan_in_scene(&policy, &req, &scene, &SceneOptions::default()).unwrap();
     assert_ne!(out.planner, "policy");
-    assert!(out.policy_rejected.as_deref().unwrap().contains("collides"));
+    assert!(
+        out.policy_rejected.as_deref().unwrap().contains("collides"),
+        "{:?}",
+        out.policy_rejected
+    );
     assert!(trajectory_free(&model, &out.plan));
     assert!(out.min_clearance_m > 0.0);
     let end = out.plan.tcp_path.last().unwrap().position_m;
@@ -102,7 +106,8 @@ fn a_wall_in_the_way_makes_auto_fall_back_and_the_result_is_free() {
 }
 
 #[test]
-fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot() {
+fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot_and_the_policy_most(
+) {
     // The region of the issue: radius 0.3–0.65 m, azimuth ±90°, z 0.05–0.55 m, any distance.
     let policy = default_policy().unwrap();
     let task = task_for(&policy).unwrap();
@@ -149,6 +154,13 @@ fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot(
         );
     }
     println!("{pairs} reachable pairs, {by_policy} by the policy, {refused} draws refused");
+    // Issue 13's goal for the default policy, trained over this whole region: >= 95 % of the
+    // pairs by the policy alone, its plan accepted by the scene check (the policy trained in
+    // the 0.4 x 0.7 m box managed 55).
+    assert!(
+        by_policy >= 95,
+        "the embedded policy planned {by_policy} of {pairs}"
+    );
 }
 
 /// Held-out scene-family problems on which RRT-Connect once failed its final validation
