@@ -115,3 +115,23 @@ def test_training_evaluates_on_the_held_out_split_and_exports_the_encoding_names
     single = gym.make(KIN, scene_split="test")
     _, info = single.reset(seed=1)
     assert info["problem_seed"] >= m2acd.TEST_SEED_OFFSET
+
+
+@pytest.mark.slow
+def test_a_short_training_run_learns_on_the_bin_family(tmp_path):
+    """5,000 env steps of M2ACD on the bin family against the same agent untrained, both
+    evaluated by the training loop on the same 50 held-out problems: the trained policy ends
+    much nearer its targets and earns more (measured: final distance 0.21 m against 0.72 m,
+    return 22 against −5; success is still rare at this budget, 2 of 50, so it is not asserted)."""
+    from m2acd.agents.loop import TrainConfig, train
+
+    def run(steps: int, name: str) -> dict:
+        cfg = TrainConfig(algo="m2acd", seed=0, total_steps=steps, num_envs=4, env_id=KIN,
+                          env_kwargs={"scene_families": ["bin"]}, eval_interval=steps, eval_episodes=50,
+                          checkpoint_interval=10**9, tensorboard=False)
+        return train(cfg, tmp_path / name, progress=False, export=False).evals[-1]
+
+    untrained = run(8, "untrained")  # fewer steps than learning_starts: no update
+    trained = run(5000, "trained")
+    assert trained["mean_final_distance_m"] < 0.5 * untrained["mean_final_distance_m"], (trained, untrained)
+    assert trained["mean_return"] > untrained["mean_return"] + 10.0, (trained, untrained)
