@@ -78,3 +78,41 @@ def test_sb3_her_runs_unchanged(tmp_path):
     a, _ = model.predict(obs, deterministic=True)
     assert a.shape == (3,)
     assert m2acd.envs.GOAL_KINEMATIC_ENV_ID == GOAL_KIN
+
+
+def test_clip_to_workspace_keeps_the_tcp_inside():
+    """Driving straight down into the table: the default goal env clips the commanded TCP to the
+    workspace (less WORKSPACE_MARGIN_M) and never ends the episode by leaving it; with
+    clip_to_workspace=False the same actions leave the workspace, as the plain env does."""
+    from m2acd.envs.goal import WORKSPACE_MARGIN_M
+
+    down = np.array([0.0, 0.0, -1.0], np.float32)
+    for clip in (True, False):
+        env = gym.make(GOAL_KIN, clip_to_workspace=clip)
+        u = env.unwrapped
+        env.reset(seed=5)
+        left = False
+        for _ in range(100):
+            obs, _, term, trunc, info = env.step(down)
+            left |= info["left_workspace"]
+            if term or trunc:
+                break
+        z_min = u.task_config()["workspace"]["min_m"][2]
+        tcp_z = float(np.asarray(u.env._task.tcp_position_m)[2])
+        if clip:
+            assert not left and trunc and not term
+            assert tcp_z == pytest.approx(z_min + WORKSPACE_MARGIN_M, abs=2e-3)
+            # the wrapped env saw the clipped action: the observation's previous action is 0 in z
+            assert obs["observation"][-1] == pytest.approx(0.0, abs=0.1)
+        else:
+            assert left and term and tcp_z < z_min
+
+
+def test_clipped_action_is_the_action_away_from_the_boundary():
+    env = gym.make(GOAL_KIN).unwrapped
+    env.reset(seed=2)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        a = rng.uniform(-1, 1, 3).astype(np.float32)
+        np.testing.assert_allclose(env.clipped_action(a), a, atol=1e-6)
+    np.testing.assert_allclose(env.clipped_action(np.array([3.0, -3.0, 0.0])), [1.0, -1.0, 0.0], atol=1e-6)

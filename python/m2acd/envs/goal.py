@@ -23,6 +23,17 @@ than ``success_radius_m`` from the goal, ``0`` within; ``"dense"``: ``−distanc
 timeout) are not part of it: ``compute_reward`` may only depend on the goals. Episodes still
 terminate on success or on leaving the workspace and truncate after ``max_steps``.
 
+Workspace (``clip_to_workspace``, default ``True``): the commanded TCP position (TCP + action ×
+``max_step_m``) is clipped to the task's ``workspace`` shrunk by :data:`WORKSPACE_MARGIN_M`
+before the step, so a policy cannot leave the workspace (panda-gym's convention: its
+``Panda`` clips the end-effector target's height at the table). Without it a goal-conditioned
+agent learns to end far-goal episodes by leaving the workspace: the goal reward has no terminal
+penalty, so one −1 and a termination is worth more than the −1 per step of reaching the goal
+(measured with SB3 TD3 + HER: most failed evaluation episodes left the workspace through the
+table, BENCHMARKS.md, issue 14). The action the wrapped env receives (and the observation's
+previous action) is the clipped one; away from the boundary it is the agent's action unchanged.
+``clip_to_workspace=False`` passes actions through as before.
+
 Registered as ``m2acd/SCR3ReachGoal-v0`` (Dynamic) and ``m2acd/SCR3ReachGoalKinematic-v0``.
 """
 
@@ -38,6 +49,8 @@ from m2acd.envs.reach import ReachEnv
 #: Length that maps goals to order 1 (metres per unit).
 GOAL_SCALE_M = 0.25
 GOAL_OBS_DIM = 20
+#: Distance the clipped TCP target keeps from the workspace's faces (``clip_to_workspace``).
+WORKSPACE_MARGIN_M = 0.01
 
 
 class ReachGoalEnv(gym.Env):
@@ -45,12 +58,14 @@ class ReachGoalEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, reward_type: str = "sparse", render_mode: Optional[str] = None, **options: Any) -> None:
+    def __init__(self, reward_type: str = "sparse", render_mode: Optional[str] = None, *,
+                 clip_to_workspace: bool = True, **options: Any) -> None:
         if reward_type not in ("sparse", "dense"):
             raise ValueError(f"reward_type: expected 'sparse' or 'dense', got {reward_type!r}")
         if "reward" in options:
             raise ValueError("reward: the goal env's reward is reward_type ('sparse' or 'dense')")
         self.reward_type = reward_type
+        self.clip_to_workspace = bool(clip_to_workspace)
         self.env = ReachEnv(render_mode=render_mode, **options)
         self.render_mode = render_mode
         self.metadata = dict(self.metadata, render_fps=self.env.metadata["render_fps"])
@@ -60,6 +75,9 @@ class ReachGoalEnv(gym.Env):
         self.success_radius_m = float(cfg["success_radius_m"])
         self.max_step_m = float(cfg["max_step_m"])
         self._vel = np.asarray(self.env.robot.velocity_limits, float)
+        self._clip_lo = np.asarray(cfg["workspace"]["min_m"], float) + WORKSPACE_MARGIN_M
+        self._clip_hi = np.asarray(cfg["workspace"]["max_m"], float) - WORKSPACE_MARGIN_M
+        self._tcp_m: Optional[np.ndarray] = None
         ws_lo = (np.asarray(cfg["workspace"]["min_m"], float) - 1.0 - self.goal_center_m) / GOAL_SCALE_M
         ws_hi = (np.asarray(cfg["workspace"]["max_m"], float) + 1.0 - self.goal_center_m) / GOAL_SCALE_M
         goal = gym.spaces.Box(ws_lo.astype(np.float32), ws_hi.astype(np.float32), (3,), np.float32)
@@ -80,6 +98,7 @@ class ReachGoalEnv(gym.Env):
 
     def _obs(self, raw: np.ndarray) -> dict[str, np.ndarray]:
         raw = np.asarray(raw, np.float64)
+        self._tcp_m = raw[14:17].copy()
         achieved = self._goal(raw[14:17])
         obs = np.concatenate([raw[0:7] / np.pi, raw[7:14] / self._vel, achieved, raw[23:26]]).astype(np.float32)
         return {"observation": obs, "achieved_goal": achieved, "desired_goal": self._goal(raw[17:20])}
@@ -106,8 +125,17 @@ class ReachGoalEnv(gym.Env):
         raw, info = self.env.reset(seed=seed, options=options)
         return self._obs(raw), info
 
+    def clipped_action(self, action) -> np.ndarray:
+        """The action the wrapped env receives: ``action`` (clipped to [−1, 1]) with the TCP target
+        it commands kept inside the shrunk workspace (``clip_to_workspace``)."""
+        a = np.clip(np.asarray(action, np.float64).reshape(3), -1.0, 1.0)
+        if not self.clip_to_workspace or self._tcp_m is None:
+            return a.astype(np.float32)
+        target = np.clip(self._tcp_m + a * self.max_step_m, self._clip_lo, self._clip_hi)
+        return np.clip((target - self._tcp_m) / self.max_step_m, -1.0, 1.0).astype(np.float32)
+
     def step(self, action):
-        raw, _, terminated, truncated, info = self.env.step(action)
+        raw, _, terminated, truncated, info = self.env.step(self.clipped_action(action))
         obs = self._obs(raw)
         reward = self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
         return obs, float(reward), terminated, truncated, info
