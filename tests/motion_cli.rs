@@ -286,18 +286,32 @@ fn plan_with_a_scene_says_which_planner_made_the_trajectory() {
     let (o, j) = json(&[], &dir.join("free"));
     assert!(o.status.success(), "{o:?}");
     assert_eq!(j.unwrap()["planner"], "policy");
+    // With obstacles the embedded obstacle policy plans, and goes around the wall.
     let (o, j) = json(&["--scene", scene.to_str().unwrap()], &dir.join("wall"));
+    assert!(o.status.success(), "{o:?}");
+    let j = j.unwrap();
+    assert_eq!(j["planner"], "policy", "{j}");
+    assert!(j["policy_rejected"].is_null(), "{j}");
+    assert!(j["min_clearance_m"].as_f64().unwrap() > 0.0);
+    // The free-space default drives through the wall: `auto` falls back and says why.
+    let default = Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/default");
+    let free_policy = [
+        "--scene",
+        scene.to_str().unwrap(),
+        "--policy",
+        default.to_str().unwrap(),
+    ];
+    let (o, j) = json(&free_policy, &dir.join("wall-default"));
     assert!(o.status.success(), "{o:?}");
     let j = j.unwrap();
     assert_ne!(j["planner"], "policy");
     assert!(j["min_clearance_m"].as_f64().unwrap() > 0.0);
     assert!(j["policy_rejected"].as_str().unwrap().contains("collides"));
-    // The policy alone is refused (exit 3: no plan, not bad input) and writes nothing.
+    // That policy alone is refused (exit 3: no plan, not bad input) and writes nothing.
     let out = dir.join("policy");
-    let (o, _) = json(
-        &["--scene", scene.to_str().unwrap(), "--planner", "policy"],
-        &out,
-    );
+    let mut alone = free_policy.to_vec();
+    alone.extend(["--planner", "policy"]);
+    let (o, _) = json(&alone, &out);
     assert_eq!(o.status.code(), Some(3), "{o:?}");
     assert!(files_in(&out).is_empty());
 }

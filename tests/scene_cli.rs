@@ -170,3 +170,106 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/dir"));
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
 }
+
+/// `plan --scene` on held-out problems with the embedded obstacle policy alone (`--planner
+/// policy`, no fallback): it is the policy used when the scene has obstacles (the same bytes as
+/// with `--policy policies/obstacles`), it plans these six held-out bin problems (93 of 100 in
+/// BENCHMARKS), and every written joint sample and the motion between consecutive samples is free
+/// when re-checked here every 0.005 rad with the planner's collision model of the scene.
+#[test]
+fn plan_scene_uses_the_embedded_obstacle_policy_on_held_out_problems() {
+    use m2acd_planner::auto::scene_model;
+    use m2acd_scene::Scene;
+
+    let dir = scratch("obstacle-policy");
+    let policy = m2acd::obstacle_policy().unwrap();
+    let explicit = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/obstacles");
+    for seed in 0..6 {
+        let file = dir.join(format!("bin{seed}.json"));
+        let seed_s = seed.to_string();
+        let out = run(&[
+            "scene",
+            "generate",
+            "--family",
+            "bin",
+            "--seed",
+            &seed_s,
+            "--test",
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+        let (a, b) = (dir.join(format!("a{seed}")), dir.join(format!("b{seed}")));
+        let out = run(&[
+            "plan",
+            "--scene",
+            file.to_str().unwrap(),
+            "--planner",
+            "policy",
+            "--json",
+            "--out",
+            a.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "bin {seed}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["planner"], "policy", "bin {seed}: {v}");
+        assert_eq!(v["success"], true, "bin {seed}: {v}");
+        let out = run(&[
+            "plan",
+            "--scene",
+            file.to_str().unwrap(),
+            "--planner",
+            "policy",
+            "--out",
+            b.to_str().unwrap(),
+            "--policy",
+            explicit.to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+        let traj = std::fs::read_to_string(a.join("joint_trajectory.csv")).unwrap();
+        assert_eq!(
+            traj,
+            std::fs::read_to_string(b.join("joint_trajectory.csv")).unwrap()
+        );
+        // Independent re-check of the written trajectory against the scene.
+        let scene = Scene::from_file(&file).unwrap();
+        let model = scene_model(&policy, &scene).unwrap();
+        let mut ws = model.workspace();
+        let rows: Vec<Vec<f64>> = traj
+            .lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .skip(1)
+                    .take(7)
+                    .map(|s| s.parse().unwrap())
+                    .collect()
+            })
+            .collect();
+        assert!(rows.len() > 10);
+        for w in rows.windows(2) {
+            let step = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(x, y)| (y - x).abs())
+                .fold(0.0, f64::max);
+            let n = ((step / 0.005).ceil() as usize).max(1);
+            for k in 0..=n {
+                let t = k as f64 / n as f64;
+                let q: Vec<f64> = w[0]
+                    .iter()
+                    .zip(&w[1])
+                    .map(|(x, y)| x + (y - x) * t)
+                    .collect();
+                assert!(
+                    model.is_valid(&mut ws, &q).unwrap(),
+                    "bin {seed}: contact at {q:?}"
+                );
+            }
+        }
+    }
+}

@@ -48,7 +48,8 @@ pub enum McapProfileArg {
 /// Options shared by `plan` and `replay`.
 #[derive(Debug, Clone, Args)]
 pub struct OutputArgs {
-    /// Policy directory with policy.json + policy.safetensors (default: the embedded policy).
+    /// Policy directory with policy.json + policy.safetensors (default: the embedded policy;
+    /// with a `--scene` that has obstacles, the embedded obstacle policy).
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// How the raw TCP path is smoothed.
@@ -137,8 +138,15 @@ fn three(v: &[f64]) -> [f64; 3] {
 
 impl OutputArgs {
     fn policy(&self) -> Result<Policy, CliError> {
+        self.policy_for(&Scene::new())
+    }
+
+    /// `--policy`, else the embedded policy for `scene`: the obstacle policy when it has
+    /// obstacles, the free-space default otherwise.
+    fn policy_for(&self, scene: &Scene) -> Result<Policy, CliError> {
         Ok(match &self.policy {
             Some(dir) => Policy::load_dir(dir)?,
+            None if !scene.obstacles.is_empty() => m2acd::obstacle_policy()?,
             None => m2acd::default_policy()?,
         })
     }
@@ -318,7 +326,11 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
         "target_m",
         "target",
     )?;
-    let policy = args.output.policy()?;
+    let scene = match &args.scene {
+        Some(p) => Scene::from_file(p)?,
+        None => Scene::new(),
+    };
+    let policy = args.output.policy_for(&scene)?;
     let request = PlanRequest {
         start_m,
         start_rpy_rad: args.start_rpy.as_deref().map(three),
@@ -327,10 +339,6 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
         limits: args.output.limits(),
     };
     let planner: PlannerChoice = args.planner.parse().map_err(CliError::Argument)?;
-    let scene = match &args.scene {
-        Some(p) => Scene::from_file(p)?,
-        None => Scene::new(),
-    };
     let mut options = SceneOptions {
         planner,
         ..SceneOptions::default()

@@ -33,3 +33,14 @@ pub fn default_policy() -> Result<Policy, PolicyError> {
         include_bytes!("../../../policies/default/policy.safetensors"),
     )
 }
+
+/// The embedded obstacle policy (`policies/obstacles/`, trained by `m2acd-train` on the scene
+/// families of `m2acd/SCR3ReachObstaclesKinematic-v0`; it observes the obstacle encoding, 42
+/// values). `m2acd plan --scene` starts with it when the scene has obstacles; its command, seed
+/// and commit are recorded in its `policy.json` and in the README.
+pub fn obstacle_policy() -> Result<Policy, PolicyError> {
+    Policy::from_bytes(
+        include_bytes!("../../../policies/obstacles/policy.json"),
+        include_bytes!("../../../policies/obstacles/policy.safetensors"),
+    )
+}
