@@ -139,6 +139,15 @@ pub enum ScenePlanError {
 }
 
 impl ScenePlanError {
+    /// A planner rejected its own result in its final check (a bug of the certification, not
+    /// of the request): [`MotionError::Internal`] or the timed trajectory's check.
+    pub fn is_internal(&self) -> bool {
+        matches!(
+            self,
+            ScenePlanError::Internal(_) | ScenePlanError::Motion(MotionError::Internal(_))
+        )
+    }
+
     /// The request itself is at fault (CLI exit code 2); `false` when the planners ran out of
     /// budget or rejected their own result (exit code 3) or on an internal error.
     pub fn is_bad_input(&self) -> bool {
@@ -271,35 +280,27 @@ pub fn plan_in_scene(
         ),
         rotation,
     );
-    let mplan = motion::motion_plan(
-        &model,
-        &MotionRequest {
-            start_rad: start_q,
-            goal: Goal::Pose(target),
-        },
-        &options.motion,
-    )?;
     let limits = options
         .joint_limits
         .clone()
         .unwrap_or_else(|| JointLimits::from_robot(&robot));
-    // The timed samples lie on a spline near the checked polyline: checked again, with the
-    // spline pulled closer to the polyline until they pass.
-    let mut timing = options.timing.clone();
-    let mut traj = None;
-    for _ in 0..4 {
-        let t = time_optimal(&mplan.path_rad, &limits, &timing)?;
-        if first_collision(&model, &t.q_rad)?.is_none() {
-            traj = Some(t);
-            break;
+    let goal = MotionRequest {
+        start_rad: start_q,
+        goal: Goal::Pose(target),
+    };
+    // A path that the final check rejects (an internal error: the search certified it on the
+    // SCR3's cylinder pairs, whose distances rest partly on parry's, BENCHMARKS "100 held-out
+    // problems per family") is planned again with the next seeds, up to `RRT_RETRIES` more
+    // times, each with the full search budget. The first attempt is the seed's plan as before;
+    // nothing colliding is ever returned.
+    let mut attempt = 0;
+    let (mplan, traj) = loop {
+        let mut motion_options = options.motion.clone();
+        motion_options.seed = options.motion.seed.wrapping_add(attempt);
+        match rrt_attempt(&model, &goal, &motion_options, &limits, &options.timing) {
+            Err(e) if e.is_internal() && attempt < RRT_RETRIES => attempt += 1,
+            other => break other?,
         }
-        let tol = timing.polyline_tolerance_rad.unwrap_or(0.04);
-        timing.polyline_tolerance_rad = Some(tol / 4.0);
-    }
-    let Some(traj) = traj else {
-        return Err(ScenePlanError::Internal(
-            "the timed RRT-Connect trajectory collides even close to its checked path".into(),
-        ));
     };
     let mut ws = model.workspace();
     let min_clearance_m = motion::min_clearance(&model, &mut ws, &traj.q_rad)?;
@@ -316,6 +317,34 @@ pub fn plan_in_scene(
         min_clearance_m,
         policy_rejected,
     })
+}
+
+/// More RRT-Connect attempts (with the next seeds) after a path that fails the final check.
+const RRT_RETRIES: u64 = 2;
+
+/// One RRT-Connect attempt: the motion plan, then its time-optimal timing. The timed samples
+/// lie on a spline near the checked polyline: checked again, with the spline pulled closer to
+/// the polyline until they pass.
+fn rrt_attempt(
+    model: &CollisionModel,
+    goal: &MotionRequest,
+    motion_options: &MotionOptions,
+    limits: &JointLimits,
+    timing: &TimingOptions,
+) -> Result<(motion::MotionPlan, JointTrajectory), ScenePlanError> {
+    let mplan = motion::motion_plan(model, goal, motion_options)?;
+    let mut timing = timing.clone();
+    for _ in 0..4 {
+        let t = time_optimal(&mplan.path_rad, limits, &timing)?;
+        if first_collision(model, &t.q_rad)?.is_none() {
+            return Ok((mplan, t));
+        }
+        let tol = timing.polyline_tolerance_rad.unwrap_or(0.04);
+        timing.polyline_tolerance_rad = Some(tol / 4.0);
+    }
+    Err(ScenePlanError::Internal(
+        "the timed RRT-Connect trajectory collides even close to its checked path".into(),
+    ))
 }
 
 /// A [`Plan`] from a joint path and its timed trajectory (the RRT-Connect branch).

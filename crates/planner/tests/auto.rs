@@ -198,3 +198,37 @@ fn scene_family_problems_that_broke_conservative_advancement_plan() {
         assert!((tcp - nalgebra::Vector3::from(p.target_m)).norm() < 0.01);
     }
 }
+
+/// Held-out problems of the 600-problem run where RRT-Connect's first attempt (seed 0) returns
+/// a path that its own final check rejects ("segment 10 of the final path collides", "the timed
+/// RRT-Connect trajectory collides even close to its checked path"): `plan_in_scene` plans them
+/// again with the next seeds, and the trajectory it returns is free when re-checked here every
+/// 0.005 rad. Without the retry each of these is an internal error.
+#[test]
+fn a_path_the_final_check_rejects_is_planned_again_with_the_next_seed() {
+    use m2acd_sim::families::TEST_SEED_OFFSET;
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+    let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let policy = default_policy().unwrap();
+    for (family, seed) in [(Family::Cage, 55), (Family::Cage, 85), (Family::Shelf, 24)] {
+        let p = gen.generate(family, TEST_SEED_OFFSET + seed).unwrap();
+        let options = SceneOptions {
+            planner: PlannerChoice::RrtConnect,
+            ..SceneOptions::default()
+        };
+        let sp = plan_in_scene(&policy, &request(p.start_m, p.target_m), &p.scene, &options)
+            .unwrap_or_else(|e| panic!("{} {seed}: {e}", family.name()));
+        let model = scene_model(&policy, &p.scene).unwrap();
+        assert!(
+            trajectory_free(&model, &sp.plan),
+            "{} {seed}: the trajectory collides",
+            family.name()
+        );
+        let end = sp.plan.tcp_path.last().unwrap().position_m;
+        let e: f64 = (0..3)
+            .map(|k| (end[k] - p.target_m[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(e < 0.01, "{} {seed}: ends {e} m away", family.name());
+    }
+}
