@@ -295,7 +295,7 @@ pub fn plan_in_scene(
     // nothing colliding is ever returned.
     let mut attempt = 0;
     let (mplan, traj) = loop {
-        let mut motion_options = options.motion.clone();
+        let mut motion_options = options.motion;
         motion_options.seed = options.motion.seed.wrapping_add(attempt);
         match rrt_attempt(&model, &goal, &motion_options, &limits, &options.timing) {
             Err(e) if e.is_internal() && attempt < RRT_RETRIES => attempt += 1,
