@@ -48,6 +48,34 @@ fn trajectory_free(model: &CollisionModel, plan: &Plan) -> bool {
     })
 }
 
+/// Distance from the last TCP sample of `plan` to `target_m`, m.
+fn end_error_m(plan: &Plan, target_m: [f64; 3]) -> f64 {
+    let end = plan.tcp_path.last().unwrap().position_m;
+    (0..3)
+        .map(|k| (end[k] - target_m[k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// RRT-Connect alone (`plan_in_scene`, default options) on held-out problem `seed` of `family`.
+fn rrt_on_held_out(
+    gen: &m2acd_sim::ProblemGenerator,
+    policy: &m2acd_planner::Policy,
+    family: m2acd_sim::Family,
+    seed: u64,
+) -> (m2acd_sim::Problem, m2acd_planner::auto::ScenePlan) {
+    let p = gen
+        .generate(family, m2acd_sim::families::TEST_SEED_OFFSET + seed)
+        .unwrap();
+    let options = SceneOptions {
+        planner: PlannerChoice::RrtConnect,
+        ..SceneOptions::default()
+    };
+    let sp = plan_in_scene(policy, &request(p.start_m, p.target_m), &p.scene, &options)
+        .unwrap_or_else(|e| panic!("{} {seed}: {e}", family.name()));
+    (p, sp)
+}
+
 #[test]
 fn a_wall_in_the_way_makes_auto_fall_back_and_the_result_is_free() {
     let policy = default_policy().unwrap();
@@ -72,11 +100,7 @@ fn a_wall_in_the_way_makes_auto_fall_back_and_the_result_is_free() {
     );
     assert!(trajectory_free(&model, &out.plan));
     assert!(out.min_clearance_m > 0.0);
-    let end = out.plan.tcp_path.last().unwrap().position_m;
-    let e: f64 = (0..3)
-        .map(|k| (end[k] - req.target_m[k]).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let e = end_error_m(&out.plan, req.target_m);
     assert!(e < 1e-6, "ends {e} m from the target");
     // `policy` alone refuses; `rrt-connect` alone gives the same plan as the fallback.
     let only = SceneOptions {
@@ -141,11 +165,7 @@ fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot_
             by_policy += 1;
         }
         assert!(trajectory_free(&model, &out.plan), "{:?}", req.target_m);
-        let end = out.plan.tcp_path.last().unwrap().position_m;
-        let e: f64 = (0..3)
-            .map(|k| (end[k] - req.target_m[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let e = end_error_m(&out.plan, req.target_m);
         assert!(
             e <= 0.0101,
             "{:?} -> {:?} ends {e} m away",
@@ -169,7 +189,6 @@ fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot_
 /// Each must now plan, and its trajectory must be free when re-checked independently.
 #[test]
 fn scene_family_problems_that_broke_conservative_advancement_plan() {
-    use m2acd_sim::families::TEST_SEED_OFFSET;
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
     let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
     let policy = default_policy().unwrap();
@@ -179,13 +198,7 @@ fn scene_family_problems_that_broke_conservative_advancement_plan() {
         (Family::Wall, 15),
         (Family::Clutter, 12),
     ] {
-        let p = gen.generate(family, TEST_SEED_OFFSET + seed).unwrap();
-        let options = SceneOptions {
-            planner: PlannerChoice::RrtConnect,
-            ..SceneOptions::default()
-        };
-        let sp = plan_in_scene(&policy, &request(p.start_m, p.target_m), &p.scene, &options)
-            .unwrap_or_else(|e| panic!("{} {seed}: {e}", family.name()));
+        let (p, sp) = rrt_on_held_out(&gen, &policy, family, seed);
         let model = gen.model_with(&p.scene).unwrap();
         let mut ws = model.workspace();
         for w in sp.plan.joints.windows(2) {
@@ -206,29 +219,18 @@ fn scene_family_problems_that_broke_conservative_advancement_plan() {
 /// 0.005 rad. Without the retry each of these is an internal error.
 #[test]
 fn a_path_the_final_check_rejects_is_planned_again_with_the_next_seed() {
-    use m2acd_sim::families::TEST_SEED_OFFSET;
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
     let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
     let policy = default_policy().unwrap();
     for (family, seed) in [(Family::Cage, 55), (Family::Cage, 85), (Family::Shelf, 24)] {
-        let p = gen.generate(family, TEST_SEED_OFFSET + seed).unwrap();
-        let options = SceneOptions {
-            planner: PlannerChoice::RrtConnect,
-            ..SceneOptions::default()
-        };
-        let sp = plan_in_scene(&policy, &request(p.start_m, p.target_m), &p.scene, &options)
-            .unwrap_or_else(|e| panic!("{} {seed}: {e}", family.name()));
+        let (p, sp) = rrt_on_held_out(&gen, &policy, family, seed);
         let model = scene_model(&policy, &p.scene).unwrap();
         assert!(
             trajectory_free(&model, &sp.plan),
             "{} {seed}: the trajectory collides",
             family.name()
         );
-        let end = sp.plan.tcp_path.last().unwrap().position_m;
-        let e: f64 = (0..3)
-            .map(|k| (end[k] - p.target_m[k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let e = end_error_m(&sp.plan, p.target_m);
         assert!(e < 0.01, "{} {seed}: ends {e} m away", family.name());
     }
 }
