@@ -104,21 +104,30 @@ impl Swept {
         self.half_height * an.abs() + self.radius * across
     }
 
-    /// The point of the shape farthest along `n`.
+    /// The point of the (solid) shape nearest `y`: `y` itself inside.
     #[inline]
-    fn support(&self, n: &Vector3<f64>) -> Vector3<f64> {
-        let an = self.axis.dot(n);
-        let end = self.center + self.axis * (self.half_height * an.signum());
+    fn nearest_point(&self, y: &Vector3<f64>) -> Vector3<f64> {
+        let r = y - self.center;
+        let a = r.dot(&self.axis);
+        let ac = a.clamp(-self.half_height, self.half_height);
         if self.cylinder {
-            let radial = n - self.axis * an;
+            let radial = r - self.axis * a;
             let len = radial.norm();
-            if len > 1e-12 {
-                end + radial * (self.radius / len)
+            let radial = if len > self.radius {
+                radial * (self.radius / len)
             } else {
-                end
-            }
+                radial
+            };
+            self.center + self.axis * ac + radial
         } else {
-            end + n * (self.radius / n.norm().max(1e-300))
+            let on_axis = self.center + self.axis * ac;
+            let off = y - on_axis;
+            let len = off.norm();
+            if len > self.radius {
+                on_axis + off * (self.radius / len)
+            } else {
+                *y
+            }
         }
     }
 
@@ -162,45 +171,42 @@ pub(crate) fn swept_swept_bound(a: &Swept, b: &Swept) -> f64 {
     best
 }
 
-/// [`swept_swept_bound`] tightened, when it is not above `target`, by separating directions
-/// from a few support-point iterations (each direction's projection gap is a lower bound, so
-/// every iterate is safe): from the direction between the closest points of the two axes,
-/// repeatedly the direction between the shapes' support points along it. Stops once the
-/// bound exceeds `target`. Where the capsule and axis bounds are loose — a cylinder's flat
-/// end beside another's side, as the SCR3's wrist links sit tool-down — a few iterations
-/// find the gap.
+/// [`swept_swept_bound`] tightened, when it is not above `target` and one of the shapes is a
+/// cylinder (two capsules' bound is exact), by the gaps of the projections on the directions
+/// of the pairs that alternating projections between the two shapes visit, from the closest
+/// points of the two axes: `x_a ← P_a(x_b)`, `x_b ← P_b(x_a)`, `n = (x_b − x_a)/‖x_b − x_a‖`.
+/// The projections converge to a nearest pair of the two convex shapes, so the direction
+/// becomes the separating normal and the gap the distance (its error is of second order in
+/// the direction's); every iterate's gap is a lower bound, so nothing rests on convergence.
+/// Stops once the bound exceeds `target`, the points stop moving (`PROJECTION_TOL_M`) or after
+/// `PROJECTIONS` rounds. Where the capsule and axis bounds are loose — a cylinder's flat end
+/// beside another's side, as the SCR3's wrist links sit tool-down — this finds the gap.
 pub(crate) fn swept_swept_refined(a: &Swept, b: &Swept, target: f64) -> f64 {
     let mut best = swept_swept_bound(a, b);
-    if best > target {
+    if best > target || !(a.cylinder || b.cylinder) {
         return best;
     }
-    let (pa, pb) = segment_closest_points(
+    let (mut xa, mut xb) = segment_closest_points(
         &(a.center - a.axis * a.half_height),
         &(a.center + a.axis * a.half_height),
         &(b.center - b.axis * b.half_height),
         &(b.center + b.axis * b.half_height),
     );
     let d = b.center - a.center;
-    let mut n = pb - pa;
-    if n.norm() < 1e-9 {
-        n = d;
-    }
-    let len = n.norm();
-    if len < 1e-12 {
-        return best;
-    }
-    n /= len;
-    for _ in 0..8 {
-        best = best.max(d.dot(&n) - a.extent(&n) - b.extent(&n));
-        if best > target {
-            break;
-        }
-        let m = b.support(&-n) - a.support(&n);
+    for _ in 0..PROJECTIONS {
+        let moved = xa;
+        xa = a.nearest_point(&xb);
+        xb = b.nearest_point(&xa);
+        let m = xb - xa;
         let len = m.norm();
         if len < 1e-12 {
             break;
         }
-        n = m / len;
+        let n = m / len;
+        best = best.max(d.dot(&n) - a.extent(&n) - b.extent(&n));
+        if best > target || (xa - moved).norm() < PROJECTION_TOL_M {
+            break;
+        }
     }
     best
 }
@@ -254,6 +260,140 @@ pub(crate) fn box_swept_bound(h: &[f64; 3], s: &Swept) -> f64 {
     };
     let along_axis = s.center.dot(a).abs() - own - box_along_axis;
     faces.max(along_axis)
+}
+
+/// The parameter `t ∈ [0, 1]` of the point of the segment `p → q` nearest the box of half
+/// extents `h` (centred, axis-aligned), and that point's distance from the box (0 inside).
+///
+/// The squared distance `f(t) = Σᵢ max(|pᵢ + t dᵢ| − hᵢ, 0)²` (`d = q − p`) is convex and
+/// piecewise quadratic, with breaks where a coordinate crosses a face plane (`pᵢ + t dᵢ = ±hᵢ`,
+/// at most six). On each piece the active coordinates are fixed, `f(t) = A t² + 2B t + C`,
+/// and its minimum on the piece is at `clamp(−B/A)`: the exact minimum is the smallest of
+/// these (at most seven pieces).
+pub(crate) fn segment_box_nearest(h: &[f64; 3], p: &Vector3<f64>, q: &Vector3<f64>) -> (f64, f64) {
+    let d = q - p;
+    let mut breaks = [0.0f64; 8];
+    breaks[0] = 0.0;
+    let mut n = 1;
+    for i in 0..3 {
+        if d[i] != 0.0 {
+            for face in [-h[i], h[i]] {
+                let t = (face - p[i]) / d[i];
+                if t > 0.0 && t < 1.0 {
+                    breaks[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    breaks[n] = 1.0;
+    n += 1;
+    breaks[..n].sort_unstable_by(f64::total_cmp);
+    let gap2 = |t: f64| -> f64 {
+        (0..3)
+            .map(|i| {
+                let e = ((p[i] + t * d[i]).abs() - h[i]).max(0.0);
+                e * e
+            })
+            .sum()
+    };
+    let (mut best_t, mut best) = (0.0, gap2(0.0));
+    for w in breaks[..n].windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let tm = 0.5 * (t0 + t1);
+        let (mut a, mut b) = (0.0, 0.0);
+        for i in 0..3 {
+            let x = p[i] + tm * d[i];
+            let offset = if x > h[i] {
+                p[i] - h[i]
+            } else if x < -h[i] {
+                p[i] + h[i]
+            } else {
+                continue;
+            };
+            a += d[i] * d[i];
+            b += offset * d[i];
+        }
+        let t = if a > 0.0 { (-b / a).clamp(t0, t1) } else { t0 };
+        for t in [t, t1] {
+            let g = gap2(t);
+            if g < best {
+                (best_t, best) = (t, g);
+            }
+        }
+    }
+    (best_t, best.sqrt())
+}
+
+/// Alternating projections tried by the refined bounds.
+const PROJECTIONS: usize = 48;
+
+/// Alternating projections stop once a point moves less than this, m.
+const PROJECTION_TOL_M: f64 = 1e-7;
+
+/// The half extent of the box of half extents `h` along the unit direction `n`.
+#[inline]
+fn box_extent(h: &[f64; 3], n: &Vector3<f64>) -> f64 {
+    h[0] * n.x.abs() + h[1] * n.y.abs() + h[2] * n.z.abs()
+}
+
+/// [`box_swept_bound`] tightened, when it is not above `target`:
+///
+/// 1. **The capsule bound, exact.** The segment's distance `s` from the box
+///    ([`segment_box_nearest`]) less the radius is the capsule's signed distance exactly when
+///    `s > 0`, and a lower bound of the cylinder's inside it.
+/// 2. **A cylinder's separating directions.** Alternating projections between the box and
+///    the cylinder from the segment's point nearest the box (`y ← clamp(x)`, `x ← P(y)`), and
+///    the gap of the projections on each direction `(x − y)/‖x − y‖` they visit, as in
+///    [`swept_swept_refined`]. This recovers what the capsule loses at a cylinder's flat end
+///    beside a box's edge.
+///
+/// Stops once the bound exceeds `target`. Every value returned is a lower bound of the signed
+/// distance; nothing rests on an iterative solver's convergence.
+pub(crate) fn box_swept_refined(h: &[f64; 3], s: &Swept, target: f64) -> f64 {
+    let mut best = box_swept_bound(h, s);
+    if best > target {
+        return best;
+    }
+    let (p, q) = (
+        s.center - s.axis * s.half_height,
+        s.center + s.axis * s.half_height,
+    );
+    let (t, seg) = segment_box_nearest(h, &p, &q);
+    if seg <= 1e-9 {
+        return best;
+    }
+    best = best.max(seg - s.radius);
+    if !s.cylinder || best > target {
+        return best;
+    }
+    // Alternating projections between the two convex sets converge to a nearest pair; the
+    // gap along the direction of any pair is a lower bound, and it is tight once the
+    // direction is (its error is of second order in the angle).
+    let clamp = |x: &Vector3<f64>| {
+        Vector3::new(
+            x.x.clamp(-h[0], h[0]),
+            x.y.clamp(-h[1], h[1]),
+            x.z.clamp(-h[2], h[2]),
+        )
+    };
+    let mut x = p + (q - p) * t;
+    for _ in 0..PROJECTIONS {
+        let y = clamp(&x);
+        let moved = x;
+        x = s.nearest_point(&y);
+        let m = x - y;
+        let len = m.norm();
+        if len < 1e-12 {
+            break;
+        }
+        let n = m / len;
+        best = best.max(s.center.dot(&n) - s.extent(&n) - box_extent(h, &n));
+        if best > target || (x - moved).norm() < PROJECTION_TOL_M {
+            break;
+        }
+    }
+    best
 }
 
 #[cfg(test)]
@@ -327,6 +467,17 @@ mod tests {
     /// The smallest signed distance from `other` (at the origin) of points sampled densely
     /// on the surface of the cylinder/capsule `shape` at `pose` (a few 1e-5 m long at most).
     fn sampled_gap(shape: &Shape, pose: &Isometry3<f64>, other: &Shape) -> f64 {
+        sampled_gap_at(shape, pose, other, 720, 400)
+    }
+
+    /// [`sampled_gap`] with `nt` angles and `nz` steps along the axis and across the ends.
+    fn sampled_gap_at(
+        shape: &Shape,
+        pose: &Isometry3<f64>,
+        other: &Shape,
+        nt: usize,
+        nz: usize,
+    ) -> f64 {
         let s = swept(shape, pose);
         let helper = if s.axis.x.abs() < 0.9 {
             Vector3::x()
@@ -340,7 +491,6 @@ mod tests {
             let d = other.signed_distance(&p.into()).unwrap();
             nearest = nearest.min(d);
         };
-        let (nt, nz) = (720, 400);
         for i in 0..nt {
             let th = std::f64::consts::TAU * i as f64 / nt as f64;
             let radial = u * th.cos() + v * th.sin();
@@ -553,5 +703,158 @@ mod tests {
             }
         }
         assert!(nearest >= lb && nearest < lb + 1e-4, "{nearest} vs {lb}");
+    }
+
+    /// The segment–box distance against the minimum over 200,001 points of the segment, on
+    /// random segments inside, across and beside random boxes.
+    #[test]
+    fn segment_box_nearest_matches_dense_sampling() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut v = |spread: f64| {
+            Vector3::new(
+                rng.random_range(-spread..spread),
+                rng.random_range(-spread..spread),
+                rng.random_range(-spread..spread),
+            )
+        };
+        let mut inside = 0;
+        for case in 0..400 {
+            let e = v(0.3);
+            let h = [e.x.abs() + 0.01, e.y.abs() + 0.01, e.z.abs() + 0.01];
+            let (p, q) = if case % 10 == 0 {
+                let p = v(0.5);
+                (p, p) // a point
+            } else {
+                (v(0.5), v(0.5))
+            };
+            let (t, d) = segment_box_nearest(&h, &p, &q);
+            let at = |t: f64| {
+                let x = p + (q - p) * t;
+                crate::shape::sdf_box(&h, x.x, x.y, x.z).max(0.0)
+            };
+            assert!((0.0..=1.0).contains(&t));
+            assert!(
+                (at(t) - d).abs() < 1e-12,
+                "the point at t is {} away, not {d}",
+                at(t)
+            );
+            let n = 200_000;
+            let brute = (0..=n)
+                .map(|i| at(i as f64 / n as f64))
+                .fold(f64::INFINITY, f64::min);
+            // The sampled minimum is never below the exact one, and within a sample of it.
+            assert!(d <= brute + 1e-12, "{d} > sampled {brute}");
+            assert!(
+                brute - d <= (q - p).norm() / n as f64 + 1e-12,
+                "{d} vs sampled {brute}"
+            );
+            inside += (d == 0.0) as usize;
+        }
+        assert!(inside > 20 && inside < 300, "{inside} of 400 touch the box");
+    }
+
+    /// The refined box bound never exceeds the distance of densely sampled surface points
+    /// (which is never below the true distance), and is tight: for cylinders and capsules
+    /// more than 5 mm from a box, within 1 mm of the sampled distance in nearly every pose,
+    /// where the separating axes alone are not.
+    #[test]
+    fn refined_box_bound_is_sound_and_tight() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let shapes = [
+            Shape::Cylinder {
+                radius_m: 0.06,
+                half_height_m: 0.12,
+            },
+            Shape::Cylinder {
+                radius_m: 0.2,
+                half_height_m: 0.01,
+            },
+            Shape::Capsule {
+                radius_m: 0.05,
+                half_height_m: 0.2,
+            },
+        ];
+        let boxes = [[0.3, 0.02, 0.2], [0.05, 0.05, 0.05], [0.4, 0.15, 0.01]];
+        let (mut n, mut tight, mut plain_tight) = (0, 0, 0);
+        for case in 0..900 {
+            let shape = &shapes[case % 3];
+            let h = boxes[(case / 3) % 3];
+            let local = pose(&mut rng, 0.45);
+            let s = swept(shape, &local);
+            let plain = box_swept_bound(&h, &s);
+            let refined = box_swept_refined(&h, &s, f64::INFINITY);
+            assert!(refined >= plain);
+            let bx = Shape::Box { half_extents_m: h };
+            // Coarse sampling first: only pairs near the box need the dense one.
+            let coarse = sampled_gap_at(shape, &local, &bx, 90, 40);
+            if coarse > 0.1 {
+                assert!(refined <= coarse + 1e-12, "{refined} > sampled {coarse}");
+                continue;
+            }
+            let g = sampled_gap_at(shape, &local, &bx, 720, 400);
+            assert!(refined <= g + 1e-9, "bound {refined} > sampled gap {g}");
+            if g > 0.005 {
+                n += 1;
+                tight += (g - refined < 1e-3) as usize;
+                plain_tight += (g - plain < 1e-3) as usize;
+            }
+        }
+        assert!(n > 60, "{n} near pairs");
+        assert!(tight * 100 >= n * 97, "refined within 1 mm: {tight} of {n}");
+        assert!(
+            plain_tight * 100 < n * 85,
+            "separating axes within 1 mm: {plain_tight} of {n}"
+        );
+    }
+
+    /// The refined bound of two cylinders (or a cylinder and a capsule) never exceeds the
+    /// distance of densely sampled surface points of one from the other, and is tight: within
+    /// 1 mm of it for nearly every pair more than 5 mm apart.
+    #[test]
+    fn refined_swept_bound_is_sound_and_tight() {
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let shapes = [
+            Shape::Cylinder {
+                radius_m: 0.06,
+                half_height_m: 0.12,
+            },
+            Shape::Cylinder {
+                radius_m: 0.035,
+                half_height_m: 0.025,
+            },
+            Shape::Capsule {
+                radius_m: 0.05,
+                half_height_m: 0.2,
+            },
+        ];
+        let (mut n, mut tight, mut plain_tight) = (0, 0, 0);
+        for case in 0..900 {
+            let (sa, sb) = (&shapes[case % 3], &shapes[(case / 3) % 2]);
+            let (pa, pb) = (pose(&mut rng, 0.25), pose(&mut rng, 0.25));
+            let (a, b) = (swept(sa, &pa), swept(sb, &pb));
+            let plain = swept_swept_bound(&a, &b);
+            let refined = swept_swept_refined(&a, &b, f64::INFINITY);
+            assert!(refined >= plain);
+            // `sb` is a cylinder at the origin in `sb`'s frame: sample `sa`'s surface there.
+            let local = pb.inverse() * pa;
+            let coarse = sampled_gap_at(sa, &local, sb, 90, 40);
+            if coarse > 0.1 {
+                assert!(refined <= coarse + 1e-12, "{refined} > sampled {coarse}");
+                continue;
+            }
+            let g = sampled_gap_at(sa, &local, sb, 720, 400);
+            assert!(refined <= g + 1e-9, "bound {refined} > sampled gap {g}");
+            if g > 0.005 {
+                n += 1;
+                tight += (g - refined < 1e-3) as usize;
+                plain_tight += (g - plain < 1e-3) as usize;
+            }
+        }
+        assert!(n > 60, "{n} near pairs");
+        assert!(tight * 100 >= n * 97, "refined within 1 mm: {tight} of {n}");
+        assert!(
+            plain_tight * 100 < n * 85,
+            "capsule and axes within 1 mm: {plain_tight} of {n}"
+        );
     }
 }

@@ -31,7 +31,7 @@
 //! in most configurations); then link balls, each shape's ball against the other link's, and
 //! the shape pairs, squared distances first. A pair parry
 //! would answer (cylinders, capsules, boxes, meshes) is first bounded in closed form (capsule,
-//! separating-axis and support-point lower bounds): it is skipped when the lower bound clears
+//! separating-axis and alternating-projection lower bounds, `bounds`): it is skipped when the lower bound clears
 //! the threshold by `PARRY_MARGIN_M` (0.1 mm), and in contact tests called touching when an
 //! upper bound shows 2 mm of overlap. parry's distances are never short (its witnesses are
 //! points of the shapes) but its GJK sometimes reports 0 for pairs millimetres apart (1 in
@@ -62,7 +62,7 @@ use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d::shape::SharedShape;
 
 use crate::bounds::{
-    box_swept_bound, box_swept_upper, swept_swept_refined, swept_swept_upper, Swept,
+    box_swept_refined, box_swept_upper, swept_swept_refined, swept_swept_upper, Swept,
 };
 use crate::error::CollisionError;
 use crate::geometry::{srdf_disabled_pairs, RobotGeometry};
@@ -449,8 +449,9 @@ pub struct CollisionWorkspace {
     certified: Vec<bool>,
     /// `sweep[c]`: Σ rᵢ|Δqᵢ| over the joints above chain link `c` ([`CollisionModel::safe_step`]).
     sweep: Vec<f64>,
-    /// Pairs parry answers report a shortened distance (set by [`CollisionModel::safe_step`]:
-    /// parry's positive distances can be long).
+    /// Set by [`CollisionModel::safe_step`] (parry's positive distances can be long): pairs
+    /// with closed-form bounds report their lower bound without asking parry, the others a
+    /// shortened parry distance.
     lower_bounds_only: bool,
 }
 
@@ -946,7 +947,7 @@ impl CollisionModel {
         k: usize,
         o: usize,
         target: f64,
-    ) -> (f64, f64) {
+    ) -> Option<(f64, f64)> {
         let ob = &self.obstacles[o];
         if let Some(s) = self.shape_swept(ws, k) {
             if let Sdf::Box(h) = ob.sdf {
@@ -955,13 +956,16 @@ impl CollisionModel {
                     axis: ob.inv_rot * s.axis,
                     ..s
                 };
-                return (box_swept_bound(&h, &local), box_swept_upper(&h, &local));
+                return Some((
+                    box_swept_refined(&h, &local, target),
+                    box_swept_upper(&h, &local),
+                ));
             }
             if let Some(t) = ob.swept() {
-                return (
+                return Some((
                     swept_swept_refined(&s, &t, target),
                     swept_swept_upper(&s, &t),
-                );
+                ));
             }
         } else if let (Shape::Box { half_extents_m }, Some(t)) = (&self.shapes[k].shape, ob.swept())
         {
@@ -971,12 +975,12 @@ impl CollisionModel {
                 axis: rt * t.axis,
                 ..t
             };
-            return (
-                box_swept_bound(half_extents_m, &local),
+            return Some((
+                box_swept_refined(half_extents_m, &local, target),
                 box_swept_upper(half_extents_m, &local),
-            );
+            ));
         }
-        (f64::NEG_INFINITY, f64::INFINITY)
+        None
     }
 
     /// The same for robot shapes `a` and `b` (both placed).
@@ -986,18 +990,18 @@ impl CollisionModel {
         a: usize,
         b: usize,
         target: f64,
-    ) -> (f64, f64) {
+    ) -> Option<(f64, f64)> {
         let (sa, sb) = (self.shape_swept(ws, a), self.shape_swept(ws, b));
         let (s, other) = match (sa, sb) {
             (Some(sa), Some(sb)) => {
-                return (
+                return Some((
                     swept_swept_refined(&sa, &sb, target),
                     swept_swept_upper(&sa, &sb),
-                );
+                ));
             }
             (Some(s), None) => (s, b),
             (None, Some(s)) => (s, a),
-            (None, None) => return (f64::NEG_INFINITY, f64::INFINITY),
+            (None, None) => return None,
         };
         if let Shape::Box { half_extents_m } = &self.shapes[other].shape {
             let rt = self.shape_rot(ws, other).transpose();
@@ -1006,12 +1010,12 @@ impl CollisionModel {
                 axis: rt * s.axis,
                 ..s
             };
-            (
-                box_swept_bound(half_extents_m, &local),
+            Some((
+                box_swept_refined(half_extents_m, &local, target),
                 box_swept_upper(half_extents_m, &local),
-            )
+            ))
         } else {
-            (f64::NEG_INFINITY, f64::INFINITY)
+            None
         }
     }
 
@@ -1041,8 +1045,9 @@ impl CollisionModel {
                 return d - radius_m;
             }
         }
-        let (lower, upper) = self.shape_obstacle_bounds(ws, k, o, cutoff + PARRY_MARGIN_M);
-        if lower > cutoff + PARRY_MARGIN_M {
+        let bounds = self.shape_obstacle_bounds(ws, k, o, cutoff + PARRY_MARGIN_M);
+        let (lower, upper) = bounds.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        if lower > cutoff + PARRY_MARGIN_M || (bounds.is_some() && rests_on_bounds(ws)) {
             return lower;
         }
         if !signed && upper < -OVERLAP_MARGIN_M {
@@ -1084,8 +1089,9 @@ impl CollisionModel {
                 other.signed_distance(&p).unwrap_or(f64::INFINITY) - radius_m
             }
             _ => {
-                let (lower, upper) = self.shape_shape_bounds(ws, a, b, cutoff + PARRY_MARGIN_M);
-                if lower > cutoff + PARRY_MARGIN_M {
+                let bounds = self.shape_shape_bounds(ws, a, b, cutoff + PARRY_MARGIN_M);
+                let (lower, upper) = bounds.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+                if lower > cutoff + PARRY_MARGIN_M || (bounds.is_some() && rests_on_bounds(ws)) {
                     return lower;
                 }
                 if !signed && upper < -OVERLAP_MARGIN_M {
@@ -1512,9 +1518,12 @@ impl CollisionModel {
     /// stays apart while `t < c / S_l`. A robot–robot pair `(a, b)` changes only through the
     /// joints between its links (the joints above both move them rigidly together):
     /// `S_ab = Σ_{i between a and b} rᵢ |dqᵢ|`. `t* = min over pairs of c / S`; the pairs are
-    /// culled by their bounds against the running minimum. Pairs without a closed form
-    /// (cylinders, capsules, boxes of the robot) use the larger of their closed-form lower
-    /// bound and 80 % of parry's distance, which can be long.
+    /// culled by their bounds against the running minimum. The pairs that parry answers in
+    /// other queries rest here on their closed-form lower bounds alone (cylinders and capsules
+    /// against each other and against boxes: the refined bounds of `bounds`, within a
+    /// millimetre of the true distance in nearly every pose), so the step is rigorous for
+    /// every pair of spheres, boxes, cylinders and capsules; only pairs with no closed-form
+    /// bound (meshes, box against box) use 80 % of parry's distance, which can be long.
     pub fn safe_step(
         &self,
         ws: &mut CollisionWorkspace,
@@ -1522,7 +1531,8 @@ impl CollisionModel {
         dq: &[f64],
     ) -> Result<f64, CollisionError> {
         // A step must not rest on distances that are long: parry's GJK distances run up to
-        // ~13 % long (see `bounds`), so the pairs it answers are shortened here (`shortened`).
+        // ~13 % long (see `bounds`), so pairs with closed-form bounds use those alone
+        // (`rests_on_bounds`) and the others are shortened (`shortened`).
         ws.lower_bounds_only = true;
         let step = self.safe_step_bounded(ws, q, dq);
         ws.lower_bounds_only = false;
@@ -1896,16 +1906,11 @@ fn compile_obstacles(scene: &Scene) -> Result<Vec<StaticObstacle>, CollisionErro
     Ok(obstacles)
 }
 
-/// How much of a positive parry distance conservative advancement trusts: parry 0.31's GJK
-/// distances run up to ~13 % long on the shapes we use (see `bounds`), so 80 %.
+/// How much of a positive parry distance conservative advancement trusts for a pair with no
+/// closed-form bound (meshes, box against box): parry 0.31's GJK distances run up to ~13 %
+/// long on the shapes we use (see `bounds`), so 80 %.
 const PARRY_TRUSTED_SHARE: f64 = 0.8;
 
-/// The distance conservative advancement may rest on for a pair parry answers with `d` and
-/// whose closed-form lower bound is `lower`: the larger of `lower` and the trusted share of a
-/// positive `d` (an overlap parry reports where `lower > 0` is one of its false contacts).
-/// Empirical for the parry part: every path the motion planner returns is re-validated at
-/// the model's resolution, so a step that trusted parry too far costs a failed plan, never a
-/// colliding one.
 /// What a query takes from parry's distance `d` of a pair with the closed-form lower bound
 /// `lower`. parry's distances are never short except its false contacts (0 for shapes apart),
 /// and `lower` is rigorous, so a parry value below it is replaced by it; `safe_step` further
@@ -1919,12 +1924,25 @@ fn parry_answer(ws: &CollisionWorkspace, lower: f64, d: f64) -> f64 {
     }
 }
 
+/// The distance conservative advancement may rest on for a pair without closed-form bounds
+/// that parry answers with `d` (`lower` is then `−∞`): the trusted share of a positive `d`.
+/// Empirical: every path the motion planner returns is re-validated at the model's
+/// resolution, so a step that trusted parry too far costs a failed plan, never a colliding
+/// one.
 fn shortened(lower: f64, d: f64) -> f64 {
     if d > 0.0 {
         lower.max(PARRY_TRUSTED_SHARE * d)
     } else {
         lower.max(d)
     }
+}
+
+/// Whether a query answers a pair that has closed-form bounds with its lower bound alone, not
+/// asking parry: in conservative advancement ([`CollisionModel::safe_step`]), which must never
+/// rest on a distance that is long.
+#[inline]
+fn rests_on_bounds(ws: &CollisionWorkspace) -> bool {
+    ws.lower_bounds_only
 }
 
 /// parry's distance (0 on overlap), or, with `signed`, minus the penetration depth.
