@@ -103,10 +103,12 @@ fn motion_plan_writes_the_path_and_the_trajectory() {
         "min_clearance_m",
         "files",
         "planner",
+        "attempts",
     ] {
         assert!(j.get(key).is_some(), "{key} missing in {j}");
     }
     assert_eq!(j["success"], true);
+    assert_eq!(j["attempts"], 1);
     assert!(j["min_clearance_m"].as_f64().unwrap() > 0.0);
     let path = std::fs::read_to_string(out.join("joint_path.csv")).unwrap();
     let header = path.lines().next().unwrap();

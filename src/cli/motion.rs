@@ -11,8 +11,9 @@ use clap::Args;
 use m2acd::output::ros2::record_joint_trajectory;
 use m2acd::output::{write_csv_files, write_csv_files_and_mcap, CsvFile};
 use m2acd_kinematics::Robot;
+use m2acd_planner::auto::{motion_plan_timed, ScenePlanError, TimedMotion};
 use m2acd_planner::motion::{self, Budget, Goal, MotionError, MotionOptions, MotionRequest};
-use m2acd_planner::timing::{time_optimal, JointLimits, TimingOptions};
+use m2acd_planner::timing::{JointLimits, TimingOptions};
 use m2acd_scene::{CollisionModel, CollisionOptions, MotionPlanRequest, Scene};
 use m2acd_sim::JointSampleRef;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
@@ -202,8 +203,20 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
         ..MotionOptions::default()
     };
     options.goal.position_only = position_only;
-    let result = motion::motion_plan(&model, &request, &options);
-    let plan = match result {
+    // The motion plan and its time-optimal timing under the joint limits, replanned with the
+    // next seeds when a final check rejects the path (`motion_plan_timed`).
+    let limits = JointLimits::from_robot(&robot);
+    let timing = TimingOptions {
+        polyline_tolerance_rad: Some(0.01),
+        ..TimingOptions::default()
+    };
+    let result = motion_plan_timed(&model, &request, &options, &limits, &timing);
+    let TimedMotion {
+        plan,
+        trajectory: traj,
+        attempts,
+        timing_time_s,
+    } = match result {
         Ok(p) => p,
         Err(e) => {
             if args.json {
@@ -212,37 +225,12 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
                     serde_json::json!({"success": false, "error": e.to_string()})
                 );
             }
-            return Err(motion_err(e));
+            return Err(match e {
+                ScenePlanError::Motion(e) => motion_err(e),
+                e => CliError::ScenePlan(e),
+            });
         }
     };
-    // Time-optimal timing under the joint limits; the samples lie on a spline close to the
-    // checked polyline and are checked again (the spline pulled closer until they pass).
-    let t_timing = std::time::Instant::now();
-    let limits = JointLimits::from_robot(&robot);
-    let mut timing = TimingOptions {
-        polyline_tolerance_rad: Some(0.01),
-        ..TimingOptions::default()
-    };
-    let mut ws = model.workspace();
-    let mut traj = None;
-    for _ in 0..4 {
-        let t = time_optimal(&plan.path_rad, &limits, &timing)
-            .map_err(|e| CliError::Argument(format!("timing: {e}")))?;
-        let free = t.q_rad.windows(2).try_fold(true, |ok, w| {
-            Ok::<bool, MotionError>(ok && motion::segment_free(&model, &mut ws, &w[0], &w[1])?)
-        });
-        if free.map_err(motion_err)? {
-            traj = Some(t);
-            break;
-        }
-        timing.polyline_tolerance_rad = timing.polyline_tolerance_rad.map(|x| x / 4.0);
-    }
-    let Some(traj) = traj else {
-        return Err(motion_err(MotionError::Internal(
-            "the timed trajectory collides even close to its checked path".into(),
-        )));
-    };
-    let timing_time_s = t_timing.elapsed().as_secs_f64();
     let n = robot.dof();
     let mut columns = vec!["time_s".to_string()];
     columns.extend(robot.joint_names().iter().map(|j| format!("{j}_rad")));
@@ -294,6 +282,7 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
                 "planning_time_s": plan.planning_time_s,
                 "simplify_time_s": plan.simplify_time_s,
                 "timing_time_s": timing_time_s,
+                "attempts": attempts,
                 "waypoints": plan.path_rad.len(),
                 "path_length_rad": plan.path_length_rad(),
                 "duration_s": traj.duration_s,
@@ -316,10 +305,15 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
             timing.period_s
         );
         println!(
-            "planning {:.2} ms, simplification {:.2} ms, timing {:.2} ms",
+            "planning {:.2} ms, simplification {:.2} ms, timing {:.2} ms{}",
             plan.planning_time_s * 1e3,
             plan.simplify_time_s * 1e3,
-            timing_time_s * 1e3
+            timing_time_s * 1e3,
+            if attempts > 1 {
+                format!(" (attempt {attempts}: the earlier paths failed a final check)")
+            } else {
+                String::new()
+            }
         );
         for f in &files {
             println!("wrote {f}");

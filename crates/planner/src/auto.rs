@@ -113,6 +113,9 @@ pub struct ScenePlan {
     pub min_clearance_m: f64,
     /// Why the policy's plan was not used (`auto` only).
     pub policy_rejected: Option<String>,
+    /// RRT-Connect attempts made: 0 when the policy's plan was used, 1 normally, more when a
+    /// path failed the final check and was planned again with the next seed.
+    pub rrt_attempts: u64,
 }
 
 /// Why [`plan_in_scene`] gave no plan.
@@ -253,6 +256,7 @@ pub fn plan_in_scene(
                         planner: "policy",
                         min_clearance_m,
                         policy_rejected: None,
+                        rrt_attempts: 0,
                     });
                 }
                 Some(reason) => reason,
@@ -288,20 +292,12 @@ pub fn plan_in_scene(
         start_rad: start_q,
         goal: Goal::Pose(target),
     };
-    // A path that the final check rejects (an internal error: the search certified it on the
-    // SCR3's cylinder pairs, whose distances rest partly on parry's, BENCHMARKS "100 held-out
-    // problems per family") is planned again with the next seeds, up to `RRT_RETRIES` more
-    // times, each with the full search budget. The first attempt is the seed's plan as before;
-    // nothing colliding is ever returned.
-    let mut attempt = 0;
-    let (mplan, traj) = loop {
-        let mut motion_options = options.motion;
-        motion_options.seed = options.motion.seed.wrapping_add(attempt);
-        match rrt_attempt(&model, &goal, &motion_options, &limits, &options.timing) {
-            Err(e) if e.is_internal() && attempt < RRT_RETRIES => attempt += 1,
-            other => break other?,
-        }
-    };
+    let TimedMotion {
+        plan: mplan,
+        trajectory: traj,
+        attempts,
+        ..
+    } = motion_plan_timed(&model, &goal, &options.motion, &limits, &options.timing)?;
     let mut ws = model.workspace();
     let min_clearance_m = motion::min_clearance(&model, &mut ws, &traj.q_rad)?;
     let plan = plan_from_joints(
@@ -316,34 +312,88 @@ pub fn plan_in_scene(
         planner: mplan.planner,
         min_clearance_m,
         policy_rejected,
+        rrt_attempts: attempts,
     })
 }
 
-/// More RRT-Connect attempts (with the next seeds) after a path that fails the final check.
-const RRT_RETRIES: u64 = 2;
+/// A collision-free joint path and its timing: what [`motion_plan_timed`] returns.
+#[derive(Debug, Clone)]
+pub struct TimedMotion {
+    /// The motion plan of the attempt that passed (path, search and simplification times,
+    /// clearance).
+    pub plan: motion::MotionPlan,
+    /// Its time-optimal trajectory; the joint motion between every two consecutive samples
+    /// is checked free.
+    pub trajectory: JointTrajectory,
+    /// Attempts made: 1, or more when a final check rejected a path and the next seed
+    /// planned again.
+    pub attempts: u64,
+    /// Wall-clock time of the passing attempt's timing and its checks, s.
+    pub timing_time_s: f64,
+}
 
-/// One RRT-Connect attempt: the motion plan, then its time-optimal timing. The timed samples
-/// lie on a spline near the checked polyline: checked again, with the spline pulled closer to
-/// the polyline until they pass.
-fn rrt_attempt(
+/// [`motion::motion_plan`], then [`time_optimal`] timing of its path under `limits`.
+///
+/// The timed samples lie on a spline near the checked polyline, so they are checked again
+/// (every consecutive pair's joint motion); where they touch, the spline is pulled closer to
+/// the polyline (`polyline_tolerance_rad` from `timing`, 0.04 rad if unset, divided by 4 each
+/// time, 3 times). A path that a final check still rejects — that one, or the planner's own
+/// validation of its simplified path ([`MotionError::Internal`]) — is planned again with the
+/// next seeds (`options.seed + 1`, `+ 2`), each with the full search budget: both happen on
+/// paths that pass within a millimetre of an obstacle (BENCHMARKS, "Sound bounds for the
+/// cylinder pairs"). The first attempt is the seed's plan as without retries; nothing that
+/// collides is returned.
+pub fn motion_plan_timed(
     model: &CollisionModel,
-    goal: &MotionRequest,
-    motion_options: &MotionOptions,
+    request: &MotionRequest,
+    options: &MotionOptions,
     limits: &JointLimits,
     timing: &TimingOptions,
-) -> Result<(motion::MotionPlan, JointTrajectory), ScenePlanError> {
-    let mplan = motion::motion_plan(model, goal, motion_options)?;
+) -> Result<TimedMotion, ScenePlanError> {
+    let mut attempt = 0;
+    loop {
+        let mut seeded = *options;
+        seeded.seed = options.seed.wrapping_add(attempt);
+        match timed_attempt(model, request, &seeded, limits, timing) {
+            Err(e) if e.is_internal() && attempt < RETRIES => attempt += 1,
+            other => {
+                let (plan, trajectory, timing_time_s) = other?;
+                return Ok(TimedMotion {
+                    plan,
+                    trajectory,
+                    attempts: attempt + 1,
+                    timing_time_s,
+                });
+            }
+        }
+    }
+}
+
+/// More attempts (with the next seeds) of [`motion_plan_timed`] after a path that fails a
+/// final check.
+const RETRIES: u64 = 2;
+
+/// One attempt of [`motion_plan_timed`].
+fn timed_attempt(
+    model: &CollisionModel,
+    request: &MotionRequest,
+    options: &MotionOptions,
+    limits: &JointLimits,
+    timing: &TimingOptions,
+) -> Result<(motion::MotionPlan, JointTrajectory, f64), ScenePlanError> {
+    let mplan = motion::motion_plan(model, request, options)?;
+    let clock = Instant::now();
     let mut timing = timing.clone();
     for _ in 0..4 {
         let t = time_optimal(&mplan.path_rad, limits, &timing)?;
         if first_collision(model, &t.q_rad)?.is_none() {
-            return Ok((mplan, t));
+            return Ok((mplan, t, clock.elapsed().as_secs_f64()));
         }
         let tol = timing.polyline_tolerance_rad.unwrap_or(0.04);
         timing.polyline_tolerance_rad = Some(tol / 4.0);
     }
     Err(ScenePlanError::Internal(
-        "the timed RRT-Connect trajectory collides even close to its checked path".into(),
+        "the timed trajectory collides even close to its checked path".into(),
     ))
 }
 

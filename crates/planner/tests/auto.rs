@@ -212,18 +212,21 @@ fn scene_family_problems_that_broke_conservative_advancement_plan() {
     }
 }
 
-/// Held-out problems of the 600-problem run where RRT-Connect's first attempt (seed 0) returns
-/// a path that its own final check rejects ("segment 10 of the final path collides", "the timed
-/// RRT-Connect trajectory collides even close to its checked path"): `plan_in_scene` plans them
-/// again with the next seeds, and the trajectory it returns is free when re-checked here every
-/// 0.005 rad. Without the retry each of these is an internal error.
+/// Held-out problems where RRT-Connect's first attempt (seed 0) returns a path that its own
+/// final check rejects: cage 93, whose timed spline still touches an obstacle after the
+/// polyline tolerance is tightened three times (the path passes 0.3 mm from it), and clutter
+/// 59, whose segment 8 the final certification does not cover although the search accepted it
+/// (the path passes 0.8 mm from an obstacle, where a cylinder's bound can be a little short).
+/// `plan_in_scene` plans them again with the next seed, and the trajectory it returns is free
+/// when re-checked here every 0.005 rad. Without the retry each of these is an internal error.
 #[test]
 fn a_path_the_final_check_rejects_is_planned_again_with_the_next_seed() {
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
     let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
     let policy = default_policy().unwrap();
-    for (family, seed) in [(Family::Cage, 55), (Family::Cage, 85), (Family::Shelf, 24)] {
+    for (family, seed) in [(Family::Cage, 93), (Family::Clutter, 59)] {
         let (p, sp) = rrt_on_held_out(&gen, &policy, family, seed);
+        assert_eq!(sp.rrt_attempts, 2, "{} {seed}", family.name());
         let model = scene_model(&policy, &p.scene).unwrap();
         assert!(
             trajectory_free(&model, &sp.plan),
@@ -232,5 +235,29 @@ fn a_path_the_final_check_rejects_is_planned_again_with_the_next_seed() {
         );
         let e = end_error_m(&sp.plan, p.target_m);
         assert!(e < 0.01, "{} {seed}: ends {e} m away", family.name());
+    }
+}
+
+/// Held-out problems on which RRT-Connect's first attempt was rejected by its own final check
+/// while conservative advancement rested on 80 % of parry's distances for the SCR3's cylinder
+/// pairs (table_pick 66, cage 31 and 65, clutter 66 with the refined bounds; cage 55 and 85
+/// with the bounds before them): with the refined closed-form bounds alone, each plans at the
+/// first attempt. (Shelf 24, the third of the latter, is left out: its search takes most of
+/// the 1 s budget, too close to it on a loaded machine.)
+#[test]
+fn problems_whose_certification_rested_on_parry_plan_at_the_first_attempt() {
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+    let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let policy = default_policy().unwrap();
+    for (family, seed) in [
+        (Family::TablePick, 66),
+        (Family::Cage, 31),
+        (Family::Cage, 55),
+        (Family::Cage, 65),
+        (Family::Cage, 85),
+        (Family::Clutter, 66),
+    ] {
+        let (_, sp) = rrt_on_held_out(&gen, &policy, family, seed);
+        assert_eq!(sp.rrt_attempts, 1, "{} {seed}", family.name());
     }
 }
