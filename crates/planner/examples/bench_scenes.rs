@@ -1,7 +1,8 @@
 //! The planners on the held-out problems of the scene families (issue 13), one table row per
 //! family and planner:
 //!
-//! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]`
+//! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
+//! [--families F,G] [--planners P,Q]` (default every family and planner)
 //!
 //! - `straight`: the straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`) in the obstacle
 //!   task (Kinematic mode, every step's motion checked); success = reached with no contact.
@@ -54,6 +55,7 @@ struct Row {
     g1: Vec<f64>,
     jerk: Vec<f64>,
     duration_s: Vec<f64>,
+    replans: u64,
 }
 
 fn main() {
@@ -70,14 +72,28 @@ fn main() {
         Some(dir) => Policy::load_dir(&dir).expect("policy"),
         None => m2acd_planner::default_policy().expect("embedded policy"),
     };
+    let list = |name: &str| arg(name).map(|v| v.split(',').map(str::to_owned).collect::<Vec<_>>());
+    let families = list("--families");
+    let planners = list("--planners");
+    let wanted = |name: &str| {
+        planners
+            .as_ref()
+            .is_none_or(|p| p.iter().any(|q| q == name))
+    };
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let mut straight_task =
         ReachTask::new(TaskConfig::obstacles(ControlMode::Kinematic)).expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 | median max jerk rad/s³ | median duration s |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 | median max jerk rad/s³ | median duration s | RRT-Connect replans |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for family in Family::ALL {
+        if families
+            .as_ref()
+            .is_some_and(|f| !f.iter().any(|g| g == family.name()))
+        {
+            continue;
+        }
         let mut rows: Vec<(&str, Row)> = ["straight", "policy", "rrt-connect", "auto"]
             .into_iter()
             .map(|n| (n, Row::default()))
@@ -87,23 +103,25 @@ fn main() {
                 .generate(family, TEST_SEED_OFFSET + k)
                 .expect("problem");
             // The straight line in the task.
-            straight_task.reset_to_problem(&p).expect("reset");
-            let t = Instant::now();
-            let success = loop {
-                let o = straight_task.observation();
-                let d = [o[20], o[21], o[22]];
-                let step = straight_task.config().max_step_m as f32;
-                let inf = d.iter().fold(step, |m, v| m.max(v.abs()));
-                let out = straight_task.step(d.map(|v| v / inf)).expect("step");
-                if out.terminated || out.truncated {
-                    break out.info.success;
+            if wanted("straight") {
+                straight_task.reset_to_problem(&p).expect("reset");
+                let t = Instant::now();
+                let success = loop {
+                    let o = straight_task.observation();
+                    let d = [o[20], o[21], o[22]];
+                    let step = straight_task.config().max_step_m as f32;
+                    let inf = d.iter().fold(step, |m, v| m.max(v.abs()));
+                    let out = straight_task.step(d.map(|v| v / inf)).expect("step");
+                    if out.terminated || out.truncated {
+                        break out.info.success;
+                    }
+                };
+                let row = &mut rows[0].1;
+                row.tried += 1;
+                if success {
+                    row.solved += 1;
+                    row.time_ms.push(t.elapsed().as_secs_f64() * 1e3);
                 }
-            };
-            let row = &mut rows[0].1;
-            row.tried += 1;
-            if success {
-                row.solved += 1;
-                row.time_ms.push(t.elapsed().as_secs_f64() * 1e3);
             }
             let request = PlanRequest {
                 start_m: p.start_m,
@@ -117,6 +135,9 @@ fn main() {
                 (2, PlannerChoice::RrtConnect),
                 (3, PlannerChoice::Auto),
             ] {
+                if !wanted(rows[slot].0) {
+                    continue;
+                }
                 let options = SceneOptions {
                     planner: choice,
                     ..SceneOptions::default()
@@ -134,12 +155,23 @@ fn main() {
                     row.g1.push(d.g1_smoothed);
                     row.jerk.push(max_jerk(&sp.plan.joints));
                     row.duration_s.push(d.duration_s);
+                    if sp.rrt_attempts > 1 {
+                        eprintln!(
+                            "{} {k}: {} RRT-Connect attempts",
+                            family.name(),
+                            sp.rrt_attempts
+                        );
+                    }
+                    row.replans += sp.rrt_attempts.saturating_sub(1);
                 }
             }
         }
         for (name, mut r) in rows {
+            if r.tried == 0 {
+                continue;
+            }
             println!(
-                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.0} | {:.2} |",
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.0} | {:.2} | {} |",
                 family.name(),
                 r.solved,
                 r.tried,
@@ -147,7 +179,8 @@ fn main() {
                 median(&mut r.length_m),
                 median(&mut r.g1),
                 median(&mut r.jerk),
-                median(&mut r.duration_s)
+                median(&mut r.duration_s),
+                r.replans
             );
         }
     }
