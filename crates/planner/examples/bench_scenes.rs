@@ -2,7 +2,8 @@
 //! family and planner:
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
-//! [--families F,G] [--planners P,Q]` (default every family and planner)
+//! [--families F,G] [--planners P,Q] [--time-limit S]` (default every family and planner, the
+//! planners' 1 s budget; a longer one lets `valgrind --tool=callgrind` count instructions)
 //!
 //! - `straight`: the straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`) in the obstacle
 //!   task (Kinematic mode, every step's motion checked); success = reached with no contact.
@@ -75,6 +76,7 @@ fn main() {
     let list = |name: &str| arg(name).map(|v| v.split(',').map(str::to_owned).collect::<Vec<_>>());
     let families = list("--families");
     let planners = list("--planners");
+    let time_limit_s: Option<f64> = arg("--time-limit").and_then(|v| v.parse().ok());
     let wanted = |name: &str| {
         planners
             .as_ref()
@@ -138,10 +140,13 @@ fn main() {
                 if !wanted(rows[slot].0) {
                     continue;
                 }
-                let options = SceneOptions {
+                let mut options = SceneOptions {
                     planner: choice,
                     ..SceneOptions::default()
                 };
+                if let Some(t) = time_limit_s {
+                    options.motion.budget.time_limit_s = t;
+                }
                 let t = Instant::now();
                 let result = plan_in_scene(&policy, &request, &p.scene, &options);
                 let ms = t.elapsed().as_secs_f64() * 1e3;
