@@ -1407,14 +1407,49 @@ impl CollisionModel {
         q: &[f64],
     ) -> Result<Proximity, CollisionError> {
         self.place(ws, q)?;
-        self.link_aabb_bounds(ws, f64::INFINITY);
+        let (best_d, best_pair) = self.min_distance_placed(ws, f64::INFINITY);
         let mut best = Proximity {
             distance_m: f64::INFINITY,
             link: String::new(),
             other: Closest::Nothing,
         };
+        if let Some((l, other)) = best_pair {
+            best.distance_m = best_d;
+            best.link = self.links[l].name.clone();
+            best.other = match other {
+                Ok(o) => Closest::Obstacle(self.obstacles[o].name.clone()),
+                Err(b) => Closest::Link(self.links[b].name.clone()),
+            };
+        }
+        Ok(best)
+    }
+
+    /// [`Self::min_distance`]'s distance where it is below `cap`, else `cap`: pairs whose
+    /// bounds are at least `cap` are not computed, so a running minimum over many
+    /// configurations (the clearance of a path) costs a fraction of full queries. No
+    /// allocation.
+    pub fn min_distance_below(
+        &self,
+        ws: &mut CollisionWorkspace,
+        q: &[f64],
+        cap: f64,
+    ) -> Result<f64, CollisionError> {
+        self.place(ws, q)?;
+        let (d, pair) = self.min_distance_placed(ws, cap);
+        Ok(if pair.is_some() { d.min(cap) } else { cap })
+    }
+
+    /// The smallest signed distance of the placed configuration below `cap`, and its pair
+    /// (link, obstacle `Ok` or link `Err`); `(cap, None)` when no pair is below it.
+    #[allow(clippy::type_complexity)]
+    fn min_distance_placed(
+        &self,
+        ws: &mut CollisionWorkspace,
+        cap: f64,
+    ) -> (f64, Option<(usize, Result<usize, usize>)>) {
+        self.link_aabb_bounds(ws, cap);
         let mut best_pair: Option<(usize, Result<usize, usize>)> = None;
-        let mut best_d = f64::INFINITY;
+        let mut best_d = cap;
         // The robot–obstacle pairs in the order (link, obstacle); the first smallest wins.
         // The pair with the smallest AABB bound goes first, so the culls start tight; a
         // later pair takes over on a tie only if it comes earlier in that order.
@@ -1432,10 +1467,13 @@ impl CollisionModel {
             }
         }
         let mut best_order = usize::MAX;
-        if let Some((l, o)) = seed {
-            best_d = self.link_obstacle_distance(ws, l, o, f64::INFINITY);
-            best_pair = Some((l, Ok(o)));
-            best_order = l * no + o;
+        if let Some((l, o)) = seed.filter(|_| seed_bound - CULL_EPS_M < cap) {
+            let d = self.link_obstacle_distance(ws, l, o, cap);
+            if d < cap {
+                best_d = d;
+                best_pair = Some((l, Ok(o)));
+                best_order = l * no + o;
+            }
         }
         for l in 0..self.links.len() {
             for o in 0..no {
@@ -1498,15 +1536,7 @@ impl CollisionModel {
                 }
             }
         }
-        if let Some((l, other)) = best_pair {
-            best.distance_m = best_d;
-            best.link = self.links[l].name.clone();
-            best.other = match other {
-                Ok(o) => Closest::Obstacle(self.obstacles[o].name.clone()),
-                Err(b) => Closest::Link(self.links[b].name.clone()),
-            };
-        }
-        Ok(best)
+        (best_d, best_pair)
     }
 
     /// Conservative advancement: the largest `t*` such that every configuration `q + t·dq`,

@@ -547,3 +547,56 @@ fn safe_steps_are_free_all_the_way_and_zero_in_contact() {
         .unwrap()
         .is_infinite());
 }
+
+/// `min_distance_below(q, cap)` is `min(min_distance(q), cap)`: on the Panda's spheres in a
+/// bookshelf and on the SCR3's cylinders among boxes, cylinders and spheres (pairs parry
+/// answers), for caps below, around and above the distance.
+#[test]
+fn capped_distances_equal_full_queries_below_the_cap() {
+    let shelf =
+        Scene::from_file(mbm().join("problems/bookshelf_small_panda/scene0001.yaml")).unwrap();
+    let mut scr3_scene = Scene::new();
+    scr3_scene.obstacles = vec![
+        obstacle(
+            "box",
+            Shape::Box {
+                half_extents_m: [0.05, 0.2, 0.15],
+            },
+            0.45,
+            0.0,
+            0.3,
+        ),
+        obstacle(
+            "post",
+            Shape::Cylinder {
+                radius_m: 0.03,
+                half_height_m: 0.25,
+            },
+            0.3,
+            0.3,
+            0.25,
+        ),
+        obstacle("ball", Shape::Sphere { radius_m: 0.06 }, 0.2, -0.35, 0.4),
+    ];
+    let scr3 =
+        CollisionModel::new(&Robot::scr3(), &scr3_scene, &CollisionOptions::default()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for model in [panda_model(&shelf), scr3] {
+        let robot = model.robot().clone();
+        let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+        let mut ws = model.workspace();
+        let mut below = 0;
+        for _ in 0..300 {
+            let q: Vec<f64> = (0..robot.dof())
+                .map(|i| rng.random_range(lo[i]..hi[i]))
+                .collect();
+            let d = model.min_distance(&mut ws, &q).unwrap().distance_m;
+            for cap in [0.0, 0.01, 0.05, 0.2, d, d + 1e-6, f64::INFINITY] {
+                let got = model.min_distance_below(&mut ws, &q, cap).unwrap();
+                assert_eq!(got, d.min(cap), "cap {cap}, distance {d}");
+                below += (d < cap) as usize;
+            }
+        }
+        assert!(below > 600, "{below} queries below their cap");
+    }
+}

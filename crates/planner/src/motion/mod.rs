@@ -456,7 +456,9 @@ pub fn min_clearance(
             for ((v, a), b) in q.iter_mut().zip(&w[0]).zip(&w[1]) {
                 *v = a + (b - a) * t;
             }
-            best = best.min(model.min_distance(ws, &q)?.distance_m);
+            // Only a configuration nearer than the path so far changes the answer, so
+            // pairs at least that far are not computed.
+            best = model.min_distance_below(ws, &q, best)?;
         }
     }
     Ok(best)
