@@ -23,6 +23,7 @@ pub mod ik;
 mod linalg;
 pub mod robot;
 mod trig;
+pub mod urdf;
 
 pub use error::KinematicsError;
 pub use ik::{

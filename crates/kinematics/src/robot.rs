@@ -155,8 +155,7 @@ impl Robot {
     /// the child link of the last movable joint in file order, `(base_link, tip_link)`. Links
     /// fixed below the tip (hand, tool) are not part of the chain.
     pub fn default_chain(xml: &str) -> Result<(String, String), KinematicsError> {
-        let urdf = urdf_rs::read_from_string(xml)
-            .map_err(|e| KinematicsError::InvalidUrdf(e.to_string()))?;
+        let urdf = crate::urdf::parse(xml)?;
         let children: Vec<&str> = urdf.joints.iter().map(|j| j.child.link.as_str()).collect();
         let roots: Vec<&str> = urdf
             .links
@@ -187,8 +186,7 @@ impl Robot {
         base_link: &str,
         tip_link: &str,
     ) -> Result<Robot, KinematicsError> {
-        let urdf = urdf_rs::read_from_string(xml)
-            .map_err(|e| KinematicsError::InvalidUrdf(e.to_string()))?;
+        let urdf = crate::urdf::parse(xml)?;
         for link in [base_link, tip_link] {
             if !urdf.links.iter().any(|l| l.name == link) {
                 return Err(KinematicsError::MissingLink(link.to_string()));

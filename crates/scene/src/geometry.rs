@@ -116,9 +116,12 @@ impl RobotGeometry {
         chain: &[String],
         urdf_dir: Option<&Path>,
     ) -> Result<Self, CollisionError> {
-        let urdf = urdf_rs::read_from_string(urdf_xml).map_err(|e| SceneError::Syntax {
+        let urdf = m2acd_kinematics::urdf::parse(urdf_xml).map_err(|e| SceneError::Syntax {
             what: "URDF".into(),
-            message: e.to_string(),
+            message: match e {
+                m2acd_kinematics::KinematicsError::InvalidUrdf(m) => m,
+                e => e.to_string(),
+            },
         })?;
         let chain_index: HashMap<&str, usize> = chain
             .iter()

@@ -135,8 +135,21 @@ impl RobotWorld {
             rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
             ..UrdfLoaderOptions::default()
         };
-        let (robot, urdf) = UrdfRobot::from_str(urdf_xml, options, std::path::Path::new("."))
-            .map_err(|e| SimError::InvalidRobot(format!("urdf: {e}")))?;
+        // The process's kept parse of the text (the chain and the collision geometry parsed
+        // it too); rapier's own loader for a text urdf-rs refuses as it is (it patches empty
+        // `<geometry>` blocks first).
+        let (robot, urdf) = match m2acd_kinematics::urdf::parse(urdf_xml) {
+            Ok(urdf) => (
+                UrdfRobot::from_robot(&urdf, options, std::path::Path::new(".")),
+                urdf,
+            ),
+            Err(_) => {
+                let (robot, urdf) =
+                    UrdfRobot::from_str(urdf_xml, options, std::path::Path::new("."))
+                        .map_err(|e| SimError::InvalidRobot(format!("urdf: {e}")))?;
+                (robot, std::sync::Arc::new(urdf))
+            }
+        };
         let link_names: Vec<String> = robot
             .links
             .iter()
