@@ -49,6 +49,12 @@ def main() -> None:
     a = p.parse_args()
     runs, docs = load(Path(a.out), a.interval), Path(a.docs)
     algos = [x for x in ORDER if x in runs]
+    if not algos:
+        # `make bench` runs every script here: without the runs (a fresh clone), say so and
+        # leave the committed figures as they are.
+        print(f"obstacles_report: no finished runs under {a.out}; run the m2acd-compare command "
+              "in BENCHMARKS ('The four algorithms on the obstacle env') first")
+        return
     for key, name, label in (("success_rate", "obstacles_success.png", "eval success rate (held-out split)"),
                              ("mean_return", "obstacles_return.png", "eval mean return (held-out split)")):
         fig, ax = plt.subplots(figsize=(7, 4.2))
