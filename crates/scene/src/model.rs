@@ -1503,6 +1503,46 @@ impl CollisionModel {
         Ok(best)
     }
 
+    /// The smallest signed distance between the robot and the obstacles at `q` (robot–robot
+    /// pairs are not measured), support obstacles (the table) included only with
+    /// `include_support` (and then not for the `support_exempt_links`). A pair whose lower
+    /// bound is at least `cutoff_m` is skipped, so the answer is the pairs' distance
+    /// (exactly as [`Self::min_distance`] measures it) when that is below `cutoff_m`, and
+    /// `cutoff_m` otherwise (`+∞` cutoff: no cull; `+∞` when there is no obstacle). A small
+    /// cutoff makes the query cheap far from everything: most links are culled by their
+    /// AABB bound. The reach task's clearance reward term uses it.
+    pub fn min_obstacle_distance(
+        &self,
+        ws: &mut CollisionWorkspace,
+        q: &[f64],
+        include_support: bool,
+        cutoff_m: f64,
+    ) -> Result<f64, CollisionError> {
+        if cutoff_m.is_nan() {
+            return Err(CollisionError::InvalidOption(
+                "min_obstacle_distance: cutoff_m is NaN".into(),
+            ));
+        }
+        self.place(ws, q)?;
+        self.link_aabb_bounds(ws, cutoff_m);
+        let mut best = cutoff_m;
+        for l in 0..self.links.len() {
+            if !ws.near[l] {
+                continue;
+            }
+            for (o, ob) in self.obstacles.iter().enumerate() {
+                if (ob.support && (!include_support || self.links[l].support_exempt))
+                    || self.aabb_bound(ws, l, o) - CULL_EPS_M >= best
+                    || self.link_ball_bound(ws, l, o) - CULL_EPS_M >= best
+                {
+                    continue;
+                }
+                best = best.min(self.link_obstacle_distance(ws, l, o, best));
+            }
+        }
+        Ok(best)
+    }
+
     /// Conservative advancement: the largest `t*` such that every configuration `q + t·dq`,
     /// `0 ≤ t ≤ t*`, is certified free, from the clearances at `q` alone; `0` when `q` itself
     /// is in contact, `+∞` when nothing can come closer (`dq = 0`, or no pair at all).

@@ -547,3 +547,89 @@ fn safe_steps_are_free_all_the_way_and_zero_in_contact() {
         .unwrap()
         .is_infinite());
 }
+
+#[test]
+fn min_obstacle_distance_is_the_analytic_gap_to_the_obstacles_culled_at_the_cutoff() {
+    // The one-link sphere arm (0.1 m at 0.5 m) above a table 0.15 m below its centre, with a
+    // ball at (0, 0.8, 0): analytic gaps, the table only when asked, the cutoff as a cap.
+    let robot = one_link(r#"<sphere radius="0.1"/>"#);
+    let table = obstacle(
+        "table",
+        Shape::Box {
+            half_extents_m: [2.0, 2.0, 0.05],
+        },
+        0.0,
+        0.0,
+        -0.2,
+    )
+    .as_support();
+    let ball = obstacle("ball", Shape::Sphere { radius_m: 0.1 }, 0.0, 0.8, 0.0);
+    let model = CollisionModel::new(
+        &robot,
+        &Scene::from_obstacles(vec![table, ball]),
+        &CollisionOptions {
+            // The arm may touch the table only if exempt; here it is not (its base is).
+            support_exempt_links: Some(vec!["base".into()]),
+            ..CollisionOptions::default()
+        },
+    )
+    .unwrap();
+    let mut ws = model.workspace();
+    for k in 0..=300 {
+        let th = -3.0 + 6.0 * k as f64 / 300.0;
+        let c = Vector3::new(0.5 * th.cos(), 0.5 * th.sin(), 0.0);
+        let to_ball = (c - Vector3::new(0.0, 0.8, 0.0)).norm() - 0.2;
+        let to_table = 0.15 - 0.1;
+        let got = model
+            .min_obstacle_distance(&mut ws, &[th], false, f64::INFINITY)
+            .unwrap();
+        assert!((got - to_ball).abs() < 1e-12, "θ {th}: {got} vs {to_ball}");
+        let with_table = model
+            .min_obstacle_distance(&mut ws, &[th], true, f64::INFINITY)
+            .unwrap();
+        assert!((with_table - to_ball.min(to_table)).abs() < 1e-12, "θ {th}");
+        // Below the cutoff the same answer, at or beyond it the cutoff.
+        for cutoff in [0.02, 0.1, 0.4] {
+            let capped = model
+                .min_obstacle_distance(&mut ws, &[th], false, cutoff)
+                .unwrap();
+            if to_ball < cutoff {
+                assert!((capped - to_ball).abs() < 1e-12, "θ {th} cutoff {cutoff}");
+            } else {
+                assert_eq!(capped, cutoff, "θ {th}: {to_ball}");
+            }
+        }
+    }
+    // No obstacle besides the table: +∞ without the table, and the cutoff with a finite one.
+    let alone = model
+        .with_scene(&Scene::from_obstacles(vec![obstacle(
+            "table",
+            Shape::Box {
+                half_extents_m: [2.0, 2.0, 0.05],
+            },
+            0.0,
+            0.0,
+            -0.2,
+        )
+        .as_support()]))
+        .unwrap();
+    let mut ws = alone.workspace();
+    assert_eq!(
+        alone
+            .min_obstacle_distance(&mut ws, &[0.3], false, f64::INFINITY)
+            .unwrap(),
+        f64::INFINITY
+    );
+    assert_eq!(
+        alone
+            .min_obstacle_distance(&mut ws, &[0.3], false, 0.05)
+            .unwrap(),
+        0.05
+    );
+    assert!(alone
+        .min_obstacle_distance(&mut ws, &[0.3], false, f64::NAN)
+        .is_err());
+    assert!(alone
+        .min_obstacle_distance(&mut ws, &[f64::NAN], false, 0.05)
+        .is_err());
+}
