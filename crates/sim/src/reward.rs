@@ -29,6 +29,21 @@
 //!   on the truncating step; (3) ordinary motion: nothing beyond the shaping above.
 //!   A contact between the robot and the table, an obstacle or a non-adjacent link of itself
 //!   (from rapier's narrow phase) costs `collision_penalty` per step in contact.
+//! * **Clearance (optional, off by default; not the paper's).** With `clearance_weight = w > 0`
+//!   every step also pays
+//!   `clearance = −w · max(0, 1 − c / clearance_margin_m)`, in `[−w, 0]`, where `c ≥ 0` is the
+//!   robot's clearance to the scene's obstacles after the step: the smallest signed distance
+//!   between any robot collision shape and any obstacle that is not a support (**the table does
+//!   not count**, as in the obstacle observation: targets lie down to 5 cm above it), minus the
+//!   collision model's contact padding, clamped at 0 (`c = 0`: in contact). It is 0 from
+//!   `c ≥ clearance_margin_m` (default 0.05 m) on and falls linearly to `−w` at contact. `c` is
+//!   measured by the env ([`crate::ReachTask::step`], `CollisionModel::min_obstacle_distance`
+//!   at the measured joints after the step, culled at the margin) and passed in
+//!   [`StepEvents::clearance_m`]. In free space (no obstacle besides the table) `c = +∞` and
+//!   the term is 0. It is applied with the TSR kinds only, like the collision penalty (a
+//!   weight > 0 with `Dense` or `Sparse` is rejected), on every step including a colliding one
+//!   (which then pays `collision_penalty − w`). With `w = 0` (the default) the term is skipped
+//!   altogether: no query runs, `clearance` is 0 and `total` is computed exactly as without it.
 //!
 //! # Where this reading departs from the paper
 //! * Eq. 21 is per axis in the paper (`S − G < Δ` for each of x, y, z: a box around the
@@ -114,6 +129,12 @@ pub struct RewardConfig {
     pub collision_penalty: f64,
     /// `Dense`: the distance that costs 1 per step, in metres (default 1.0 m).
     pub dense_scale_m: f64,
+    /// Weight `w` of the optional clearance term `−w · max(0, 1 − c / clearance_margin_m)`
+    /// per step (module docs; TSR kinds only). Default 0.0: off, the reward is TSR's exactly.
+    pub clearance_weight: f64,
+    /// Clearance (robot to the non-table obstacles) from which on the clearance term is 0,
+    /// metres (default 0.05 m).
+    pub clearance_margin_m: f64,
 }
 
 impl Default for RewardConfig {
@@ -129,13 +150,16 @@ impl Default for RewardConfig {
             timeout_penalty: -0.5,
             collision_penalty: -0.5,
             dense_scale_m: 1.0,
+            clearance_weight: 0.0,
+            clearance_margin_m: 0.05,
         }
     }
 }
 
 impl RewardConfig {
     /// Checks ranges: `0 < r_min < r_max`, positive scales, finite bonus/penalties,
-    /// penalties ≤ 0 and bonus ≥ 0.
+    /// penalties ≤ 0 and bonus ≥ 0, `clearance_weight` finite and ≥ 0 (and 0 unless the kind
+    /// is a TSR kind), `clearance_margin_m` finite and > 0.
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |m: &str| Err(SimError::InvalidConfig(format!("reward: {m}")));
         let all = [
@@ -151,6 +175,25 @@ impl RewardConfig {
         ];
         if all.iter().any(|v| !v.is_finite()) {
             return bad("all coefficients must be finite");
+        }
+        if !(self.clearance_weight.is_finite() && self.clearance_weight >= 0.0) {
+            return Err(SimError::InvalidConfig(format!(
+                "reward: clearance_weight must be finite and >= 0 (0 = off), got {}",
+                self.clearance_weight
+            )));
+        }
+        if !(self.clearance_margin_m.is_finite() && self.clearance_margin_m > 0.0) {
+            return Err(SimError::InvalidConfig(format!(
+                "reward: clearance_margin_m must be finite and > 0, got {}",
+                self.clearance_margin_m
+            )));
+        }
+        if self.clearance_weight > 0.0
+            && matches!(self.kind, RewardKind::Dense | RewardKind::Sparse)
+        {
+            return bad(
+                "clearance_weight > 0 applies to the TSR kinds only (tsr, approach_only, close_only)",
+            );
         }
         if !(self.r_min_m > 0.0 && self.r_min_m < self.r_max_m) {
             return bad("need 0 < r_min_m < r_max_m");
@@ -223,6 +266,23 @@ impl RewardConfig {
         a + c
     }
 
+    /// The clearance term is on (`clearance_weight > 0` and a TSR kind): the env must then
+    /// measure [`StepEvents::clearance_m`].
+    pub fn clearance_active(&self) -> bool {
+        self.clearance_weight > 0.0
+            && matches!(
+                self.kind,
+                RewardKind::Tsr | RewardKind::ApproachOnly | RewardKind::CloseOnly
+            )
+    }
+
+    /// The clearance term `−w · max(0, 1 − c / clearance_margin_m)` at clearance `c`
+    /// (metres, negative taken as 0, `+∞`: nothing near), whether or not it is active.
+    pub fn clearance_term(&self, clearance_m: f64) -> f64 {
+        let c = clearance_m.max(0.0);
+        -self.clearance_weight * (1.0 - c / self.clearance_margin_m).max(0.0)
+    }
+
     /// Scores one step. Pure: the same [`StepEvents`] always give the same [`RewardBreakdown`].
     pub fn evaluate(&self, ev: &StepEvents) -> RewardBreakdown {
         let mut b = RewardBreakdown {
@@ -265,12 +325,17 @@ impl RewardConfig {
             }
         }
         b.total = b.shaping + b.terminal + b.collision;
+        // Off (the default): skipped, so `total` is bit for bit the sum above.
+        if self.clearance_active() {
+            b.clearance = self.clearance_term(ev.clearance_m);
+            b.total += b.clearance;
+        }
         b
     }
 }
 
 /// What happened in one step, as far as the reward is concerned.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepEvents {
     /// TCP–target distance before the step, metres.
     pub prev_distance_m: f64,
@@ -284,6 +349,24 @@ pub struct StepEvents {
     pub timed_out: bool,
     /// A robot contact with the table, an obstacle or itself.
     pub collided: bool,
+    /// The robot's clearance to the non-table obstacles after the step, metres (module docs;
+    /// any value `≥ clearance_margin_m` means "nothing near"). Read only when
+    /// [`RewardConfig::clearance_active`]; `+∞` by default (free space).
+    pub clearance_m: f64,
+}
+
+impl Default for StepEvents {
+    fn default() -> Self {
+        Self {
+            prev_distance_m: 0.0,
+            distance_m: 0.0,
+            success: false,
+            left_workspace: false,
+            timed_out: false,
+            collided: false,
+            clearance_m: f64::INFINITY,
+        }
+    }
 }
 
 /// The reward of one step and its parts (diagnostics).
@@ -302,7 +385,10 @@ pub struct RewardBreakdown {
     pub terminal: f64,
     /// Collision penalty.
     pub collision: f64,
-    /// `shaping + terminal + collision`: the reward the agent gets.
+    /// The optional clearance term, in `[−clearance_weight, 0]` (0 when off).
+    pub clearance: f64,
+    /// `shaping + terminal + collision` (`+ clearance` when the term is on): the reward the
+    /// agent gets.
     pub total: f64,
 }
 
@@ -566,6 +652,136 @@ mod tests {
         ];
         for b in bad {
             assert!(b.validate().is_err(), "{b:?}");
+        }
+    }
+
+    #[test]
+    fn clearance_settings_are_validated() {
+        let ok = RewardConfig {
+            clearance_weight: 0.1,
+            ..RewardConfig::default()
+        };
+        assert!(ok.validate().is_ok());
+        for (bad, needle) in [
+            (
+                RewardConfig {
+                    clearance_margin_m: -0.05,
+                    ..ok.clone()
+                },
+                "clearance_margin_m",
+            ),
+            (
+                RewardConfig {
+                    clearance_margin_m: 0.0,
+                    ..ok.clone()
+                },
+                "clearance_margin_m",
+            ),
+            (
+                RewardConfig {
+                    clearance_margin_m: f64::NAN,
+                    ..ok.clone()
+                },
+                "clearance_margin_m",
+            ),
+            (
+                RewardConfig {
+                    clearance_weight: f64::NAN,
+                    ..ok.clone()
+                },
+                "clearance_weight",
+            ),
+            (
+                RewardConfig {
+                    clearance_weight: -0.1,
+                    ..ok.clone()
+                },
+                "clearance_weight",
+            ),
+            (
+                RewardConfig {
+                    clearance_weight: f64::INFINITY,
+                    ..ok.clone()
+                },
+                "clearance_weight",
+            ),
+            (
+                RewardConfig {
+                    kind: RewardKind::Dense,
+                    ..ok.clone()
+                },
+                "TSR kinds only",
+            ),
+        ] {
+            let e = bad.validate().expect_err(needle).to_string();
+            assert!(e.contains(needle), "{e}");
+        }
+    }
+
+    #[test]
+    fn clearance_term_is_linear_inside_the_margin_and_zero_beyond() {
+        let c = RewardConfig {
+            clearance_weight: 0.2,
+            clearance_margin_m: 0.05,
+            ..RewardConfig::default()
+        };
+        assert!(c.clearance_active());
+        for &(clear, want) in &[
+            (0.0, -0.2),
+            (-0.01, -0.2),
+            (0.01, -0.16),
+            (0.025, -0.1),
+            (0.05, 0.0),
+            (0.3, 0.0),
+            (f64::INFINITY, 0.0),
+        ] {
+            let mut e = ev(0.3, 0.28);
+            e.clearance_m = clear;
+            let b = c.evaluate(&e);
+            assert!((b.clearance - want).abs() < 1e-12, "c = {clear}: {b:?}");
+            let base = RewardConfig::default().evaluate(&e);
+            assert_eq!(b.total, base.total + b.clearance, "c = {clear}");
+            assert_eq!(b.shaping, base.shaping);
+        }
+        // On a colliding step both penalties apply.
+        let mut e = ev(0.3, 0.3);
+        e.collided = true;
+        e.clearance_m = 0.0;
+        assert!((c.evaluate(&e).total - (-0.5 - 0.2)).abs() < 1e-12);
+    }
+
+    proptest::proptest! {
+        /// Weight 0 (the default) gives the reward of a config without the term, bit for bit,
+        /// whatever clearance the step reports, for every kind.
+        #[test]
+        fn clearance_weight_zero_is_bit_identical(
+            prev in 0.0f64..0.5,
+            d in 0.0f64..0.5,
+            clear in -0.1f64..0.2,
+            flags in 0u8..16,
+            margin in 0.001f64..0.3,
+            kind in proptest::sample::select(vec![
+                RewardKind::Tsr, RewardKind::ApproachOnly, RewardKind::CloseOnly,
+                RewardKind::Dense, RewardKind::Sparse]),
+        ) {
+            let e = StepEvents {
+                prev_distance_m: prev,
+                distance_m: d,
+                success: flags & 1 != 0,
+                left_workspace: flags & 2 != 0,
+                timed_out: flags & 4 != 0,
+                collided: flags & 8 != 0,
+                clearance_m: clear,
+            };
+            let base = RewardConfig { kind, ..RewardConfig::default() };
+            let off = RewardConfig { clearance_margin_m: margin, ..base.clone() };
+            proptest::prop_assert!(!off.clearance_active());
+            let (a, b) = (base.evaluate(&e), off.evaluate(&e));
+            proptest::prop_assert_eq!(a.total.to_bits(), b.total.to_bits());
+            proptest::prop_assert_eq!(b.clearance, 0.0);
+            // The same step without a measured clearance (the pre-term default) too.
+            let free = StepEvents { clearance_m: f64::INFINITY, ..e };
+            proptest::prop_assert_eq!(base.evaluate(&free).total.to_bits(), a.total.to_bits());
         }
     }
 }

@@ -16,7 +16,10 @@
 //!    `Kinematic`: the joints are set to the command; collisions are parry queries on the
 //!    collider shapes at the FK link poses ([`m2acd_scene::CollisionModel`]), the rapier world is not moved.
 //! 4. The TCP is the kinematics' FK of the measured joints. Reward, termination (success,
-//!    leaving the workspace, optional collision) and truncation (`max_steps`) follow.
+//!    leaving the workspace, optional collision) and truncation (`max_steps`) follow. With the
+//!    reward's optional clearance term on (`clearance_weight > 0`), the robot's clearance to
+//!    the non-table obstacles at the measured joints is measured first (one collision-model
+//!    query per step, culled at the margin; none when the term is off or in free space).
 
 use std::sync::Arc;
 
@@ -156,6 +159,10 @@ pub struct StepInfo {
     pub swept_collision: bool,
     /// Which contacts.
     pub contacts: ContactSummary,
+    /// With the reward's clearance term on: the clearance `c` it was computed from (m, robot to
+    /// the non-table obstacles after the step, at least 0, capped at `clearance_margin_m`;
+    /// `+∞` without such obstacles). `None` when the term is off.
+    pub clearance_m: Option<f64>,
     /// The TCP left the workspace bounds.
     pub left_workspace: bool,
     /// IK found no solution for the goal; the joint command was held.
@@ -547,6 +554,24 @@ impl ReachTask {
             .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))
     }
 
+    /// The clearance of the reward's clearance term at the measured joints: the smallest
+    /// signed distance between the robot and the obstacles that are not a support (the table
+    /// is left out), minus the model's contact padding, clamped at 0 and capped at
+    /// `clearance_margin_m` (the query is culled there, as the term is 0 beyond); `+∞` when
+    /// the scene has no such obstacle (no query).
+    fn obstacle_clearance(&mut self) -> Result<f64, SimError> {
+        if self.scene.obstacles.iter().all(|o| o.support) && self.config.obstacles.is_empty() {
+            return Ok(f64::INFINITY);
+        }
+        let pad = self.collision.padding_m();
+        let margin = self.config.reward.clearance_margin_m;
+        let d = self
+            .collision
+            .min_obstacle_distance(&mut self.collision_ws, &self.q_rad, false, pad + margin)
+            .map_err(|e| SimError::InvalidEpisode(format!("clearance query: {e}")))?;
+        Ok((d - pad).clamp(0.0, margin))
+    }
+
     /// The collision model of the robot among the table and the obstacles.
     pub fn collision_model(&self) -> &Arc<CollisionModel> {
         &self.collision
@@ -843,6 +868,11 @@ impl ReachTask {
                 .motion_valid(&mut self.collision_ws, &q_before, &self.q_rad)
                 .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))?;
         self.q_cmd_rad.copy_from_slice(&q_new);
+        let clearance_m = if self.config.reward.clearance_active() {
+            Some(self.obstacle_clearance()?)
+        } else {
+            None
+        };
         self.tcp = self.robot.fk(&self.q_rad)?;
         self.steps += 1;
         self.time_s = self.steps as f64 * period;
@@ -861,6 +891,7 @@ impl ReachTask {
             left_workspace,
             timed_out,
             collided,
+            clearance_m: clearance_m.unwrap_or(f64::INFINITY),
         });
         let terminated = success || left_workspace || (collided && cfg.terminate_on_collision);
         let truncated = timed_out && !terminated;
@@ -873,6 +904,7 @@ impl ReachTask {
             collided,
             swept_collision,
             contacts,
+            clearance_m,
             left_workspace,
             ik_failed,
             reward,
