@@ -93,7 +93,8 @@ fn point3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
 }
 
 /// The step diagnostics as a dict (``is_success``, ``distance_m``, ``collided``,
-/// ``left_workspace``, ``ik_failed``, ``episode_step``, ``contacts``, ``reward_terms``).
+/// ``left_workspace``, ``ik_failed``, ``episode_step``, ``contacts``, ``reward_terms``; with
+/// the reward's clearance term on, ``clearance_m``).
 fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("is_success", info.success)?;
@@ -103,6 +104,9 @@ fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDic
     d.set_item("left_workspace", info.left_workspace)?;
     d.set_item("ik_failed", info.ik_failed)?;
     d.set_item("episode_step", info.episode_step)?;
+    if let Some(c) = info.clearance_m {
+        d.set_item("clearance_m", c)?;
+    }
     let c = PyDict::new(py);
     c.set_item("table", info.contacts.table)?;
     c.set_item("obstacle", info.contacts.obstacle)?;
@@ -116,6 +120,7 @@ fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDic
     r.set_item("shaping", b.shaping)?;
     r.set_item("terminal", b.terminal)?;
     r.set_item("collision", b.collision)?;
+    r.set_item("clearance", b.clearance)?;
     r.set_item("total", b.total)?;
     d.set_item("reward_terms", r)?;
     Ok(d)

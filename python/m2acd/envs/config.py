@@ -105,7 +105,11 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
       ``"close_only"``, ``"dense"`` or ``"sparse"``, or a dict of ``RewardConfig`` fields;
     - any ``RewardConfig`` coefficient (``r_min_m``, ``r_max_m``, ``approach_scale_m``,
       ``close_scale_m``, ``success_bonus``, ``workspace_penalty``, ``timeout_penalty``,
-      ``collision_penalty``, ``dense_scale_m``);
+      ``collision_penalty``, ``dense_scale_m``, and the optional clearance term
+      ``clearance_weight`` (default 0: off, the reward is TSR's exactly) and
+      ``clearance_margin_m`` (default 0.05 m): ``−clearance_weight · max(0, 1 − c /
+      clearance_margin_m)`` per step, ``c`` the robot's clearance to the obstacles (the table
+      left out) after the step, ``info["clearance_m"]``; TSR kinds only);
     - any ``TaskConfig`` field: ``mode`` (``"dynamic"`` | ``"kinematic"``), ``max_steps``,
       ``success_radius_m``, ``min_target_distance_m``, ``max_target_distance_m``,
       ``max_step_m``, ``control_period_s``, ``max_substep_s``, ``max_joint_speed_rad_s``,

@@ -36,7 +36,8 @@ class ReachEnv(gym.Env):
     Keyword arguments: every task option (see ``m2acd.envs.make_task_config``: ``reward``,
     the TSR coefficients ``r_min_m``, ``r_max_m``, ``approach_scale_m``, ``close_scale_m``,
     ``success_bonus``, ``workspace_penalty``, ``timeout_penalty``, ``collision_penalty``,
-    ``dense_scale_m``; ``mode``, ``max_steps``, ``success_radius_m``,
+    ``dense_scale_m``, the optional clearance term ``clearance_weight`` (default 0: off) and
+    ``clearance_margin_m``; ``mode``, ``max_steps``, ``success_radius_m``,
     ``min_target_distance_m``, ``max_target_distance_m``, ``max_step_m``, …), plus
     ``robot`` (``"scr3"``, ``"panda"`` or an ``m2acd.Robot``), ``ik_solver``
     (``"decoupled"`` | ``"newton-mp"``), ``config`` (a full config dict/JSON to start from) and
