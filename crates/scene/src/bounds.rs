@@ -705,6 +705,53 @@ mod tests {
         assert!(nearest >= lb && nearest < lb + 1e-4, "{nearest} vs {lb}");
     }
 
+    /// The soundness and tightness tally of the refined-bound tests: each pose's refined bound
+    /// must not exceed the distance of `shape` (at `local`, in `other`'s frame) sampled densely
+    /// (coarsely first: far pairs need no dense sampling); pairs more than 5 mm apart count
+    /// as tight where a bound is within 1 mm of that distance.
+    #[derive(Default)]
+    struct Tally {
+        near: usize,
+        tight: usize,
+        plain_tight: usize,
+    }
+
+    impl Tally {
+        fn check(
+            &mut self,
+            shape: &Shape,
+            local: &Isometry3<f64>,
+            other: &Shape,
+            refined: f64,
+            plain: f64,
+        ) {
+            assert!(refined >= plain);
+            let coarse = sampled_gap_at(shape, local, other, 90, 40);
+            if coarse > 0.1 {
+                assert!(refined <= coarse + 1e-12, "{refined} > sampled {coarse}");
+                return;
+            }
+            let g = sampled_gap_at(shape, local, other, 720, 400);
+            assert!(refined <= g + 1e-9, "bound {refined} > sampled gap {g}");
+            if g > 0.005 {
+                self.near += 1;
+                self.tight += (g - refined < 1e-3) as usize;
+                self.plain_tight += (g - plain < 1e-3) as usize;
+            }
+        }
+
+        /// Refined within 1 mm in ≥ 97 % of the near pairs, `plain` (named) in < 85 %.
+        fn assert_tight(&self, plain: &str) {
+            let (n, tight, plain_tight) = (self.near, self.tight, self.plain_tight);
+            assert!(n > 60, "{n} near pairs");
+            assert!(tight * 100 >= n * 97, "refined within 1 mm: {tight} of {n}");
+            assert!(
+                plain_tight * 100 < n * 85,
+                "{plain} within 1 mm: {plain_tight} of {n}"
+            );
+        }
+    }
+
     /// The segment–box distance against the minimum over 200,001 points of the segment, on
     /// random segments inside, across and beside random boxes.
     #[test]
@@ -775,7 +822,7 @@ mod tests {
             },
         ];
         let boxes = [[0.3, 0.02, 0.2], [0.05, 0.05, 0.05], [0.4, 0.15, 0.01]];
-        let (mut n, mut tight, mut plain_tight) = (0, 0, 0);
+        let mut tally = Tally::default();
         for case in 0..900 {
             let shape = &shapes[case % 3];
             let h = boxes[(case / 3) % 3];
@@ -783,28 +830,15 @@ mod tests {
             let s = swept(shape, &local);
             let plain = box_swept_bound(&h, &s);
             let refined = box_swept_refined(&h, &s, f64::INFINITY);
-            assert!(refined >= plain);
-            let bx = Shape::Box { half_extents_m: h };
-            // Coarse sampling first: only pairs near the box need the dense one.
-            let coarse = sampled_gap_at(shape, &local, &bx, 90, 40);
-            if coarse > 0.1 {
-                assert!(refined <= coarse + 1e-12, "{refined} > sampled {coarse}");
-                continue;
-            }
-            let g = sampled_gap_at(shape, &local, &bx, 720, 400);
-            assert!(refined <= g + 1e-9, "bound {refined} > sampled gap {g}");
-            if g > 0.005 {
-                n += 1;
-                tight += (g - refined < 1e-3) as usize;
-                plain_tight += (g - plain < 1e-3) as usize;
-            }
+            tally.check(
+                shape,
+                &local,
+                &Shape::Box { half_extents_m: h },
+                refined,
+                plain,
+            );
         }
-        assert!(n > 60, "{n} near pairs");
-        assert!(tight * 100 >= n * 97, "refined within 1 mm: {tight} of {n}");
-        assert!(
-            plain_tight * 100 < n * 85,
-            "separating axes within 1 mm: {plain_tight} of {n}"
-        );
+        tally.assert_tight("separating axes");
     }
 
     /// The refined bound of two cylinders (or a cylinder and a capsule) never exceeds the
@@ -827,34 +861,16 @@ mod tests {
                 half_height_m: 0.2,
             },
         ];
-        let (mut n, mut tight, mut plain_tight) = (0, 0, 0);
+        let mut tally = Tally::default();
         for case in 0..900 {
             let (sa, sb) = (&shapes[case % 3], &shapes[(case / 3) % 2]);
             let (pa, pb) = (pose(&mut rng, 0.25), pose(&mut rng, 0.25));
             let (a, b) = (swept(sa, &pa), swept(sb, &pb));
             let plain = swept_swept_bound(&a, &b);
             let refined = swept_swept_refined(&a, &b, f64::INFINITY);
-            assert!(refined >= plain);
             // `sb` is a cylinder at the origin in `sb`'s frame: sample `sa`'s surface there.
-            let local = pb.inverse() * pa;
-            let coarse = sampled_gap_at(sa, &local, sb, 90, 40);
-            if coarse > 0.1 {
-                assert!(refined <= coarse + 1e-12, "{refined} > sampled {coarse}");
-                continue;
-            }
-            let g = sampled_gap_at(sa, &local, sb, 720, 400);
-            assert!(refined <= g + 1e-9, "bound {refined} > sampled gap {g}");
-            if g > 0.005 {
-                n += 1;
-                tight += (g - refined < 1e-3) as usize;
-                plain_tight += (g - plain < 1e-3) as usize;
-            }
+            tally.check(sa, &(pb.inverse() * pa), sb, refined, plain);
         }
-        assert!(n > 60, "{n} near pairs");
-        assert!(tight * 100 >= n * 97, "refined within 1 mm: {tight} of {n}");
-        assert!(
-            plain_tight * 100 < n * 85,
-            "capsule and axes within 1 mm: {plain_tight} of {n}"
-        );
+        tally.assert_tight("capsule and axes");
     }
 }

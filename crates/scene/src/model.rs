@@ -1988,22 +1988,22 @@ const PARRY_TRUSTED_SHARE: f64 = 0.8;
 fn parry_answer(ws: &CollisionWorkspace, lower: f64, d: f64) -> f64 {
     let d = d.max(lower);
     if ws.lower_bounds_only {
-        shortened(lower, d)
+        shortened(d)
     } else {
         d
     }
 }
 
 /// The distance conservative advancement may rest on for a pair without closed-form bounds
-/// that parry answers with `d` (`lower` is then `−∞`): the trusted share of a positive `d`.
-/// Empirical: every path the motion planner returns is re-validated at the model's
-/// resolution, so a step that trusted parry too far costs a failed plan, never a colliding
-/// one.
-fn shortened(lower: f64, d: f64) -> f64 {
+/// that parry answers with `d` (the pairs with bounds never reach parry there,
+/// `rests_on_bounds`): the trusted share of a positive `d`. Empirical: every path the motion
+/// planner returns is re-validated at the model's resolution, so a step that trusted parry too
+/// far costs a failed plan, never a colliding one.
+fn shortened(d: f64) -> f64 {
     if d > 0.0 {
-        lower.max(PARRY_TRUSTED_SHARE * d)
+        PARRY_TRUSTED_SHARE * d
     } else {
-        lower.max(d)
+        d
     }
 }
 

@@ -606,20 +606,22 @@ fn min_obstacle_distance_is_the_analytic_gap_to_the_obstacles_culled_at_the_cuto
     // The one-link sphere arm (0.1 m at 0.5 m) above a table 0.15 m below its centre, with a
     // ball at (0, 0.8, 0): analytic gaps, the table only when asked, the cutoff as a cap.
     let robot = one_link(r#"<sphere radius="0.1"/>"#);
-    let table = obstacle(
-        "table",
-        Shape::Box {
-            half_extents_m: [2.0, 2.0, 0.05],
-        },
-        0.0,
-        0.0,
-        -0.2,
-    )
-    .as_support();
+    let table = || {
+        obstacle(
+            "table",
+            Shape::Box {
+                half_extents_m: [2.0, 2.0, 0.05],
+            },
+            0.0,
+            0.0,
+            -0.2,
+        )
+        .as_support()
+    };
     let ball = obstacle("ball", Shape::Sphere { radius_m: 0.1 }, 0.0, 0.8, 0.0);
     let model = CollisionModel::new(
         &robot,
-        &Scene::from_obstacles(vec![table, ball]),
+        &Scene::from_obstacles(vec![table(), ball]),
         &CollisionOptions {
             // The arm may touch the table only if exempt; here it is not (its base is).
             support_exempt_links: Some(vec!["base".into()]),
@@ -655,16 +657,7 @@ fn min_obstacle_distance_is_the_analytic_gap_to_the_obstacles_culled_at_the_cuto
     }
     // No obstacle besides the table: +∞ without the table, and the cutoff with a finite one.
     let alone = model
-        .with_scene(&Scene::from_obstacles(vec![obstacle(
-            "table",
-            Shape::Box {
-                half_extents_m: [2.0, 2.0, 0.05],
-            },
-            0.0,
-            0.0,
-            -0.2,
-        )
-        .as_support()]))
+        .with_scene(&Scene::from_obstacles(vec![table()]))
         .unwrap();
     let mut ws = alone.workspace();
     assert_eq!(
