@@ -93,8 +93,8 @@ fn point3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
 }
 
 /// The step diagnostics as a dict (``is_success``, ``distance_m``, ``collided``,
-/// ``left_workspace``, ``ik_failed``, ``episode_step``, ``contacts``, ``reward_terms``; with
-/// the reward's clearance term on, ``clearance_m``).
+/// ``left_workspace``, ``ik_failed``, ``safety_filtered``, ``episode_step``, ``contacts``,
+/// ``reward_terms``; with the reward's clearance term on, ``clearance_m``).
 fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("is_success", info.success)?;
@@ -103,6 +103,7 @@ fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDic
     d.set_item("swept_collision", info.swept_collision)?;
     d.set_item("left_workspace", info.left_workspace)?;
     d.set_item("ik_failed", info.ik_failed)?;
+    d.set_item("safety_filtered", info.safety_filtered)?;
     d.set_item("episode_step", info.episode_step)?;
     if let Some(c) = info.clearance_m {
         d.set_item("clearance_m", c)?;

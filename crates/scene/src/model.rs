@@ -1554,6 +1554,38 @@ impl CollisionModel {
         include_support: bool,
         cutoff_m: f64,
     ) -> Result<f64, CollisionError> {
+        self.obstacle_minima(ws, q, include_support, cutoff_m, None)
+    }
+
+    /// Per link of [`Self::link_names`]: its smallest signed distance to the obstacles at `q`,
+    /// measured and capped at `cutoff_m` as [`Self::min_obstacle_distance`] measures the
+    /// whole robot's (so the minimum over `out` is that value). `out` is resized to the number
+    /// of links. The reach task's safety filter keeps one barrier per link with it.
+    pub fn link_obstacle_distances(
+        &self,
+        ws: &mut CollisionWorkspace,
+        q: &[f64],
+        include_support: bool,
+        cutoff_m: f64,
+        out: &mut Vec<f64>,
+    ) -> Result<(), CollisionError> {
+        out.clear();
+        out.resize(self.links.len(), cutoff_m);
+        self.obstacle_minima(ws, q, include_support, cutoff_m, Some(out))
+            .map(|_| ())
+    }
+
+    /// The robot's obstacle distance (the minimum over links), and with `per_link` each
+    /// link's own: a link's pairs are then culled against its own running minimum instead of
+    /// the robot's.
+    fn obstacle_minima(
+        &self,
+        ws: &mut CollisionWorkspace,
+        q: &[f64],
+        include_support: bool,
+        cutoff_m: f64,
+        mut per_link: Option<&mut Vec<f64>>,
+    ) -> Result<f64, CollisionError> {
         if cutoff_m.is_nan() {
             return Err(CollisionError::InvalidOption(
                 "min_obstacle_distance: cutoff_m is NaN".into(),
@@ -1566,14 +1598,19 @@ impl CollisionModel {
             if !ws.near[l] {
                 continue;
             }
+            let mut best_l = if per_link.is_some() { cutoff_m } else { best };
             for (o, ob) in self.obstacles.iter().enumerate() {
                 if (ob.support && (!include_support || self.links[l].support_exempt))
-                    || self.aabb_bound(ws, l, o) - CULL_EPS_M >= best
-                    || self.link_ball_bound(ws, l, o) - CULL_EPS_M >= best
+                    || self.aabb_bound(ws, l, o) - CULL_EPS_M >= best_l
+                    || self.link_ball_bound(ws, l, o) - CULL_EPS_M >= best_l
                 {
                     continue;
                 }
-                best = best.min(self.link_obstacle_distance(ws, l, o, best));
+                best_l = best_l.min(self.link_obstacle_distance(ws, l, o, best_l));
+            }
+            best = best.min(best_l);
+            if let Some(out) = per_link.as_deref_mut() {
+                out[l] = best_l;
             }
         }
         Ok(best)

@@ -278,6 +278,10 @@ pub struct TaskConfig {
     /// resolution, not only its end (default false; the obstacle envs set it): a step that
     /// passes through an obstacle counts as a collision (`info.swept_collision`).
     pub check_motion: bool,
+    /// The safety filter on the TCP displacement (default none: the action is applied as it
+    /// is; see [`crate::safety`]): near an obstacle or the table, the part of the step that
+    /// would close the clearance too fast is taken out, so the arm slides along the surface.
+    pub safety_filter: Option<crate::safety::SafetyFilter>,
 }
 
 impl Default for TaskConfig {
@@ -313,6 +317,7 @@ impl Default for TaskConfig {
             obstacle_observation: false,
             obstacle_range_m: 0.3,
             check_motion: false,
+            safety_filter: None,
         }
     }
 }
@@ -444,6 +449,9 @@ impl TaskConfig {
                     ));
                 }
             }
+        }
+        if let Some(f) = &self.safety_filter {
+            f.validate()?;
         }
         for (k, o) in self.obstacles.iter().enumerate() {
             if o.center_m.iter().any(|v| !v.is_finite())

@@ -4,6 +4,8 @@
 //!   position motors, fixed base, gravity, table, target marker, box obstacles).
 //! - [`task`]: [`ReachTask`], one RL env (Cartesian action → IK → joint targets → physics).
 //! - [`reward`]: the two-stage reward (TSR, paper Eq. 12, 20–22) and the ablations.
+//! - [`safety`]: the optional safety filter on the TCP displacement (a barrier-function
+//!   projection near obstacles).
 //! - [`families`]: seeded scene families (table_pick, wall, shelf, bin, cage, clutter) of reach
 //!   problems among obstacles ([`ProblemGenerator`]).
 //! - [`observation`]: the observation layout ([`OBSERVATION_NAMES`]).
@@ -25,6 +27,7 @@ pub mod families;
 pub mod observation;
 pub mod record;
 pub mod reward;
+pub mod safety;
 pub mod task;
 pub mod vec_env;
 pub mod world;
@@ -41,6 +44,7 @@ pub use record::ros2::{
 pub use record::ros2_episode::Ros2EpisodeRecorder;
 pub use record::{read_recording, McapRecorder, RecordedMessage, StepFrame};
 pub use reward::{RewardBreakdown, RewardConfig, RewardKind, StepEvents};
+pub use safety::SafetyFilter;
 pub use task::{ReachTask, SharedIk, StepInfo, StepOutcome};
 pub use vec_env::VecEnv;
 pub use world::{box_obstacles, collision_model, task_scene, RobotWorld};

@@ -32,6 +32,7 @@ use crate::config::{ControlMode, SceneSplit, Sector, TaskConfig};
 use crate::families::{Family, Problem, ProblemGenerator, TEST_SEED_OFFSET};
 use crate::observation::{self, OBSTACLE_DIM, OBS_DIM, OBS_JOINTS, OBS_MAX_DIM};
 use crate::reward::{RewardBreakdown, StepEvents};
+use crate::safety::SafetyFilter;
 use crate::world::RobotWorld;
 use crate::SimError;
 use m2acd_scene::{CollisionModel, CollisionWorkspace, ContactSummary, Scene};
@@ -167,6 +168,8 @@ pub struct StepInfo {
     pub left_workspace: bool,
     /// IK found no solution for the goal; the joint command was held.
     pub ik_failed: bool,
+    /// With `TaskConfig::safety_filter`: the filter changed the asked TCP displacement.
+    pub safety_filtered: bool,
     /// The reward and its parts.
     pub reward: RewardBreakdown,
     /// Steps taken in this episode, this one included.
@@ -219,6 +222,9 @@ pub struct ReachTask {
     collision_ws: CollisionWorkspace,
     /// Contacts after the last step or reset.
     contacts: ContactSummary,
+    /// Scratch of the safety filter (per-link clearances before and after, gradients,
+    /// barriers), kept so that a step allocates nothing.
+    filter_scratch: FilterScratch,
     rng: ChaCha8Rng,
     home_q_rad: Vec<f64>,
     tool_down: UnitQuaternion<f64>,
@@ -235,6 +241,16 @@ pub struct ReachTask {
     obs: [f32; OBS_MAX_DIM],
     done: bool,
     last_info: StepInfo,
+}
+
+/// Scratch of [`ReachTask`]'s safety filter.
+#[derive(Debug, Clone, Default)]
+struct FilterScratch {
+    q0: Vec<f64>,
+    h0: Vec<f64>,
+    h1: Vec<f64>,
+    grads: Vec<[f64; 3]>,
+    barriers: Vec<(f64, [f64; 3])>,
 }
 
 /// The task's home configuration: elbow up, forearm reaching forward, tool pointing down
@@ -375,6 +391,7 @@ impl ReachTask {
             obs_dim,
             collision_ws,
             contacts: ContactSummary::default(),
+            filter_scratch: FilterScratch::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
             q_rad: home_q_rad.clone(),
             qd_rad_s: vec![0.0; OBS_JOINTS],
@@ -552,6 +569,146 @@ impl ReachTask {
         self.collision
             .contacts(&mut self.collision_ws, q)
             .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))
+    }
+
+    /// The joint command one step moves to towards the IK goal `q_goal`, and its change:
+    /// the move scaled uniformly to the joint speed limit (which keeps the joint-space
+    /// direction, so the TCP still heads for the goal and the tool orientation is kept), then
+    /// clamped to the joint limits.
+    fn joint_command(&self, q_goal: &[f64]) -> ([f64; OBS_JOINTS], [f64; OBS_JOINTS]) {
+        let max_dq = self.config.max_joint_speed_rad_s * self.config.control_period_s;
+        let lo = self.robot.lower_limits_rad();
+        let hi = self.robot.upper_limits_rad();
+        let worst = q_goal
+            .iter()
+            .zip(&self.q_cmd_rad)
+            .take(OBS_JOINTS)
+            .fold(0.0f64, |w, (g, c)| w.max((g - c).abs()));
+        let scale = if worst > max_dq { max_dq / worst } else { 1.0 };
+        let mut dq = [0.0f64; OBS_JOINTS];
+        let mut q_new = [0.0f64; OBS_JOINTS];
+        for i in 0..OBS_JOINTS {
+            let target =
+                (self.q_cmd_rad[i] + (q_goal[i] - self.q_cmd_rad[i]) * scale).clamp(lo[i], hi[i]);
+            dq[i] = target - self.q_cmd_rad[i];
+            q_new[i] = target;
+        }
+        (dq, q_new)
+    }
+
+    /// The step IK's joint goal for the TCP at `goal_p` (tool orientation held), warm-started
+    /// from the joint command; `None` when no solution passes the acceptance test (position,
+    /// rotation, and no joint jumping more than `IK_MAX_JUMP_RAD`).
+    fn step_goal_q(&self, goal_p: &Vector3<f64>) -> Option<Vec<f64>> {
+        let goal = Isometry3::from_parts(Translation3::from(*goal_p), self.tool_rotation);
+        match self.step_ik.solve(&self.robot, &goal, &self.q_cmd_rad) {
+            Ok(sol)
+                if sol.position_error_m <= IK_ACCEPT_POSITION_M
+                    && sol.rotation_error_rad <= IK_ACCEPT_ROTATION_RAD
+                    && sol
+                        .q
+                        .iter()
+                        .zip(&self.q_cmd_rad)
+                        .all(|(a, b)| (a - b).abs() <= IK_MAX_JUMP_RAD) =>
+            {
+                Some(sol.q)
+            }
+            _ => None,
+        }
+    }
+
+    /// The safety filter's per-link clearances `h_l` at `q` into `out`: each link to the
+    /// obstacles and the table (less the model's padding), capped at `cap_m`.
+    fn filter_clearances(
+        &mut self,
+        q: &[f64],
+        cap_m: f64,
+        out: &mut Vec<f64>,
+    ) -> Result<(), SimError> {
+        let pad = self.collision.padding_m();
+        self.collision
+            .link_obstacle_distances(&mut self.collision_ws, q, true, pad + cap_m, out)
+            .map_err(|e| SimError::InvalidEpisode(format!("safety filter query: {e}")))?;
+        out.iter_mut().for_each(|d| *d -= pad);
+        Ok(())
+    }
+
+    /// Whether the TCP at `goal_p` has a step-IK solution whose clearances meet the filter's
+    /// condition (1) from `before` (scratch: `after`).
+    fn filter_allows(
+        &mut self,
+        f: &SafetyFilter,
+        goal_p: &Vector3<f64>,
+        before: &[f64],
+        after: &mut Vec<f64>,
+    ) -> Result<bool, SimError> {
+        let Some(q_goal) = self.step_goal_q(goal_p) else {
+            return Ok(false);
+        };
+        let (_, q) = self.joint_command(&q_goal);
+        self.filter_clearances(&q, 2.0 * f.active_m, after)?;
+        Ok(f.allows(before, after))
+    }
+
+    /// The displacement the safety filter lets through for the asked one, `asked` (m), from
+    /// the TCP at `p`, and whether it changed it ([`crate::safety`], Eq. 1 and 2).
+    fn safety_filtered(
+        &mut self,
+        f: &SafetyFilter,
+        p: &Vector3<f64>,
+        asked: [f64; 3],
+    ) -> Result<([f64; 3], bool), SimError> {
+        let mut scratch = std::mem::take(&mut self.filter_scratch);
+        let out = self.safety_filtered_with(f, p, asked, &mut scratch);
+        self.filter_scratch = scratch;
+        out
+    }
+
+    fn safety_filtered_with(
+        &mut self,
+        f: &SafetyFilter,
+        p: &Vector3<f64>,
+        asked: [f64; 3],
+        s: &mut FilterScratch,
+    ) -> Result<([f64; 3], bool), SimError> {
+        let cap = 2.0 * f.active_m;
+        s.q0.clone_from(&self.q_cmd_rad);
+        self.filter_clearances(&s.q0, cap, &mut s.h0)?;
+        if !s.h0.iter().any(|&h| f.active_at(h)) {
+            return Ok((asked, false));
+        }
+        if self.filter_allows(f, &(p + Vector3::from(asked)), &s.h0, &mut s.h1)? {
+            return Ok((asked, false));
+        }
+        // g_l = ∇ₚ h_l by forward differences; an axis whose probe has no IK solution
+        // contributes 0.
+        s.grads.clear();
+        s.grads.resize(s.h0.len(), [0.0; 3]);
+        for i in 0..3 {
+            let mut e = Vector3::zeros();
+            e[i] = f.probe_m;
+            if let Some(q) = self.step_goal_q(&(p + e)) {
+                self.filter_clearances(&q, cap, &mut s.h1)?;
+                for (l, g) in s.grads.iter_mut().enumerate() {
+                    g[i] = (s.h1[l] - s.h0[l]) / f.probe_m;
+                }
+            }
+        }
+        s.barriers.clear();
+        s.barriers.extend(
+            s.h0.iter()
+                .zip(&s.grads)
+                .filter(|(&h, _)| f.active_at(h))
+                .map(|(&h, &g)| (h, g)),
+        );
+        let projected = f.project(asked, &s.barriers, self.config.max_step_m);
+        for scale in [1.0, 0.5, 0.25] {
+            let d = projected.map(|v| v * scale);
+            if self.filter_allows(f, &(p + Vector3::from(d)), &s.h0, &mut s.h1)? {
+                return Ok((d, true));
+            }
+        }
+        Ok(([0.0; 3], true))
     }
 
     /// The clearance of the reward's clearance term at the measured joints: the smallest
@@ -761,51 +918,20 @@ impl ReachTask {
             return Err(SimError::NonFiniteAction { index, value });
         }
         let a = action.map(|v| v.clamp(-1.0, 1.0));
+        let p = self.tcp.translation.vector;
+        let asked = a.map(|v| self.config.max_step_m * v as f64);
+        let (delta, safety_filtered) = match self.config.safety_filter {
+            Some(f) => self.safety_filtered(&f, &p, asked)?,
+            None => (asked, false),
+        };
         let cfg = &self.config;
         let period = cfg.control_period_s;
-        let p = self.tcp.translation.vector;
-        let goal_p = Vector3::new(
-            p.x + cfg.max_step_m * a[0] as f64,
-            p.y + cfg.max_step_m * a[1] as f64,
-            p.z + cfg.max_step_m * a[2] as f64,
-        );
-        let goal = Isometry3::from_parts(Translation3::from(goal_p), self.tool_rotation);
-        let mut ik_failed = false;
-        let q_goal = match self.step_ik.solve(&self.robot, &goal, &self.q_cmd_rad) {
-            Ok(sol)
-                if sol.position_error_m <= IK_ACCEPT_POSITION_M
-                    && sol.rotation_error_rad <= IK_ACCEPT_ROTATION_RAD
-                    && sol
-                        .q
-                        .iter()
-                        .zip(&self.q_cmd_rad)
-                        .all(|(a, b)| (a - b).abs() <= IK_MAX_JUMP_RAD) =>
-            {
-                sol.q
-            }
-            _ => {
-                ik_failed = true;
-                self.q_cmd_rad.clone()
-            }
+        let goal_p = p + Vector3::from(delta);
+        let (q_goal, ik_failed) = match self.step_goal_q(&goal_p) {
+            Some(q) => (q, false),
+            None => (self.q_cmd_rad.clone(), true),
         };
-        let max_dq = cfg.max_joint_speed_rad_s * period;
-        let lo = self.robot.lower_limits_rad();
-        let hi = self.robot.upper_limits_rad();
-        // Uniform scaling keeps the joint-space direction (so the TCP still heads for the goal
-        // and the tool orientation is kept) when a joint would exceed the speed limit.
-        let mut worst = 0.0f64;
-        for i in 0..OBS_JOINTS {
-            worst = worst.max((q_goal[i] - self.q_cmd_rad[i]).abs());
-        }
-        let scale = if worst > max_dq { max_dq / worst } else { 1.0 };
-        let mut dq = [0.0f64; OBS_JOINTS];
-        let mut q_new = [0.0f64; OBS_JOINTS];
-        for i in 0..OBS_JOINTS {
-            let target =
-                (self.q_cmd_rad[i] + (q_goal[i] - self.q_cmd_rad[i]) * scale).clamp(lo[i], hi[i]);
-            dq[i] = target - self.q_cmd_rad[i];
-            q_new[i] = target;
-        }
+        let (dq, q_new) = self.joint_command(&q_goal);
         let mut contacts = ContactSummary::default();
         let q_before: [f64; OBS_JOINTS] = std::array::from_fn(|i| self.q_rad[i]);
         match cfg.mode {
@@ -895,7 +1021,11 @@ impl ReachTask {
         });
         let terminated = success || left_workspace || (collided && cfg.terminate_on_collision);
         let truncated = timed_out && !terminated;
-        self.prev_action = a;
+        self.prev_action = if safety_filtered {
+            delta.map(|d| (d / cfg.max_step_m) as f32)
+        } else {
+            a
+        };
         self.done = terminated || truncated;
         self.refresh_observation();
         let info = StepInfo {
@@ -907,6 +1037,7 @@ impl ReachTask {
             clearance_m,
             left_workspace,
             ik_failed,
+            safety_filtered,
             reward,
             episode_step: self.steps,
         };

@@ -119,7 +119,12 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
       ``(center_m, half_extents_m)`` pairs), ``target_marker_radius_m``, ``gravity_m_s2``,
       ``motor`` (dict), ``terminate_on_collision``, ``max_sampling_attempts``,
       ``scene_families`` (names of ``m2acd.SCENE_FAMILIES``), ``obstacle_observation``,
-      ``obstacle_range_m``, ``check_motion``.
+      ``obstacle_range_m``, ``check_motion``, ``safety_filter`` (``None``, the default, or a dict
+      ``margin_m``, ``gain``, ``active_m``, ``probe_m``, ``{}`` for the defaults 0.005 m, 0.5,
+      0.06 m, 0.002 m: near an obstacle or the table the TCP step is projected so that no link
+      closes its clearance faster than ``gain`` times its excess over the margin, and the arm
+      slides along the surface; ``info["safety_filtered"]`` says when it changed the step; see
+      ``crates/sim/src/safety.rs``).
 
     Raises ``ValueError`` naming the option for an unknown name or a bad value.
     """
