@@ -2,11 +2,15 @@
 //! family and planner:
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
-//! [--families F,G] [--planners P,Q] [--time-limit S]` (default every family and planner, the
-//! planners' 1 s budget; a longer one lets `valgrind --tool=callgrind` count instructions)
+//! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N]` (default every family
+//! and planner, the planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count
+//! instructions —, and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base
+//! 900000000` takes problems of the training split instead, for validation)
 //!
 //! - `straight`: the straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`) in the obstacle
 //!   task (Kinematic mode, every step's motion checked); success = reached with no contact.
+//! - `straight-filter`: the same with the task's safety filter on (its defaults,
+//!   `m2acd_sim::safety`): the baseline a policy trained with the filter has to beat.
 //! - `rrt-connect`: `plan_in_scene` with RRT-Connect (1 s budget), to the target pose.
 //! - `policy` / `auto`: `plan_in_scene` with the policy of `--policy` (default: the embedded
 //!   one) alone, or with the RRT-Connect fallback.
@@ -77,6 +81,9 @@ fn main() {
     let families = list("--families");
     let planners = list("--planners");
     let time_limit_s: Option<f64> = arg("--time-limit").and_then(|v| v.parse().ok());
+    let seed_base: u64 = arg("--seed-base")
+        .map(|v| v.parse().expect("--seed-base: an integer"))
+        .unwrap_or(TEST_SEED_OFFSET);
     let wanted = |name: &str| {
         planners
             .as_ref()
@@ -85,6 +92,11 @@ fn main() {
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let mut straight_task =
         ReachTask::new(TaskConfig::obstacles(ControlMode::Kinematic)).expect("task");
+    let mut filtered_task = ReachTask::new(TaskConfig {
+        safety_filter: Some(m2acd_sim::SafetyFilter::default()),
+        ..TaskConfig::obstacles(ControlMode::Kinematic)
+    })
+    .expect("task");
     println!(
         "| family | planner | solved | median ms | median TCP path m | median G1 | median max jerk rad/s³ | median duration s | RRT-Connect replans |"
     );
@@ -96,29 +108,36 @@ fn main() {
         {
             continue;
         }
-        let mut rows: Vec<(&str, Row)> = ["straight", "policy", "rrt-connect", "auto"]
-            .into_iter()
-            .map(|n| (n, Row::default()))
-            .collect();
+        let mut rows: Vec<(&str, Row)> = [
+            "straight",
+            "policy",
+            "rrt-connect",
+            "auto",
+            "straight-filter",
+        ]
+        .into_iter()
+        .map(|n| (n, Row::default()))
+        .collect();
         for k in 0..per_family {
-            let p = generator
-                .generate(family, TEST_SEED_OFFSET + k)
-                .expect("problem");
-            // The straight line in the task.
-            if wanted("straight") {
-                straight_task.reset_to_problem(&p).expect("reset");
+            let p = generator.generate(family, seed_base + k).expect("problem");
+            // The straight line in the task, without and with the safety filter.
+            for (slot, task) in [(0, &mut straight_task), (4, &mut filtered_task)] {
+                if !wanted(rows[slot].0) {
+                    continue;
+                }
+                task.reset_to_problem(&p).expect("reset");
                 let t = Instant::now();
                 let success = loop {
-                    let o = straight_task.observation();
+                    let o = task.observation();
                     let d = [o[20], o[21], o[22]];
-                    let step = straight_task.config().max_step_m as f32;
+                    let step = task.config().max_step_m as f32;
                     let inf = d.iter().fold(step, |m, v| m.max(v.abs()));
-                    let out = straight_task.step(d.map(|v| v / inf)).expect("step");
+                    let out = task.step(d.map(|v| v / inf)).expect("step");
                     if out.terminated || out.truncated {
                         break out.info.success;
                     }
                 };
-                let row = &mut rows[0].1;
+                let row = &mut rows[slot].1;
                 row.tried += 1;
                 if success {
                     row.solved += 1;

@@ -281,6 +281,8 @@ pub struct TaskConfig {
     /// The safety filter on the TCP displacement (default none: the action is applied as it
     /// is; see [`crate::safety`]): near an obstacle or the table, the part of the step that
     /// would close the clearance too fast is taken out, so the arm slides along the surface.
+    /// When it changes a step, the observation's `prev_action_*` is the displacement applied
+    /// (over `max_step_m`), not the one asked.
     pub safety_filter: Option<crate::safety::SafetyFilter>,
 }
 
