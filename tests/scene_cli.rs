@@ -173,7 +173,7 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
 
 /// `plan --scene` on held-out problems with the embedded obstacle policy alone (`--planner
 /// policy`, no fallback): it is the policy used when the scene has obstacles (the same bytes as
-/// with `--policy policies/obstacles`), it plans these six held-out bin problems (93 of 100 in
+/// with `--policy policies/obstacles`), it plans these six held-out bin problems (97 of 100 in
 /// BENCHMARKS), and every written joint sample and the motion between consecutive samples is free
 /// when re-checked here every 0.005 rad with the planner's collision model of the scene.
 #[test]

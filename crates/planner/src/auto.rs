@@ -6,8 +6,12 @@
 //! - `policy`: the policy pipeline of [`crate::plan`] (rollout, NURBS smoothing, timing,
 //!   joints), then the **check**: the rollout reached the target, and every segment between
 //!   consecutive rollout configurations and between consecutive samples of the output joint
-//!   trajectory is free in the scene (the segment check of [`crate::motion`]). The policy
-//!   never saw the scene's obstacles, so this check is what makes its output safe.
+//!   trajectory is free in the scene (the segment check of [`crate::motion`]). A policy
+//!   need not have seen the scene's obstacles, so this check is what makes its output safe.
+//!   When only the smoothed trajectory collides (the rollout is free: a path that slides along
+//!   an obstacle, as the safety filter's do, has its corners cut by the key-point curve), the
+//!   plan is made once more with [`RESMOOTHING`], a least-squares curve within 1 mm of the
+//!   rollout's TCP points, and checked again.
 //! - `rrt-connect`: [`crate::motion::motion_plan`] from the start joints (IK of the start pose,
 //!   as for the policy) to the target pose (the start's tool orientation held) by
 //!   collision-free IK, then [`crate::timing::time_optimal`] under the joint velocity and
@@ -35,7 +39,8 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::motion::{self, Goal, MotionError, MotionOptions, MotionRequest};
 use crate::plan::{
-    self, JointSample, Plan, PlanDiagnostics, PlanError, PlanRequest, RolloutFrame, TcpSample,
+    self, JointSample, Plan, PlanDiagnostics, PlanError, PlanRequest, RolloutFrame, Smoothing,
+    TcpSample,
 };
 use crate::policy::Policy;
 use crate::timing::{time_optimal, JointLimits, JointTrajectory, TimingError, TimingOptions};
@@ -205,30 +210,50 @@ fn first_collision(
     Ok(None)
 }
 
-/// Why the policy's plan cannot be used in the scene, if it cannot.
-fn check_policy_plan(model: &CollisionModel, p: &Plan) -> Result<Option<String>, MotionError> {
+/// The smoothing of the second try of a policy plan whose smoothed trajectory collides while
+/// its rollout is free: least squares within 1 mm of the rollout's TCP points.
+pub const RESMOOTHING: Smoothing = Smoothing::Approximate { tolerance_m: 0.001 };
+
+/// Why the policy's plan cannot be used in the scene, if it cannot, and whether only its
+/// smoothed trajectory is at fault (the rollout is free).
+fn check_policy_plan(
+    model: &CollisionModel,
+    p: &Plan,
+) -> Result<Option<(String, bool)>, MotionError> {
     if !p.diagnostics.success {
         // A task that ends episodes on contact stops the rollout there: say so.
         if let Some(k) = p.rollout.iter().position(|f| f.collided) {
-            return Ok(Some(format!(
-                "the policy's rollout collides at step {k} (the episode ended there, {:.4} m from the target)",
-                p.diagnostics.final_error_m
+            return Ok(Some((
+                format!(
+                    "the policy's rollout collides at step {k} (the episode ended there, {:.4} m from the target)",
+                    p.diagnostics.final_error_m
+                ),
+                false,
             )));
         }
-        return Ok(Some(format!(
-            "the policy did not reach the target (final distance {:.4} m after {} steps)",
-            p.diagnostics.final_error_m, p.diagnostics.steps
+        return Ok(Some((
+            format!(
+                "the policy did not reach the target (final distance {:.4} m after {} steps)",
+                p.diagnostics.final_error_m, p.diagnostics.steps
+            ),
+            false,
         )));
     }
     let rollout: Vec<Vec<f64>> = p.rollout.iter().map(|f| f.q_rad.clone()).collect();
     if let Some(k) = first_collision(model, &rollout)? {
-        return Ok(Some(format!("the policy's rollout collides at step {k}")));
+        return Ok(Some((
+            format!("the policy's rollout collides at step {k}"),
+            false,
+        )));
     }
     let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
     if let Some(k) = first_collision(model, &joints)? {
-        return Ok(Some(format!(
-            "the smoothed trajectory collides at sample {k} (t = {:.3} s)",
-            p.joints[k].time_s
+        return Ok(Some((
+            format!(
+                "the smoothed trajectory collides at sample {k} (t = {:.3} s)",
+                p.joints[k].time_s
+            ),
+            true,
         )));
     }
     Ok(None)
@@ -245,7 +270,23 @@ pub fn plan_in_scene(
     let model = scene_model(policy, scene)?;
     let mut policy_rejected = None;
     if options.planner != PlannerChoice::RrtConnect {
-        let reason = match plan::plan_in(policy, request, scene) {
+        let mut attempt = plan::plan_in(policy, request, scene);
+        if let Ok(p) = &attempt {
+            if let Some((_, true)) = check_policy_plan(&model, p)? {
+                if request.smoothing != RESMOOTHING {
+                    let again = PlanRequest {
+                        smoothing: RESMOOTHING,
+                        ..*request
+                    };
+                    if let Ok(p2) = plan::plan_in(policy, &again, scene) {
+                        if check_policy_plan(&model, &p2)?.is_none() {
+                            attempt = Ok(p2);
+                        }
+                    }
+                }
+            }
+        }
+        let reason = match attempt {
             Ok(p) => match check_policy_plan(&model, &p)? {
                 None => {
                     let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
@@ -259,7 +300,7 @@ pub fn plan_in_scene(
                         rrt_attempts: 0,
                     });
                 }
-                Some(reason) => reason,
+                Some((reason, _)) => reason,
             },
             Err(e) if options.planner == PlannerChoice::Auto && policy_may_fall_back(&e) => {
                 e.to_string()

@@ -261,3 +261,40 @@ fn problems_whose_certification_rested_on_parry_plan_at_the_first_attempt() {
         assert_eq!(sp.rrt_attempts, 1, "{} {seed}", family.name());
     }
 }
+
+/// The embedded obstacle policy on the README's wall slides along it (safety filter) at a few
+/// millimetres: the default key-point curve cuts that corner into the wall (independent dense
+/// re-check), and `plan_in_scene` then smooths the same rollout again within 1 mm
+/// (`RESMOOTHING`) and returns that plan, which is free.
+#[test]
+fn a_policy_path_whose_key_point_curve_cuts_into_an_obstacle_is_smoothed_again() {
+    use m2acd_planner::auto::RESMOOTHING;
+    use m2acd_planner::plan::plan_in;
+
+    let policy = m2acd_planner::obstacle_policy().unwrap();
+    let scene = wall();
+    let model = scene_model(&policy, &scene).unwrap();
+    let req = request([0.5, -0.2, 0.15], [0.5, 0.2, 0.15]);
+    let first = plan_in(&policy, &req, &scene).unwrap();
+    assert!(first.diagnostics.success);
+    assert!(!trajectory_free(&model, &first), "the key-point curve is free here");
+    let options = SceneOptions {
+        planner: PlannerChoice::Policy,
+        ..SceneOptions::default()
+    };
+    let sp = plan_in_scene(&policy, &req, &scene, &options).unwrap();
+    assert_eq!(sp.planner, "policy");
+    assert!(trajectory_free(&model, &sp.plan));
+    let again = plan_in(
+        &policy,
+        &PlanRequest {
+            smoothing: RESMOOTHING,
+            ..req
+        },
+        &scene,
+    )
+    .unwrap();
+    assert_eq!(sp.plan.joints, again.joints);
+    assert_eq!(sp.plan.rollout.len(), first.rollout.len());
+    assert!(end_error_m(&sp.plan, req.target_m) <= 0.01);
+}
