@@ -66,3 +66,20 @@ def test_the_straight_line_hits_the_wall_without_the_filter_and_slides_with_it()
     assert all(low > 0.0 for _, low, _ in hit_on), hit_on
     # Where the straight line hit the wall, the filter changed steps to keep it off.
     assert all(on_[2] > 0 for off_, on_ in zip(hit_off, hit_on) if off_[0]), (hit_off, hit_on)
+
+
+def test_the_vector_env_reports_the_filter_per_env():
+    """The vector env (what training steps) says per env when the filter changed the step: the
+    straight line in 4 envs of blocked problems gets filtered, and never without the filter."""
+    counts = {}
+    for name, kwargs in (("off", {}), ("on", {"safety_filter": {}})):
+        vec = gym.make_vec(KIN, num_envs=4, vectorization_mode="vector_entry_point", **kwargs)
+        obs, _ = vec.reset(seed=7)
+        n = np.zeros(4, dtype=int)
+        for _ in range(60):
+            obs, _, _, _, info = vec.step(np.stack([_straight(o) for o in obs]))
+            assert info["safety_filtered"].shape == (4,) and info["_safety_filtered"].all()
+            n += info["safety_filtered"]
+        counts[name] = n
+        vec.close()
+    assert counts["off"].sum() == 0 and counts["on"].sum() > 0, counts

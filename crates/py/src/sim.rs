@@ -502,8 +502,8 @@ impl PyVecEnv {
     /// Steps every env with ``actions`` (num_envs, 3). Returns ``(observations (N, 26) float32,
     /// rewards (N,) float32, terminated (N,) bool, truncated (N,) bool, info)``, where ``info``
     /// holds (N,) arrays ``is_success``, ``distance_m``, ``collided``, ``left_workspace``,
-    /// ``ik_failed``, ``episode_step`` and ``autoreset`` (the envs whose action was ignored
-    /// because they were reset). The GIL is released while simulating.
+    /// ``ik_failed``, ``safety_filtered``, ``episode_step`` and ``autoreset`` (the envs whose
+    /// action was ignored because they were reset). The GIL is released while simulating.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &self,
@@ -575,6 +575,10 @@ impl PyVecEnv {
         info.set_item(
             "ik_failed",
             array(py, &[n], infos.iter().map(|i| i.ik_failed).collect())?,
+        )?;
+        info.set_item(
+            "safety_filtered",
+            array(py, &[n], infos.iter().map(|i| i.safety_filtered).collect())?,
         )?;
         info.set_item(
             "episode_step",

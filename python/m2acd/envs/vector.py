@@ -30,7 +30,17 @@ from m2acd.envs.robot import resolve_robot
 from m2acd.envs.spaces import action_space, observation_space
 
 _U64 = 1 << 64
-INFO_KEYS = ("is_success", "distance_m", "collided", "swept_collision", "left_workspace", "ik_failed", "episode_step", "autoreset")
+INFO_KEYS = (
+    "is_success",
+    "distance_m",
+    "collided",
+    "swept_collision",
+    "left_workspace",
+    "ik_failed",
+    "safety_filtered",
+    "episode_step",
+    "autoreset",
+)
 
 
 class ReachVectorEnv(VectorEnv):
@@ -38,7 +48,8 @@ class ReachVectorEnv(VectorEnv):
 
     ``step`` returns ``(obs (N, 26) float32, rewards (N,) float32, terminated (N,) bool,
     truncated (N,) bool, info)``; ``info`` holds (N,) arrays ``is_success``, ``distance_m``,
-    ``collided``, ``left_workspace``, ``ik_failed``, ``episode_step`` and ``autoreset``, each with
+    ``collided``, ``left_workspace``, ``ik_failed``, ``safety_filtered``, ``episode_step`` and
+    ``autoreset``, each with
     gymnasium's ``_<key>`` mask. ``max_episode_steps`` (passed by ``gymnasium.make_vec``) is an
     alias of ``max_steps``.
     """
