@@ -277,7 +277,10 @@ fn a_policy_path_whose_key_point_curve_cuts_into_an_obstacle_is_smoothed_again()
     let req = request([0.5, -0.2, 0.15], [0.5, 0.2, 0.15]);
     let first = plan_in(&policy, &req, &scene).unwrap();
     assert!(first.diagnostics.success);
-    assert!(!trajectory_free(&model, &first), "the key-point curve is free here");
+    assert!(
+        !trajectory_free(&model, &first),
+        "the key-point curve is free here"
+    );
     let options = SceneOptions {
         planner: PlannerChoice::Policy,
         ..SceneOptions::default()
