@@ -259,6 +259,32 @@ fn check_policy_plan(
     Ok(None)
 }
 
+/// The policy's plan `p` if it can be used in the scene — or, when only its smoothed
+/// trajectory collides, the same request planned again with [`RESMOOTHING`] if that one can —
+/// else why not (the reason of `p`'s check). Each plan is checked once.
+fn usable_policy_plan(
+    model: &CollisionModel,
+    policy: &Policy,
+    request: &PlanRequest,
+    scene: &Scene,
+    p: Plan,
+) -> Result<Result<Plan, String>, MotionError> {
+    match check_policy_plan(model, &p)? {
+        None => Ok(Ok(p)),
+        Some((reason, true)) if request.smoothing != RESMOOTHING => {
+            let again = PlanRequest {
+                smoothing: RESMOOTHING,
+                ..*request
+            };
+            match plan::plan_in(policy, &again, scene) {
+                Ok(p2) if check_policy_plan(model, &p2)?.is_none() => Ok(Ok(p2)),
+                _ => Ok(Err(reason)),
+            }
+        }
+        Some((reason, _)) => Ok(Err(reason)),
+    }
+}
+
 /// Plans `request` among the obstacles of `scene` (see the module docs).
 pub fn plan_in_scene(
     policy: &Policy,
@@ -270,25 +296,9 @@ pub fn plan_in_scene(
     let model = scene_model(policy, scene)?;
     let mut policy_rejected = None;
     if options.planner != PlannerChoice::RrtConnect {
-        let mut attempt = plan::plan_in(policy, request, scene);
-        if let Ok(p) = &attempt {
-            if let Some((_, true)) = check_policy_plan(&model, p)? {
-                if request.smoothing != RESMOOTHING {
-                    let again = PlanRequest {
-                        smoothing: RESMOOTHING,
-                        ..*request
-                    };
-                    if let Ok(p2) = plan::plan_in(policy, &again, scene) {
-                        if check_policy_plan(&model, &p2)?.is_none() {
-                            attempt = Ok(p2);
-                        }
-                    }
-                }
-            }
-        }
-        let reason = match attempt {
-            Ok(p) => match check_policy_plan(&model, &p)? {
-                None => {
+        let reason = match plan::plan_in(policy, request, scene) {
+            Ok(p) => match usable_policy_plan(&model, policy, request, scene, p)? {
+                Ok(p) => {
                     let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
                     let mut ws = model.workspace();
                     let min_clearance_m = motion::min_clearance(&model, &mut ws, &joints)?;
@@ -300,7 +310,7 @@ pub fn plan_in_scene(
                         rrt_attempts: 0,
                     });
                 }
-                Some((reason, _)) => reason,
+                Err(reason) => reason,
             },
             Err(e) if options.planner == PlannerChoice::Auto && policy_may_fall_back(&e) => {
                 e.to_string()

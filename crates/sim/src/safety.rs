@@ -126,12 +126,19 @@ impl SafetyFilter {
         const PROJECTION_SWEEPS: usize = 64;
         let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         let mut x = delta_m;
-        // Dykstra's correction of each half-space; at most one per link of a 7-axis arm.
-        let mut corr = [[0.0f64; 3]; 16];
-        let n = barriers.len().min(corr.len());
+        // Dykstra's correction of each half-space: on the stack for up to 16 barriers (a 7-axis
+        // arm has about 10 links), on the heap beyond.
+        let mut stack = [[0.0f64; 3]; 16];
+        let mut heap = Vec::new();
+        let corr: &mut [[f64; 3]] = if barriers.len() <= stack.len() {
+            &mut stack[..barriers.len()]
+        } else {
+            heap.resize(barriers.len(), [0.0; 3]);
+            &mut heap
+        };
         for _ in 0..PROJECTION_SWEEPS {
             let mut moved = 0.0f64;
-            for (k, &(h, g)) in barriers[..n].iter().enumerate() {
+            for (k, &(h, g)) in barriers.iter().enumerate() {
                 let gg = dot(&g, &g);
                 if gg.is_nan() || gg <= 1e-12 {
                     continue;

@@ -243,6 +243,10 @@ pub struct ReachTask {
     last_info: StepInfo,
 }
 
+/// What the safety filter lets a step do: the TCP displacement (m), whether the filter changed
+/// the asked one, and its step-IK goal when the filter has solved it already.
+type FilteredStep = ([f64; 3], bool, Option<Vec<f64>>);
+
 /// Scratch of [`ReachTask`]'s safety filter.
 #[derive(Debug, Clone, Default)]
 struct FilterScratch {
@@ -633,31 +637,32 @@ impl ReachTask {
         Ok(())
     }
 
-    /// Whether the TCP at `goal_p` has a step-IK solution whose clearances meet the filter's
-    /// condition (1) from `before` (scratch: `after`).
+    /// The step-IK goal of the TCP at `goal_p` if it has one whose joint command meets the
+    /// filter's condition (1) from the clearances `before` (scratch: `after`), else `None`.
     fn filter_allows(
         &mut self,
         f: &SafetyFilter,
         goal_p: &Vector3<f64>,
         before: &[f64],
         after: &mut Vec<f64>,
-    ) -> Result<bool, SimError> {
+    ) -> Result<Option<Vec<f64>>, SimError> {
         let Some(q_goal) = self.step_goal_q(goal_p) else {
-            return Ok(false);
+            return Ok(None);
         };
         let (_, q) = self.joint_command(&q_goal);
         self.filter_clearances(&q, 2.0 * f.active_m, after)?;
-        Ok(f.allows(before, after))
+        Ok(f.allows(before, after).then_some(q_goal))
     }
 
     /// The displacement the safety filter lets through for the asked one, `asked` (m), from
-    /// the TCP at `p`, and whether it changed it ([`crate::safety`], Eq. 1 and 2).
+    /// the TCP at `p` ([`crate::safety`], Eq. 1 and 2), whether it changed it, and the step-IK
+    /// goal of that displacement when the filter already solved it.
     fn safety_filtered(
         &mut self,
         f: &SafetyFilter,
         p: &Vector3<f64>,
         asked: [f64; 3],
-    ) -> Result<([f64; 3], bool), SimError> {
+    ) -> Result<FilteredStep, SimError> {
         let mut scratch = std::mem::take(&mut self.filter_scratch);
         let out = self.safety_filtered_with(f, p, asked, &mut scratch);
         self.filter_scratch = scratch;
@@ -670,15 +675,15 @@ impl ReachTask {
         p: &Vector3<f64>,
         asked: [f64; 3],
         s: &mut FilterScratch,
-    ) -> Result<([f64; 3], bool), SimError> {
+    ) -> Result<FilteredStep, SimError> {
         let cap = 2.0 * f.active_m;
         s.q0.clone_from(&self.q_cmd_rad);
         self.filter_clearances(&s.q0, cap, &mut s.h0)?;
         if !s.h0.iter().any(|&h| f.active_at(h)) {
-            return Ok((asked, false));
+            return Ok((asked, false, None));
         }
-        if self.filter_allows(f, &(p + Vector3::from(asked)), &s.h0, &mut s.h1)? {
-            return Ok((asked, false));
+        if let Some(q) = self.filter_allows(f, &(p + Vector3::from(asked)), &s.h0, &mut s.h1)? {
+            return Ok((asked, false, Some(q)));
         }
         // g_l = ∇ₚ h_l by forward differences; an axis whose probe has no IK solution
         // contributes 0.
@@ -704,11 +709,11 @@ impl ReachTask {
         let projected = f.project(asked, &s.barriers, self.config.max_step_m);
         for scale in [1.0, 0.5, 0.25] {
             let d = projected.map(|v| v * scale);
-            if self.filter_allows(f, &(p + Vector3::from(d)), &s.h0, &mut s.h1)? {
-                return Ok((d, true));
+            if let Some(q) = self.filter_allows(f, &(p + Vector3::from(d)), &s.h0, &mut s.h1)? {
+                return Ok((d, true, Some(q)));
             }
         }
-        Ok(([0.0; 3], true))
+        Ok(([0.0; 3], true, None))
     }
 
     /// The clearance of the reward's clearance term at the measured joints: the smallest
@@ -920,14 +925,14 @@ impl ReachTask {
         let a = action.map(|v| v.clamp(-1.0, 1.0));
         let p = self.tcp.translation.vector;
         let asked = a.map(|v| self.config.max_step_m * v as f64);
-        let (delta, safety_filtered) = match self.config.safety_filter {
+        let (delta, safety_filtered, solved) = match self.config.safety_filter {
             Some(f) => self.safety_filtered(&f, &p, asked)?,
-            None => (asked, false),
+            None => (asked, false, None),
         };
         let cfg = &self.config;
         let period = cfg.control_period_s;
         let goal_p = p + Vector3::from(delta);
-        let (q_goal, ik_failed) = match self.step_goal_q(&goal_p) {
+        let (q_goal, ik_failed) = match solved.or_else(|| self.step_goal_q(&goal_p)) {
             Some(q) => (q, false),
             None => (self.q_cmd_rad.clone(), true),
         };

@@ -5,6 +5,10 @@ use m2acd_scene::{Closest, CollisionModel, CollisionOptions, Obstacle, Scene, Sh
 use m2acd_sim::{ControlMode, Family, Problem, ReachTask, TaskConfig};
 use nalgebra::Isometry3;
 
+#[path = "support/pairs.rs"]
+mod pairs;
+use pairs::all_link_pairs;
+
 /// The straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`), bent by a fixed wobble so
 /// that the arm sweeps near the obstacles from several sides.
 fn action(task: &ReachTask, k: usize) -> [f32; 3] {
@@ -84,21 +88,9 @@ fn the_term_is_the_clearance_ramp_of_an_independent_distance_query() {
     let mut off = ReachTask::new(TaskConfig::obstacles(ControlMode::Kinematic)).unwrap();
     let pad = on.collision_model().padding_m();
     let robot = on.robot().clone();
-    let links: Vec<String> = CollisionModel::new(&robot, &Scene::new(), &Default::default())
-        .unwrap()
-        .link_names()
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let mut all_pairs = Vec::new();
-    for i in 0..links.len() {
-        for j in i + 1..links.len() {
-            all_pairs.push((links[i].clone(), links[j].clone()));
-        }
-    }
     let options = CollisionOptions {
         padding_m: pad,
-        disabled_pairs: all_pairs,
+        disabled_pairs: all_link_pairs(&robot),
         ..CollisionOptions::default()
     };
     let (mut inside, mut contact, mut beyond) = (0, 0, 0);

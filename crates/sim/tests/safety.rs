@@ -2,8 +2,12 @@
 //! independent clearance query, on scene-family problems where the straight line runs into
 //! the obstacles.
 
-use m2acd_scene::{CollisionModel, CollisionOptions, Scene};
+use m2acd_scene::{CollisionModel, CollisionOptions};
 use m2acd_sim::{task_scene, ControlMode, Family, Problem, ReachTask, SafetyFilter, TaskConfig};
+
+#[path = "support/pairs.rs"]
+mod pairs;
+use pairs::all_link_pairs;
 
 /// The straight-line scripted policy: `Δ / max(‖Δ‖∞, max_step)`.
 fn straight(task: &ReachTask) -> [f32; 3] {
@@ -35,23 +39,11 @@ struct Reference {
 impl Reference {
     fn new(task: &ReachTask) -> Self {
         let robot = task.robot().clone();
-        let links: Vec<String> = CollisionModel::new(&robot, &Scene::new(), &Default::default())
-            .unwrap()
-            .link_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let mut pairs = Vec::new();
-        for i in 0..links.len() {
-            for j in i + 1..links.len() {
-                pairs.push((links[i].clone(), links[j].clone()));
-            }
-        }
         let first_moving = robot.joint_child_links().first().copied().unwrap_or(0);
         let options = CollisionOptions {
             padding_m: task.collision_model().padding_m(),
             support_exempt_links: Some(robot.link_names()[..=first_moving].to_vec()),
-            disabled_pairs: pairs,
+            disabled_pairs: all_link_pairs(&robot),
             ..CollisionOptions::default()
         };
         Self { robot, options }
