@@ -122,6 +122,7 @@ fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDic
     r.set_item("terminal", b.terminal)?;
     r.set_item("collision", b.collision)?;
     r.set_item("clearance", b.clearance)?;
+    r.set_item("detour", b.detour)?;
     r.set_item("total", b.total)?;
     d.set_item("reward_terms", r)?;
     Ok(d)
@@ -371,6 +372,13 @@ impl PyReachTask {
     fn target_m<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let p = lock(&self.inner)?.target_m();
         array(py, &[3], p.to_vec())
+    }
+
+    /// The TCP's detour in the episode's detour field, m (0 with the reward's ``detour_weight``
+    /// at 0 or without obstacles; ``crates/sim/src/detour.rs``).
+    #[getter]
+    fn detour_m(&self) -> PyResult<f64> {
+        Ok(lock(&self.inner)?.detour_m())
     }
 
     /// Measured joint angles (7,), rad.

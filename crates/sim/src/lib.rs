@@ -4,6 +4,8 @@
 //!   position motors, fixed base, gravity, table, target marker, box obstacles).
 //! - [`task`]: [`ReachTask`], one RL env (Cartesian action → IK → joint targets → physics).
 //! - [`reward`]: the two-stage reward (TSR, paper Eq. 12, 20–22) and the ablations.
+//! - [`detour`]: the detour field behind the reward's optional detour term (the geodesic
+//!   excess of the TCP's path to the target around the obstacles).
 //! - [`safety`]: the optional safety filter on the TCP displacement (a barrier-function
 //!   projection near obstacles).
 //! - [`families`]: seeded scene families (table_pick, wall, shelf, bin, cage, clutter) of reach
@@ -22,6 +24,7 @@
 
 pub mod config;
 pub mod convert;
+pub mod detour;
 pub mod error;
 pub mod families;
 pub mod observation;

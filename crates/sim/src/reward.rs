@@ -45,6 +45,15 @@
 //!   (which then pays `collision_penalty − w`). With `w = 0` (the default) the term is skipped
 //!   altogether: no query runs, `clearance` is 0 and `total` is computed exactly as without it.
 //!
+//! * **Detour (optional, off by default; not the paper's).** With `detour_weight = w_δ > 0`
+//!   every step also pays `detour = w_δ · (δ_prev − δ) / approach_scale_m`, where `δ` is the
+//!   TCP's detour in the episode's [`crate::detour::DetourField`]: how much longer than the
+//!   straight line the obstacle-avoiding path from the TCP to the target is. Another
+//!   potential difference: moving along that path (where the straight line is blocked) earns
+//!   what a straight approach earns in free space; every closed loop earns nothing. No field,
+//!   `δ ≡ 0`, in an episode without obstacles besides the table. TSR kinds only, like the
+//!   clearance term; with `w_δ = 0` nothing is built and `total` is exactly as without it.
+//!
 //! # Where this reading departs from the paper
 //! * Eq. 21 is per axis in the paper (`S − G < Δ` for each of x, y, z: a box around the
 //!   target); we use a Euclidean ball of radius `success_radius_m`.
@@ -135,6 +144,18 @@ pub struct RewardConfig {
     /// Clearance (robot to the non-table obstacles) from which on the clearance term is 0,
     /// metres (default 0.05 m).
     pub clearance_margin_m: f64,
+    /// Weight `w_δ` of the optional detour term `w_δ · (δ_prev − δ) / approach_scale_m`
+    /// per step (module docs, [`crate::detour`]; TSR kinds only). Default 0.0: off, no field
+    /// is built and the reward is TSR's exactly.
+    pub detour_weight: f64,
+    /// Lattice cell of the detour field, m (default 0.03 m).
+    pub detour_cell_m: f64,
+    /// Radius of the detour field's vertical probe above the TCP, m (default 0.02 m).
+    pub detour_probe_radius_m: f64,
+    /// Height of that probe above the TCP, m (default 0: the TCP point alone).
+    pub detour_probe_height_m: f64,
+    /// The detour lattice spans the box of start TCP and target grown by this, m (default 0.25 m).
+    pub detour_margin_m: f64,
 }
 
 impl Default for RewardConfig {
@@ -152,6 +173,11 @@ impl Default for RewardConfig {
             dense_scale_m: 1.0,
             clearance_weight: 0.0,
             clearance_margin_m: 0.05,
+            detour_weight: 0.0,
+            detour_cell_m: 0.03,
+            detour_probe_radius_m: 0.02,
+            detour_probe_height_m: 0.0,
+            detour_margin_m: 0.25,
         }
     }
 }
@@ -194,6 +220,29 @@ impl RewardConfig {
             return bad(
                 "clearance_weight > 0 applies to the TSR kinds only (tsr, approach_only, close_only)",
             );
+        }
+        if !(self.detour_weight.is_finite() && self.detour_weight >= 0.0) {
+            return Err(SimError::InvalidConfig(format!(
+                "reward: detour_weight must be finite and >= 0 (0 = off), got {}",
+                self.detour_weight
+            )));
+        }
+        if self.detour_weight > 0.0 && matches!(self.kind, RewardKind::Dense | RewardKind::Sparse) {
+            return bad(
+                "detour_weight > 0 applies to the TSR kinds only (tsr, approach_only, close_only)",
+            );
+        }
+        for (name, v, lo) in [
+            ("detour_cell_m", self.detour_cell_m, 0.005),
+            ("detour_probe_radius_m", self.detour_probe_radius_m, 0.0),
+            ("detour_probe_height_m", self.detour_probe_height_m, 0.0),
+            ("detour_margin_m", self.detour_margin_m, 0.0),
+        ] {
+            if !(v.is_finite() && v >= lo) {
+                return Err(SimError::InvalidConfig(format!(
+                    "reward: {name} must be finite and >= {lo}, got {v}"
+                )));
+            }
         }
         if !(self.r_min_m > 0.0 && self.r_min_m < self.r_max_m) {
             return bad("need 0 < r_min_m < r_max_m");
@@ -283,6 +332,26 @@ impl RewardConfig {
         -self.clearance_weight * (1.0 - c / self.clearance_margin_m).max(0.0)
     }
 
+    /// The detour term is on (`detour_weight > 0` and a TSR kind): the env must then build the
+    /// episode's [`crate::detour::DetourField`] and pass [`StepEvents::detour_m`].
+    pub fn detour_active(&self) -> bool {
+        self.detour_weight > 0.0
+            && matches!(
+                self.kind,
+                RewardKind::Tsr | RewardKind::ApproachOnly | RewardKind::CloseOnly
+            )
+    }
+
+    /// The lattice parameters of the detour field.
+    pub fn detour_params(&self) -> crate::detour::DetourParams {
+        crate::detour::DetourParams {
+            cell_m: self.detour_cell_m,
+            probe_radius_m: self.detour_probe_radius_m,
+            probe_height_m: self.detour_probe_height_m,
+            margin_m: self.detour_margin_m,
+        }
+    }
+
     /// Scores one step. Pure: the same [`StepEvents`] always give the same [`RewardBreakdown`].
     pub fn evaluate(&self, ev: &StepEvents) -> RewardBreakdown {
         let mut b = RewardBreakdown {
@@ -330,6 +399,12 @@ impl RewardConfig {
             b.clearance = self.clearance_term(ev.clearance_m);
             b.total += b.clearance;
         }
+        // Off (the default): skipped as well.
+        if self.detour_active() {
+            b.detour =
+                self.detour_weight * (ev.prev_detour_m - ev.detour_m) / self.approach_scale_m;
+            b.total += b.detour;
+        }
         b
     }
 }
@@ -353,6 +428,11 @@ pub struct StepEvents {
     /// any value `≥ clearance_margin_m` means "nothing near"). Read only when
     /// [`RewardConfig::clearance_active`]; `+∞` by default (free space).
     pub clearance_m: f64,
+    /// The detour `δ` of [`crate::detour`] at the TCP before the step, metres (0 without a
+    /// field). Read only when [`RewardConfig::detour_active`].
+    pub prev_detour_m: f64,
+    /// The detour `δ` at the TCP after the step, metres.
+    pub detour_m: f64,
 }
 
 impl Default for StepEvents {
@@ -365,6 +445,8 @@ impl Default for StepEvents {
             timed_out: false,
             collided: false,
             clearance_m: f64::INFINITY,
+            prev_detour_m: 0.0,
+            detour_m: 0.0,
         }
     }
 }
@@ -387,8 +469,10 @@ pub struct RewardBreakdown {
     pub collision: f64,
     /// The optional clearance term, in `[−clearance_weight, 0]` (0 when off).
     pub clearance: f64,
-    /// `shaping + terminal + collision` (`+ clearance` when the term is on): the reward the
-    /// agent gets.
+    /// The optional detour term `w_δ · (δ_prev − δ) / approach_scale_m` (0 when off).
+    pub detour: f64,
+    /// `shaping + terminal + collision` (`+ clearance`, `+ detour` when those terms are on):
+    /// the reward the agent gets.
     pub total: f64,
 }
 
@@ -772,6 +856,8 @@ mod tests {
                 timed_out: flags & 4 != 0,
                 collided: flags & 8 != 0,
                 clearance_m: clear,
+                prev_detour_m: 0.1,
+                detour_m: 0.05,
             };
             let base = RewardConfig { kind, ..RewardConfig::default() };
             let off = RewardConfig { clearance_margin_m: margin, ..base.clone() };

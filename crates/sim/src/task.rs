@@ -236,6 +236,10 @@ pub struct ReachTask {
     target_m: [f64; 3],
     prev_action: [f32; 3],
     distance_m: f64,
+    /// The episode's detour field (reward's detour term on and obstacles present).
+    detour: Option<crate::detour::DetourField>,
+    /// The detour `δ` at the TCP (0 without a field).
+    detour_m: f64,
     steps: u32,
     time_s: f64,
     obs: [f32; OBS_MAX_DIM],
@@ -407,6 +411,8 @@ impl ReachTask {
             target_m: vec3(&home_tcp.translation.vector),
             prev_action: [0.0; 3],
             distance_m: 0.0,
+            detour: None,
+            detour_m: 0.0,
             steps: 0,
             time_s: 0.0,
             obs: [0.0; OBS_MAX_DIM],
@@ -573,6 +579,12 @@ impl ReachTask {
         self.collision
             .contacts(&mut self.collision_ws, q)
             .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))
+    }
+
+    /// The TCP's detour `δ` in the episode's detour field (m; 0 with the reward's detour term
+    /// off or without obstacles; [`crate::detour`]).
+    pub fn detour_m(&self) -> f64 {
+        self.detour_m
     }
 
     /// The joint command one step moves to towards the IK goal `q_goal`, and its change:
@@ -771,6 +783,21 @@ impl ReachTask {
         self.target_m = target_m;
         self.prev_action = [0.0; 3];
         self.distance_m = dist(vec3(&self.tcp.translation.vector), target_m);
+        self.detour = if self.config.reward.detour_active() {
+            crate::detour::DetourField::build(
+                &self.collision,
+                vec3(&self.tcp.translation.vector),
+                target_m,
+                &self.config.workspace,
+                &self.config.reward.detour_params(),
+            )?
+        } else {
+            None
+        };
+        self.detour_m = self
+            .detour
+            .as_ref()
+            .map_or(0.0, |f| f.detour_m(vec3(&self.tcp.translation.vector)));
         self.steps = 0;
         self.time_s = 0.0;
         self.done = false;
@@ -1010,6 +1037,10 @@ impl ReachTask {
         let tcp_m = vec3(&self.tcp.translation.vector);
         let prev = self.distance_m;
         self.distance_m = dist(tcp_m, self.target_m);
+        let prev_detour_m = self.detour_m;
+        if let Some(f) = &self.detour {
+            self.detour_m = f.detour_m(tcp_m);
+        }
         let cfg = &self.config;
         let success = self.distance_m <= cfg.success_radius_m;
         let left_workspace = !cfg.workspace.contains(tcp_m);
@@ -1023,6 +1054,8 @@ impl ReachTask {
             timed_out,
             collided,
             clearance_m: clearance_m.unwrap_or(f64::INFINITY),
+            prev_detour_m,
+            detour_m: self.detour_m,
         });
         let terminated = success || left_workspace || (collided && cfg.terminate_on_collision);
         let truncated = timed_out && !terminated;

@@ -109,7 +109,13 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
       ``clearance_weight`` (default 0: off, the reward is TSR's exactly) and
       ``clearance_margin_m`` (default 0.05 m): ``−clearance_weight · max(0, 1 − c /
       clearance_margin_m)`` per step, ``c`` the robot's clearance to the obstacles (the table
-      left out) after the step, ``info["clearance_m"]``; TSR kinds only);
+      left out) after the step, ``info["clearance_m"]``; TSR kinds only; and the optional detour
+      term ``detour_weight`` (default 0: off, nothing is built) with its lattice
+      ``detour_cell_m`` (0.03 m), ``detour_probe_radius_m`` (0.02 m), ``detour_probe_height_m``
+      (0 m), ``detour_margin_m`` (0.25 m):
+      ``detour_weight · (δ_prev − δ) / approach_scale_m`` per step, ``δ`` how much longer than
+      the straight line the TCP's way to the target round the obstacles is (a lattice search
+      per episode), ``info["reward_terms"]["detour"]``; TSR kinds only);
     - any ``TaskConfig`` field: ``mode`` (``"dynamic"`` | ``"kinematic"``), ``max_steps``,
       ``success_radius_m``, ``min_target_distance_m``, ``max_target_distance_m``,
       ``max_step_m``, ``control_period_s``, ``max_substep_s``, ``max_joint_speed_rad_s``,

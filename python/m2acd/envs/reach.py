@@ -37,7 +37,8 @@ class ReachEnv(gym.Env):
     the TSR coefficients ``r_min_m``, ``r_max_m``, ``approach_scale_m``, ``close_scale_m``,
     ``success_bonus``, ``workspace_penalty``, ``timeout_penalty``, ``collision_penalty``,
     ``dense_scale_m``, the optional clearance term ``clearance_weight`` (default 0: off) and
-    ``clearance_margin_m``; ``mode``, ``max_steps``, ``success_radius_m``,
+    ``clearance_margin_m``, the optional detour term ``detour_weight`` (default 0: off) and
+    its lattice ``detour_*``; ``mode``, ``max_steps``, ``success_radius_m``,
     ``min_target_distance_m``, ``max_target_distance_m``, ``max_step_m``, …), plus
     ``robot`` (``"scr3"``, ``"panda"`` or an ``m2acd.Robot``), ``ik_solver``
     (``"decoupled"`` | ``"newton-mp"``), ``config`` (a full config dict/JSON to start from) and

@@ -18,6 +18,11 @@ pub fn task_for(policy: &Policy) -> Result<ReachTask, PlanError> {
             .map_err(|e| PlanError::TaskConfig(e.to_string()))?,
         _ => TaskConfig::default(),
     };
+    // The detour term is a training signal only: its field (a lattice search per episode)
+    // would cost every plan milliseconds for a reward nobody reads. The rollout is the same
+    // without it (the reward does not enter the observation).
+    let mut config = config;
+    config.reward.detour_weight = 0.0;
     let names = observation_names(config.obstacle_observation);
     let task = ReachTask::new(config).map_err(|e| PlanError::TaskConfig(e.to_string()))?;
     let robot = task.robot();
