@@ -868,6 +868,10 @@ mod tests {
             // The same step without a measured clearance (the pre-term default) too.
             let free = StepEvents { clearance_m: f64::INFINITY, ..e };
             proptest::prop_assert_eq!(base.evaluate(&free).total.to_bits(), a.total.to_bits());
+            // With the detour term off, the detours the env passes are not read.
+            let no_detour = StepEvents { prev_detour_m: 0.0, detour_m: 0.0, ..e };
+            proptest::prop_assert_eq!(base.evaluate(&no_detour).total.to_bits(), a.total.to_bits());
+            proptest::prop_assert_eq!(a.detour, 0.0);
         }
     }
 }
