@@ -262,10 +262,12 @@ fn problems_whose_certification_rested_on_parry_plan_at_the_first_attempt() {
     }
 }
 
-/// The embedded obstacle policy on the README's wall slides along it (safety filter) at a few
-/// millimetres: the default key-point curve cuts that corner into the wall (independent dense
-/// re-check), and `plan_in_scene` then smooths the same rollout again within 1 mm
-/// (`RESMOOTHING`) and returns that plan, which is free.
+/// The embedded obstacle policy round the README's wall, from (0.45, −0.15, 0.17) to
+/// (0.45, 0.15, 0.17) m, slides along it (safety filter) at a few millimetres: the default
+/// key-point curve cuts that corner into the wall (independent dense re-check), and
+/// `plan_in_scene` then smooths the same rollout again within 1 mm (`RESMOOTHING`) and returns
+/// that plan, which is free. (A search over a grid of such pairs for the policy embedded on
+/// 2026-12-21 found three whose key-point curve cuts in; the README's own pair no longer does.)
 #[test]
 fn a_policy_path_whose_key_point_curve_cuts_into_an_obstacle_is_smoothed_again() {
     use m2acd_planner::auto::RESMOOTHING;
@@ -274,7 +276,7 @@ fn a_policy_path_whose_key_point_curve_cuts_into_an_obstacle_is_smoothed_again()
     let policy = m2acd_planner::obstacle_policy().unwrap();
     let scene = wall();
     let model = scene_model(&policy, &scene).unwrap();
-    let req = request([0.5, -0.2, 0.15], [0.5, 0.2, 0.15]);
+    let req = request([0.45, -0.15, 0.17], [0.45, 0.15, 0.17]);
     let first = plan_in(&policy, &req, &scene).unwrap();
     assert!(first.diagnostics.success);
     assert!(
