@@ -40,6 +40,7 @@ use std::collections::BinaryHeap;
 use m2acd_scene::CollisionModel;
 
 use crate::config::Aabb;
+use crate::task::dist;
 use crate::SimError;
 
 /// The lattice parameters of a [`DetourField`] (the reward's `detour_*` fields).
@@ -63,7 +64,6 @@ pub struct DetourField {
     dims: [usize; 3],
     /// `δ(n)` per node, index `i + nx (j + ny k)`.
     detour_m: Vec<f64>,
-    blocked: Vec<bool>,
 }
 
 impl DetourField {
@@ -151,7 +151,7 @@ impl DetourField {
                 }
             }
         }
-        // D with the blocked nodes' cost, E on the same lattice without obstacles.
+        // D over the free nodes, E on the same lattice without obstacles.
         let geo = lattice_distances(dims, &seeds, &offsets, Some(&blocked));
         let free = lattice_distances(dims, &seeds, &offsets, None);
         // Unknown (NaN): blocked nodes, and free ones the search never reached (enclosed).
@@ -171,7 +171,6 @@ impl DetourField {
             cell_m: h,
             dims,
             detour_m,
-            blocked,
         }))
     }
 
@@ -241,11 +240,6 @@ impl DetourField {
     /// Number of lattice nodes per axis.
     pub fn dims(&self) -> [usize; 3] {
         self.dims
-    }
-
-    /// The fraction of blocked nodes (diagnostics).
-    pub fn blocked_fraction(&self) -> f64 {
-        self.blocked.iter().filter(|b| **b).count() as f64 / self.blocked.len() as f64
     }
 }
 
@@ -341,10 +335,6 @@ fn lattice_distances(
     d
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -399,7 +389,6 @@ mod tests {
             cell_m: 1.0,
             dims: [2, 2, 2],
             detour_m: vec![1.0, f64::NAN, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
-            blocked: vec![false; 8],
         };
         assert_eq!(field.detour_m([0.9, 0.1, 0.1]), 1.0);
         let all_unknown = DetourField {

@@ -202,35 +202,27 @@ impl RewardConfig {
         if all.iter().any(|v| !v.is_finite()) {
             return bad("all coefficients must be finite");
         }
-        if !(self.clearance_weight.is_finite() && self.clearance_weight >= 0.0) {
-            return Err(SimError::InvalidConfig(format!(
-                "reward: clearance_weight must be finite and >= 0 (0 = off), got {}",
-                self.clearance_weight
-            )));
-        }
         if !(self.clearance_margin_m.is_finite() && self.clearance_margin_m > 0.0) {
             return Err(SimError::InvalidConfig(format!(
                 "reward: clearance_margin_m must be finite and > 0, got {}",
                 self.clearance_margin_m
             )));
         }
-        if self.clearance_weight > 0.0
-            && matches!(self.kind, RewardKind::Dense | RewardKind::Sparse)
-        {
-            return bad(
-                "clearance_weight > 0 applies to the TSR kinds only (tsr, approach_only, close_only)",
-            );
-        }
-        if !(self.detour_weight.is_finite() && self.detour_weight >= 0.0) {
-            return Err(SimError::InvalidConfig(format!(
-                "reward: detour_weight must be finite and >= 0 (0 = off), got {}",
-                self.detour_weight
-            )));
-        }
-        if self.detour_weight > 0.0 && matches!(self.kind, RewardKind::Dense | RewardKind::Sparse) {
-            return bad(
-                "detour_weight > 0 applies to the TSR kinds only (tsr, approach_only, close_only)",
-            );
+        // The optional terms: a finite weight >= 0, and > 0 only with a TSR kind.
+        for (name, w) in [
+            ("clearance_weight", self.clearance_weight),
+            ("detour_weight", self.detour_weight),
+        ] {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(SimError::InvalidConfig(format!(
+                    "reward: {name} must be finite and >= 0 (0 = off), got {w}"
+                )));
+            }
+            if w > 0.0 && !self.tsr_kind() {
+                return Err(SimError::InvalidConfig(format!(
+                    "reward: {name} > 0 applies to the TSR kinds only (tsr, approach_only, close_only)"
+                )));
+            }
         }
         for (name, v, lo) in [
             ("detour_cell_m", self.detour_cell_m, 0.005),
@@ -318,11 +310,15 @@ impl RewardConfig {
     /// The clearance term is on (`clearance_weight > 0` and a TSR kind): the env must then
     /// measure [`StepEvents::clearance_m`].
     pub fn clearance_active(&self) -> bool {
-        self.clearance_weight > 0.0
-            && matches!(
-                self.kind,
-                RewardKind::Tsr | RewardKind::ApproachOnly | RewardKind::CloseOnly
-            )
+        self.clearance_weight > 0.0 && self.tsr_kind()
+    }
+
+    /// TSR or one of its one-stage ablations (the kinds the optional terms apply to).
+    fn tsr_kind(&self) -> bool {
+        matches!(
+            self.kind,
+            RewardKind::Tsr | RewardKind::ApproachOnly | RewardKind::CloseOnly
+        )
     }
 
     /// The clearance term `−w · max(0, 1 − c / clearance_margin_m)` at clearance `c`
@@ -335,11 +331,7 @@ impl RewardConfig {
     /// The detour term is on (`detour_weight > 0` and a TSR kind): the env must then build the
     /// episode's [`crate::detour::DetourField`] and pass [`StepEvents::detour_m`].
     pub fn detour_active(&self) -> bool {
-        self.detour_weight > 0.0
-            && matches!(
-                self.kind,
-                RewardKind::Tsr | RewardKind::ApproachOnly | RewardKind::CloseOnly
-            )
+        self.detour_weight > 0.0 && self.tsr_kind()
     }
 
     /// The lattice parameters of the detour field.

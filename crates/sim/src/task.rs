@@ -274,7 +274,7 @@ pub fn home_q_rad(robot: &Robot) -> Vec<f64> {
     q
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(crate) fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
@@ -782,11 +782,12 @@ impl ReachTask {
         self.tcp = self.robot.fk(q)?;
         self.target_m = target_m;
         self.prev_action = [0.0; 3];
-        self.distance_m = dist(vec3(&self.tcp.translation.vector), target_m);
+        let tcp_m = vec3(&self.tcp.translation.vector);
+        self.distance_m = dist(tcp_m, target_m);
         self.detour = if self.config.reward.detour_active() {
             crate::detour::DetourField::build(
                 &self.collision,
-                vec3(&self.tcp.translation.vector),
+                tcp_m,
                 target_m,
                 &self.config.workspace,
                 &self.config.reward.detour_params(),
@@ -794,10 +795,7 @@ impl ReachTask {
         } else {
             None
         };
-        self.detour_m = self
-            .detour
-            .as_ref()
-            .map_or(0.0, |f| f.detour_m(vec3(&self.tcp.translation.vector)));
+        self.detour_m = self.detour.as_ref().map_or(0.0, |f| f.detour_m(tcp_m));
         self.steps = 0;
         self.time_s = 0.0;
         self.done = false;
