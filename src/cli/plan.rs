@@ -111,6 +111,10 @@ pub struct PlanArgs {
     /// Seed of RRT-Connect's random streams.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Policy rollouts before its plan is given up (`policy`, `auto`): the first as the
+    /// policy acts, the others with Gaussian noise on its actions (seeded by their index).
+    #[arg(long, default_value_t = SceneOptions::default().policy_attempts)]
+    pub policy_attempts: u32,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -130,6 +134,7 @@ struct SceneReport<'a> {
     planner: &'static str,
     min_clearance_m: f64,
     policy_rejected: Option<&'a str>,
+    policy_attempts: u32,
 }
 
 fn three(v: &[f64]) -> [f64; 3] {
@@ -233,6 +238,7 @@ impl OutputArgs {
                 out["planner"] = r.planner.into();
                 out["min_clearance_m"] = r.min_clearance_m.into();
                 out["policy_rejected"] = r.policy_rejected.into();
+                out["policy_attempts"] = r.policy_attempts.into();
             }
             println!("{out}");
         } else {
@@ -252,6 +258,13 @@ impl OutputArgs {
                         d.final_error_m * 1e3
                     );
                 }
+                Some(r) if r.policy_attempts > 1 => println!(
+                    "{verdict} the target in {} policy steps (final error {:.2} mm) on rollout {} (with action noise; the plans of the first {} did not pass)",
+                    d.steps,
+                    d.final_error_m * 1e3,
+                    r.policy_attempts,
+                    r.policy_attempts - 1
+                ),
                 _ => println!(
                     "{verdict} the target in {} policy steps (final error {:.2} mm)",
                     d.steps,
@@ -339,12 +352,18 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
         limits: args.output.limits(),
     };
     let planner: PlannerChoice = args.planner.parse().map_err(CliError::Argument)?;
+    if args.policy_attempts == 0 {
+        return Err(CliError::Argument(
+            "--policy-attempts: at least 1 (the policy's own rollout), got 0".into(),
+        ));
+    }
     let mut options = SceneOptions {
         planner,
         ..SceneOptions::default()
     };
     options.motion.seed = args.seed;
     options.motion.budget.time_limit_s = args.time_limit;
+    options.policy_attempts = args.policy_attempts;
     let result = plan_in_scene(&policy, &request, &scene, &options)?;
     args.output.report(
         &policy,
@@ -353,6 +372,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
             planner: result.planner,
             min_clearance_m: result.min_clearance_m,
             policy_rejected: result.policy_rejected.as_deref(),
+            policy_attempts: result.policy_attempts,
         }),
         &scene.obstacles,
     )

@@ -2,10 +2,13 @@
 //! family and planner:
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
-//! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N]` (default every family
-//! and planner, the planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count
-//! instructions —, and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base
-//! 900000000` takes problems of the training split instead, for validation)
+//! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
+//! [--noise-std S] [--why]` (default every family and planner, the planners' 1 s budget — a
+//! longer one lets `valgrind --tool=callgrind` count instructions —, and the held-out problems,
+//! seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes problems of the training
+//! split instead, for validation; `--policy-attempts` and `--noise-std` override
+//! `SceneOptions`' policy rollouts and their action noise; `--why` prints to stderr why each
+//! unsolved problem failed and which ones a later policy rollout solved)
 //!
 //! - `straight`: the straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`) in the obstacle
 //!   task (Kinematic mode, every step's motion checked); success = reached with no contact.
@@ -13,7 +16,9 @@
 //!   `m2acd_sim::safety`): the baseline a policy trained with the filter has to beat.
 //! - `rrt-connect`: `plan_in_scene` with RRT-Connect (1 s budget), to the target pose.
 //! - `policy` / `auto`: `plan_in_scene` with the policy of `--policy` (default: the embedded
-//!   one) alone, or with the RRT-Connect fallback.
+//!   one) alone, or with the RRT-Connect fallback; "alone" is up to `policy_attempts`
+//!   rollouts of the policy (the first as it acts, the others with action noise), the column
+//!   "by a later policy rollout" counts the problems solved by one after the first.
 //!
 //! Success of a planner: a trajectory whose every sample is collision-free (re-checked by
 //! `plan_in_scene`) ending at the target. Times are wall-clock medians over the solved
@@ -61,6 +66,7 @@ struct Row {
     jerk: Vec<f64>,
     duration_s: Vec<f64>,
     replans: u64,
+    later_rollout: u64,
 }
 
 fn main() {
@@ -81,6 +87,11 @@ fn main() {
     let families = list("--families");
     let planners = list("--planners");
     let time_limit_s: Option<f64> = arg("--time-limit").and_then(|v| v.parse().ok());
+    let policy_attempts: Option<u32> =
+        arg("--policy-attempts").map(|v| v.parse().expect("--policy-attempts: a positive integer"));
+    let noise_std: Option<f32> =
+        arg("--noise-std").map(|v| v.parse().expect("--noise-std: a number"));
+    let why = args.iter().any(|a| a == "--why");
     let seed_base: u64 = arg("--seed-base")
         .map(|v| v.parse().expect("--seed-base: an integer"))
         .unwrap_or(TEST_SEED_OFFSET);
@@ -98,9 +109,9 @@ fn main() {
     })
     .expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 | median max jerk rad/s³ | median duration s | RRT-Connect replans |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for family in Family::ALL {
         if families
             .as_ref()
@@ -166,11 +177,23 @@ fn main() {
                 if let Some(t) = time_limit_s {
                     options.motion.budget.time_limit_s = t;
                 }
+                if let Some(n) = policy_attempts {
+                    options.policy_attempts = n;
+                }
+                if let Some(std) = noise_std {
+                    options.policy_noise_std = std;
+                }
+
                 let t = Instant::now();
                 let result = plan_in_scene(&policy, &request, &p.scene, &options);
                 let ms = t.elapsed().as_secs_f64() * 1e3;
                 let row = &mut rows[slot].1;
                 row.tried += 1;
+                if let Err(e) = &result {
+                    if why {
+                        eprintln!("WHY {} {k}: {e}", family.name());
+                    }
+                }
                 if let Ok(sp) = result {
                     let d = &sp.plan.diagnostics;
                     row.solved += 1;
@@ -187,6 +210,16 @@ fn main() {
                         );
                     }
                     row.replans += sp.rrt_attempts.saturating_sub(1);
+                    if sp.planner == "policy" && sp.policy_attempts > 1 {
+                        row.later_rollout += 1;
+                        if why {
+                            eprintln!(
+                                "LATER {} {k}: rollout {}",
+                                family.name(),
+                                sp.policy_attempts
+                            );
+                        }
+                    }
                 }
             }
         }
@@ -195,7 +228,7 @@ fn main() {
                 continue;
             }
             println!(
-                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.0} | {:.2} | {} |",
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.0} | {:.2} | {} | {} |",
                 family.name(),
                 r.solved,
                 r.tried,
@@ -204,7 +237,8 @@ fn main() {
                 median(&mut r.g1),
                 median(&mut r.jerk),
                 median(&mut r.duration_s),
-                r.replans
+                r.replans,
+                r.later_rollout
             );
         }
     }

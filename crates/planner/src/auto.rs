@@ -11,7 +11,13 @@
 //!   When only the smoothed trajectory collides (the rollout is free: a path that slides along
 //!   an obstacle, as the safety filter's do, has its corners cut by the key-point curve), the
 //!   plan is made once more with [`RESMOOTHING`], a least-squares curve within 1 mm of the
-//!   rollout's TCP points, and checked again.
+//!   rollout's TCP points, and checked again. When the plan does not pass (or the pipeline
+//!   fails on the rollout's result: it did not move, or a path point has no joint solution),
+//!   the policy is rolled out again with Gaussian noise on its actions ([`ActionNoise`],
+//!   standard deviation [`SceneOptions::policy_noise_std`], seed = the rollout's index), up to
+//!   [`SceneOptions::policy_attempts`] rollouts in all (default 4): a policy that stops against
+//!   an obstacle stops there every time, while the same policy with noise mostly leaves the
+//!   stall. [`ScenePlan::policy_attempts`] says which rollout's plan was returned.
 //! - `rrt-connect`: [`crate::motion::motion_plan`] from the start joints (IK of the start pose,
 //!   as for the policy) to the target pose (the start's tool orientation held) by
 //!   collision-free IK, then [`crate::timing::time_optimal`] under the joint velocity and
@@ -39,8 +45,8 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::motion::{self, Goal, MotionError, MotionOptions, MotionRequest};
 use crate::plan::{
-    self, JointSample, Plan, PlanDiagnostics, PlanError, PlanRequest, RolloutFrame, Smoothing,
-    TcpSample,
+    self, ActionNoise, JointSample, Plan, PlanDiagnostics, PlanError, PlanRequest, RolloutFrame,
+    Smoothing, TcpSample,
 };
 use crate::policy::Policy;
 use crate::timing::{time_optimal, JointLimits, JointTrajectory, TimingError, TimingOptions};
@@ -90,6 +96,14 @@ pub struct SceneOptions {
     pub timing: TimingOptions,
     /// Joint limits of the RRT-Connect trajectory (`None`: [`JointLimits::from_robot`]).
     pub joint_limits: Option<JointLimits>,
+    /// Rollouts of the policy before its plan is given up (default 4; 0 counts as 1): the first
+    /// as the policy acts; rollout `k = 1, 2, …` with [`ActionNoise`] of standard deviation
+    /// [`Self::policy_noise_std`] and seed `k`. Each rollout's plan is checked as the first
+    /// one's; the first that passes is returned.
+    pub policy_attempts: u32,
+    /// Standard deviation of the action noise of the rollouts after the first, action units
+    /// (1 = the task's largest step; default 0.4; training explored with 0.1).
+    pub policy_noise_std: f32,
 }
 
 impl Default for SceneOptions {
@@ -102,6 +116,8 @@ impl Default for SceneOptions {
                 ..TimingOptions::default()
             },
             joint_limits: None,
+            policy_attempts: 4,
+            policy_noise_std: 0.4,
         }
     }
 }
@@ -121,6 +137,8 @@ pub struct ScenePlan {
     /// RRT-Connect attempts made: 0 when the policy's plan was used, 1 normally, more when a
     /// path failed the final check and was planned again with the next seed.
     pub rrt_attempts: u64,
+    /// Policy rollouts made (see [`SceneOptions::policy_attempts`]): 0 for `rrt-connect`.
+    pub policy_attempts: u32,
 }
 
 /// Why [`plan_in_scene`] gave no plan.
@@ -188,6 +206,16 @@ fn policy_may_fall_back(e: &PlanError) -> bool {
             | PlanError::Nurbs(_)
             | PlanError::Kinematics(_)
             | PlanError::Sim(_)
+    )
+}
+
+/// Errors of the policy pipeline that come from the rollout's result (where it went), after
+/// which a further rollout ([`SceneOptions::policy_attempts`]) may succeed; the others come
+/// from the request and would repeat.
+fn rollout_may_retry(e: &PlanError) -> bool {
+    matches!(
+        e,
+        PlanError::RolloutDidNotMove | PlanError::Nurbs(_) | PlanError::Kinematics(_)
     )
 }
 
@@ -268,6 +296,7 @@ fn usable_policy_plan(
     request: &PlanRequest,
     scene: &Scene,
     p: Plan,
+    noise: Option<&ActionNoise>,
 ) -> Result<Result<Plan, String>, MotionError> {
     match check_policy_plan(model, &p)? {
         None => Ok(Ok(p)),
@@ -276,7 +305,11 @@ fn usable_policy_plan(
                 smoothing: RESMOOTHING,
                 ..*request
             };
-            match plan::plan_in(policy, &again, scene) {
+            let planned = match noise {
+                None => plan::plan_in(policy, &again, scene),
+                Some(n) => plan::plan_in_with_noise(policy, &again, scene, n),
+            };
+            match planned {
                 Ok(p2) if check_policy_plan(model, &p2)?.is_none() => Ok(Ok(p2)),
                 _ => Ok(Err(reason)),
             }
@@ -295,27 +328,53 @@ pub fn plan_in_scene(
     let clock = Instant::now();
     let model = scene_model(policy, scene)?;
     let mut policy_rejected = None;
+    let mut policy_attempts = 0;
     if options.planner != PlannerChoice::RrtConnect {
-        let reason = match plan::plan_in(policy, request, scene) {
-            Ok(p) => match usable_policy_plan(&model, policy, request, scene, p)? {
+        // The last attempt's failure: a rejected plan, or a pipeline error.
+        let mut failure: Result<String, PlanError> = Ok(String::new());
+        for attempt in 0..options.policy_attempts.max(1) {
+            policy_attempts = attempt + 1;
+            let noise = (attempt > 0).then_some(ActionNoise {
+                seed: u64::from(attempt),
+                std: options.policy_noise_std,
+            });
+            let planned = match &noise {
+                None => plan::plan_in(policy, request, scene),
+                Some(n) => plan::plan_in_with_noise(policy, request, scene, n),
+            };
+            match planned {
                 Ok(p) => {
-                    let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
-                    let mut ws = model.workspace();
-                    let min_clearance_m = motion::min_clearance(&model, &mut ws, &joints)?;
-                    return Ok(ScenePlan {
-                        plan: p,
-                        planner: "policy",
-                        min_clearance_m,
-                        policy_rejected: None,
-                        rrt_attempts: 0,
-                    });
+                    match usable_policy_plan(&model, policy, request, scene, p, noise.as_ref())? {
+                        Ok(p) => {
+                            let joints: Vec<Vec<f64>> =
+                                p.joints.iter().map(|s| s.q_rad.clone()).collect();
+                            let mut ws = model.workspace();
+                            let min_clearance_m = motion::min_clearance(&model, &mut ws, &joints)?;
+                            return Ok(ScenePlan {
+                                plan: p,
+                                planner: "policy",
+                                min_clearance_m,
+                                policy_rejected: None,
+                                rrt_attempts: 0,
+                                policy_attempts: attempt + 1,
+                            });
+                        }
+                        Err(reason) => failure = Ok(reason),
+                    }
                 }
-                Err(reason) => reason,
-            },
-            Err(e) if options.planner == PlannerChoice::Auto && policy_may_fall_back(&e) => {
-                e.to_string()
+                // Errors of the rollout's result: another rollout may do.
+                Err(e) if rollout_may_retry(&e) => failure = Err(e),
+                Err(e) if options.planner == PlannerChoice::Auto && policy_may_fall_back(&e) => {
+                    failure = Err(e);
+                    break;
+                }
+                Err(e) => return Err(e.into()),
             }
-            Err(e) => return Err(e.into()),
+        }
+        let reason = match failure {
+            Ok(reason) => reason,
+            Err(e) if options.planner == PlannerChoice::Policy => return Err(e.into()),
+            Err(e) => e.to_string(),
         };
         if options.planner == PlannerChoice::Policy {
             return Err(ScenePlanError::PolicyRejected(reason));
@@ -364,6 +423,7 @@ pub fn plan_in_scene(
         min_clearance_m,
         policy_rejected,
         rrt_attempts: attempts,
+        policy_attempts,
     })
 }
 

@@ -303,3 +303,68 @@ fn a_policy_path_whose_key_point_curve_cuts_into_an_obstacle_is_smoothed_again()
     assert_eq!(sp.plan.rollout.len(), first.rollout.len());
     assert!(end_error_m(&sp.plan, req.target_m) <= 0.01);
 }
+
+/// `SceneOptions::policy_attempts`: where the policy's own rollout stops short among the bars
+/// of a cage, a later rollout with action noise reaches the target, and its plan is what
+/// `plan_in_scene` returns — checked here again, densely, against the scene; the same request
+/// gives the same plan bit for bit; with one attempt the policy is refused as before.
+#[test]
+fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
+    use m2acd_planner::plan::plan_in;
+    use m2acd_sim::families::TEST_SEED_OFFSET;
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+
+    let policy = m2acd_planner::obstacle_policy().unwrap();
+    let generator = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let only = SceneOptions {
+        planner: PlannerChoice::Policy,
+        ..SceneOptions::default()
+    };
+    assert!(only.policy_attempts > 1);
+    let once = SceneOptions {
+        policy_attempts: 1,
+        ..only.clone()
+    };
+    let mut later = 0;
+    for k in 0..30 {
+        let p = generator
+            .generate(Family::Cage, TEST_SEED_OFFSET + k)
+            .unwrap();
+        let req = request(p.start_m, p.target_m);
+        let Ok(sp) = plan_in_scene(&policy, &req, &p.scene, &only) else {
+            continue;
+        };
+        if sp.policy_attempts == 1 {
+            continue;
+        }
+        later += 1;
+        assert_eq!(sp.planner, "policy");
+        // The first rollout's plan is not usable: it stops short (or fails later in the
+        // pipeline), and one attempt gives no plan.
+        let first = plan_in(&policy, &req, &p.scene);
+        assert!(
+            first.as_ref().map_or(true, |f| !f.diagnostics.success
+                || !trajectory_free(&scene_model(&policy, &p.scene).unwrap(), f)),
+            "cage {k}: the first rollout's plan would have done"
+        );
+        assert!(plan_in_scene(&policy, &req, &p.scene, &once).is_err());
+        // The returned plan: free when re-checked densely, at the target, deterministic.
+        let model = scene_model(&policy, &p.scene).unwrap();
+        assert!(trajectory_free(&model, &sp.plan), "cage {k}");
+        assert!(sp.plan.diagnostics.success);
+        assert!(end_error_m(&sp.plan, p.target_m) <= 0.01);
+        let again = plan_in_scene(&policy, &req, &p.scene, &only).unwrap();
+        assert_eq!(again.policy_attempts, sp.policy_attempts);
+        assert_eq!(
+            again.plan.joints, sp.plan.joints,
+            "cage {k}: not deterministic"
+        );
+        if later == 3 {
+            break;
+        }
+    }
+    assert_eq!(
+        later, 3,
+        "fewer than 3 of 30 held-out cage problems needed a later rollout"
+    );
+}

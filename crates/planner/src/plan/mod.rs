@@ -5,8 +5,8 @@
 //!    start pose — a TCP position and orientation solved to joints by IK from the task's home
 //!    configuration — with the target; or, for [`replay`], at a training-distribution episode
 //!    drawn from a seed.
-//! 2. **Rollout**: the policy acts (deterministically, see [`crate::policy`]) until success,
-//!    termination or `max_steps`. The TCP positions after every step, start included, are the
+//! 2. **Rollout**: the policy acts (deterministically, see [`crate::policy`]; with seeded
+//!    [`ActionNoise`] in [`plan_in_with_noise`]) until success, termination or `max_steps`. The TCP positions after every step, start included, are the
 //!    *raw path*: the jittery polyline of the paper's Fig. 10/12.
 //! 3. **Smoothing**: NURBS through 11 key points (the paper's method, Fig. 11), a least-squares
 //!    approximation within a tolerance, or none (the raw polyline, interpolated). When the
@@ -34,6 +34,7 @@ use m2acd_sim::{ReachTask, SimError, StepFrame};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 pub use episode::{start_episode, start_episode_in, start_joints, task_for, Episode};
+pub use rollout::ActionNoise;
 
 use crate::policy::{Policy, PolicyError};
 
@@ -257,7 +258,7 @@ pub struct Plan {
 
 /// Plans from `request.start_m` to `request.target_m` with `policy`.
 pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
-    plan_among(policy, request, None)
+    plan_among(policy, request, None, None)
 }
 
 /// [`plan`] with the rollout among the obstacles of `scene` (beyond the table): a policy
@@ -268,13 +269,24 @@ pub fn plan_in(
     request: &PlanRequest,
     scene: &m2acd_scene::Scene,
 ) -> Result<Plan, PlanError> {
-    plan_among(policy, request, Some(scene))
+    plan_among(policy, request, Some(scene), None)
+}
+
+/// [`plan_in`] with `noise` on the policy's actions (see [`ActionNoise`]).
+pub fn plan_in_with_noise(
+    policy: &Policy,
+    request: &PlanRequest,
+    scene: &m2acd_scene::Scene,
+    noise: &ActionNoise,
+) -> Result<Plan, PlanError> {
+    plan_among(policy, request, Some(scene), Some(noise))
 }
 
 fn plan_among(
     policy: &Policy,
     request: &PlanRequest,
     scene: Option<&m2acd_scene::Scene>,
+    noise: Option<&ActionNoise>,
 ) -> Result<Plan, PlanError> {
     let clock = Instant::now();
     let Episode { mut task, rotation } = start_episode_in(policy, request, scene)?;
@@ -285,6 +297,7 @@ fn plan_among(
         &request.limits,
         rotation,
         clock,
+        noise,
     )
 }
 
@@ -299,7 +312,7 @@ pub fn replay(
     let mut task = task_for(policy)?;
     task.reset(seed)?;
     let rotation = task.tcp_pose().rotation;
-    finish(policy, &mut task, smoothing, limits, rotation, clock)
+    finish(policy, &mut task, smoothing, limits, rotation, clock, None)
 }
 
 fn polyline_length(points: &[[f64; 3]]) -> f64 {
@@ -316,6 +329,7 @@ fn finish(
     limits: &TrajectoryLimits,
     rotation: UnitQuaternion<f64>,
     clock: Instant,
+    noise: Option<&ActionNoise>,
 ) -> Result<Plan, PlanError> {
     // 2. Rollout.
     let rollout::Rollout {
@@ -323,7 +337,7 @@ fn finish(
         raw,
         success,
         steps,
-    } = rollout::run(policy, task)?;
+    } = rollout::run(policy, task, noise)?;
     let target_m = task.target_m();
     let final_error_m = rollout.last().map_or(f64::INFINITY, |f| f.distance_m);
     // 3. Smoothing.
