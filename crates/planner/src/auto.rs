@@ -46,7 +46,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use crate::motion::{self, Goal, MotionError, MotionOptions, MotionRequest};
 use crate::plan::{
     self, ActionNoise, JointSample, Plan, PlanDiagnostics, PlanError, PlanRequest, RolloutFrame,
-    Smoothing, TcpSample,
+    RolloutRule, Smoothing, TcpSample,
 };
 use crate::policy::Policy;
 use crate::timing::{time_optimal, JointLimits, JointTrajectory, TimingError, TimingOptions};
@@ -238,6 +238,11 @@ fn first_collision(
     Ok(None)
 }
 
+/// Still steps after which the first (deterministic) rollout of [`plan_in_scene`] is given up
+/// ([`RolloutRule::give_up_still_steps`]); the noisy ones run to the end of the episode (some
+/// that reach their target stand still for a while first).
+pub const GIVE_UP_STILL_STEPS: u32 = 10;
+
 /// The smoothing of the second try of a policy plan whose smoothed trajectory collides while
 /// its rollout is free: least squares within 1 mm of the rollout's TCP points.
 pub const RESMOOTHING: Smoothing = Smoothing::Approximate { tolerance_m: 0.001 };
@@ -296,7 +301,7 @@ fn usable_policy_plan(
     request: &PlanRequest,
     scene: &Scene,
     p: Plan,
-    noise: Option<&ActionNoise>,
+    rule: &RolloutRule,
 ) -> Result<Result<Plan, String>, MotionError> {
     match check_policy_plan(model, &p)? {
         None => Ok(Ok(p)),
@@ -305,11 +310,7 @@ fn usable_policy_plan(
                 smoothing: RESMOOTHING,
                 ..*request
             };
-            let planned = match noise {
-                None => plan::plan_in(policy, &again, scene),
-                Some(n) => plan::plan_in_with_noise(policy, &again, scene, n),
-            };
-            match planned {
+            match plan::plan_in_with(policy, &again, scene, rule) {
                 Ok(p2) if check_policy_plan(model, &p2)?.is_none() => Ok(Ok(p2)),
                 _ => Ok(Err(reason)),
             }
@@ -334,34 +335,40 @@ pub fn plan_in_scene(
         let mut failure: Result<String, PlanError> = Ok(String::new());
         for attempt in 0..options.policy_attempts.max(1) {
             policy_attempts = attempt + 1;
-            let noise = (attempt > 0).then_some(ActionNoise {
-                seed: u64::from(attempt),
-                std: options.policy_noise_std,
-            });
-            let planned = match &noise {
-                None => plan::plan_in(policy, request, scene),
-                Some(n) => plan::plan_in_with_noise(policy, request, scene, n),
-            };
-            match planned {
-                Ok(p) => {
-                    match usable_policy_plan(&model, policy, request, scene, p, noise.as_ref())? {
-                        Ok(p) => {
-                            let joints: Vec<Vec<f64>> =
-                                p.joints.iter().map(|s| s.q_rad.clone()).collect();
-                            let mut ws = model.workspace();
-                            let min_clearance_m = motion::min_clearance(&model, &mut ws, &joints)?;
-                            return Ok(ScenePlan {
-                                plan: p,
-                                planner: "policy",
-                                min_clearance_m,
-                                policy_rejected: None,
-                                rrt_attempts: 0,
-                                policy_attempts: attempt + 1,
-                            });
-                        }
-                        Err(reason) => failure = Ok(reason),
-                    }
+            let rule = if attempt == 0 {
+                // The policy as it acts; a deterministic policy that stands still stays.
+                RolloutRule {
+                    noise: None,
+                    give_up_still_steps: Some(GIVE_UP_STILL_STEPS),
                 }
+            } else {
+                RolloutRule {
+                    noise: Some(ActionNoise {
+                        seed: u64::from(attempt),
+                        std: options.policy_noise_std,
+                    }),
+                    give_up_still_steps: None,
+                }
+            };
+            let planned = plan::plan_in_with(policy, request, scene, &rule);
+            match planned {
+                Ok(p) => match usable_policy_plan(&model, policy, request, scene, p, &rule)? {
+                    Ok(p) => {
+                        let joints: Vec<Vec<f64>> =
+                            p.joints.iter().map(|s| s.q_rad.clone()).collect();
+                        let mut ws = model.workspace();
+                        let min_clearance_m = motion::min_clearance(&model, &mut ws, &joints)?;
+                        return Ok(ScenePlan {
+                            plan: p,
+                            planner: "policy",
+                            min_clearance_m,
+                            policy_rejected: None,
+                            rrt_attempts: 0,
+                            policy_attempts: attempt + 1,
+                        });
+                    }
+                    Err(reason) => failure = Ok(reason),
+                },
                 // Errors of the rollout's result: another rollout may do.
                 Err(e) if rollout_may_retry(&e) => failure = Err(e),
                 Err(e) if options.planner == PlannerChoice::Auto && policy_may_fall_back(&e) => {

@@ -307,10 +307,12 @@ fn a_policy_path_whose_key_point_curve_cuts_into_an_obstacle_is_smoothed_again()
 /// `SceneOptions::policy_attempts`: where the policy's own rollout stops short among the bars
 /// of a cage, a later rollout with action noise reaches the target, and its plan is what
 /// `plan_in_scene` returns — checked here again, densely, against the scene; the same request
-/// gives the same plan bit for bit; with one attempt the policy is refused as before.
+/// gives the same plan bit for bit; with one attempt the policy is refused as before; and the
+/// first rollout, given up once the arm stood still, is a prefix of the full one, which stays.
 #[test]
 fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
-    use m2acd_planner::plan::plan_in;
+    use m2acd_planner::auto::GIVE_UP_STILL_STEPS;
+    use m2acd_planner::plan::{plan_in, plan_in_with, RolloutRule};
     use m2acd_sim::families::TEST_SEED_OFFSET;
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
 
@@ -326,6 +328,7 @@ fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
         ..only.clone()
     };
     let mut later = 0;
+    let mut still_checked = 0;
     for k in 0..30 {
         let p = generator
             .generate(Family::Cage, TEST_SEED_OFFSET + k)
@@ -348,6 +351,37 @@ fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
             "cage {k}: the first rollout's plan would have done"
         );
         assert!(plan_in_scene(&policy, &req, &p.scene, &once).is_err());
+        // Where the first rollout stood still, giving it up after `GIVE_UP_STILL_STEPS` lost
+        // nothing: the full rollout is the same up to there and then stays where it stood.
+        if let Ok(full) = &first {
+            let cut = plan_in_with(
+                &policy,
+                &req,
+                &p.scene,
+                &RolloutRule {
+                    noise: None,
+                    give_up_still_steps: Some(GIVE_UP_STILL_STEPS),
+                },
+            )
+            .unwrap();
+            let (n, m) = (cut.rollout.len(), full.rollout.len());
+            if n < m {
+                still_checked += 1;
+                assert!(!cut.diagnostics.success);
+                for (a, b) in cut.rollout.iter().zip(&full.rollout) {
+                    assert_eq!(a.q_rad, b.q_rad, "cage {k}: not a prefix");
+                }
+                let last = &cut.rollout[n - 1].q_rad;
+                let still = GIVE_UP_STILL_STEPS as usize;
+                assert!(cut.rollout[n - 1 - still..]
+                    .iter()
+                    .all(|f| &f.q_rad == last));
+                assert!(
+                    full.rollout[n..].iter().all(|f| &f.q_rad == last),
+                    "cage {k}: the full rollout moved again after standing still"
+                );
+            }
+        }
         // The returned plan: free when re-checked densely, at the target, deterministic.
         let model = scene_model(&policy, &p.scene).unwrap();
         assert!(trajectory_free(&model, &sp.plan), "cage {k}");
@@ -367,4 +401,5 @@ fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
         later, 3,
         "fewer than 3 of 30 held-out cage problems needed a later rollout"
     );
+    assert!(still_checked > 0, "no first rollout stood still");
 }

@@ -5,8 +5,9 @@
 //!    start pose — a TCP position and orientation solved to joints by IK from the task's home
 //!    configuration — with the target; or, for [`replay`], at a training-distribution episode
 //!    drawn from a seed.
-//! 2. **Rollout**: the policy acts (deterministically, see [`crate::policy`]; with seeded
-//!    [`ActionNoise`] in [`plan_in_with_noise`]) until success, termination or `max_steps`. The TCP positions after every step, start included, are the
+//! 2. **Rollout**: the policy acts (deterministically, see [`crate::policy`]; [`plan_in_with`]
+//!    may add seeded [`ActionNoise`] or give up when the arm stands still, see
+//!    [`RolloutRule`]) until success, termination or `max_steps`. The TCP positions after every step, start included, are the
 //!    *raw path*: the jittery polyline of the paper's Fig. 10/12.
 //! 3. **Smoothing**: NURBS through 11 key points (the paper's method, Fig. 11), a least-squares
 //!    approximation within a tolerance, or none (the raw polyline, interpolated). When the
@@ -34,7 +35,7 @@ use m2acd_sim::{ReachTask, SimError, StepFrame};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 pub use episode::{start_episode, start_episode_in, start_joints, task_for, Episode};
-pub use rollout::ActionNoise;
+pub use rollout::{ActionNoise, RolloutRule};
 
 use crate::policy::{Policy, PolicyError};
 
@@ -258,7 +259,7 @@ pub struct Plan {
 
 /// Plans from `request.start_m` to `request.target_m` with `policy`.
 pub fn plan(policy: &Policy, request: &PlanRequest) -> Result<Plan, PlanError> {
-    plan_among(policy, request, None, None)
+    plan_among(policy, request, None, &RolloutRule::default())
 }
 
 /// [`plan`] with the rollout among the obstacles of `scene` (beyond the table): a policy
@@ -269,24 +270,25 @@ pub fn plan_in(
     request: &PlanRequest,
     scene: &m2acd_scene::Scene,
 ) -> Result<Plan, PlanError> {
-    plan_among(policy, request, Some(scene), None)
+    plan_among(policy, request, Some(scene), &RolloutRule::default())
 }
 
-/// [`plan_in`] with `noise` on the policy's actions (see [`ActionNoise`]).
-pub fn plan_in_with_noise(
+/// [`plan_in`] with the rollout under `rule` (action noise, giving up when the arm stands
+/// still; see [`RolloutRule`]).
+pub fn plan_in_with(
     policy: &Policy,
     request: &PlanRequest,
     scene: &m2acd_scene::Scene,
-    noise: &ActionNoise,
+    rule: &RolloutRule,
 ) -> Result<Plan, PlanError> {
-    plan_among(policy, request, Some(scene), Some(noise))
+    plan_among(policy, request, Some(scene), rule)
 }
 
 fn plan_among(
     policy: &Policy,
     request: &PlanRequest,
     scene: Option<&m2acd_scene::Scene>,
-    noise: Option<&ActionNoise>,
+    rule: &RolloutRule,
 ) -> Result<Plan, PlanError> {
     let clock = Instant::now();
     let Episode { mut task, rotation } = start_episode_in(policy, request, scene)?;
@@ -297,7 +299,7 @@ fn plan_among(
         &request.limits,
         rotation,
         clock,
-        noise,
+        rule,
     )
 }
 
@@ -312,7 +314,15 @@ pub fn replay(
     let mut task = task_for(policy)?;
     task.reset(seed)?;
     let rotation = task.tcp_pose().rotation;
-    finish(policy, &mut task, smoothing, limits, rotation, clock, None)
+    finish(
+        policy,
+        &mut task,
+        smoothing,
+        limits,
+        rotation,
+        clock,
+        &RolloutRule::default(),
+    )
 }
 
 fn polyline_length(points: &[[f64; 3]]) -> f64 {
@@ -329,7 +339,7 @@ fn finish(
     limits: &TrajectoryLimits,
     rotation: UnitQuaternion<f64>,
     clock: Instant,
-    noise: Option<&ActionNoise>,
+    rule: &RolloutRule,
 ) -> Result<Plan, PlanError> {
     // 2. Rollout.
     let rollout::Rollout {
@@ -337,7 +347,7 @@ fn finish(
         raw,
         success,
         steps,
-    } = rollout::run(policy, task, noise)?;
+    } = rollout::run(policy, task, rule)?;
     let target_m = task.target_m();
     let final_error_m = rollout.last().map_or(f64::INFINITY, |f| f.distance_m);
     // 3. Smoothing.

@@ -68,17 +68,34 @@ impl Normal {
     }
 }
 
-/// Rolls `policy` out in `task` from its current state, with `noise` on its actions if given.
+/// How a rollout departs from the policy acting alone until the episode ends (the default:
+/// it does not).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RolloutRule {
+    /// Gaussian noise on the policy's actions.
+    pub noise: Option<ActionNoise>,
+    /// Stop, unsuccessful, once the joints have stood still — bit for bit the same angles —
+    /// for this many consecutive steps: the policy pushes against an obstacle, the safety
+    /// filter holds the tool, and a deterministic policy then stays (of the 600 validation
+    /// problems, no rollout of the embedded obstacle policy that reached its target had stood
+    /// still for even 5 steps; 97 of the 117 that did not had, for 10 or more).
+    pub give_up_still_steps: Option<u32>,
+}
+
+/// Rolls `policy` out in `task` from its current state, under `rule`.
 pub(super) fn run(
     policy: &Policy,
     task: &mut ReachTask,
-    noise: Option<&ActionNoise>,
+    rule: &RolloutRule,
 ) -> Result<Rollout, PlanError> {
     let mut frames = vec![frame(task, 0.0, [0.0; 3], false, false)];
     let mut raw = vec![task.tcp_position_m()];
     let mut action = [0.0f32; 3];
     let mut steps = 0;
-    let mut normal = noise.map(|n| (Normal::new(n.seed), n.std));
+    let mut normal = rule.noise.map(|n| (Normal::new(n.seed), n.std));
+    // The joints before the current run of still steps, and its length.
+    let mut still_q = task.joint_positions_rad().to_vec();
+    let mut still_steps = 0u32;
     let success = loop {
         policy.act(task.observation(), &mut action)?;
         if let Some((normal, std)) = normal.as_mut() {
@@ -99,6 +116,17 @@ pub(super) fn run(
         ));
         if out.terminated || out.truncated {
             break success;
+        }
+        if let Some(limit) = rule.give_up_still_steps {
+            if task.joint_positions_rad() == still_q.as_slice() {
+                still_steps += 1;
+                if still_steps >= limit {
+                    break false;
+                }
+            } else {
+                still_steps = 0;
+                still_q.copy_from_slice(task.joint_positions_rad());
+            }
         }
     };
 
