@@ -16,13 +16,16 @@
 //!   `m2acd_sim::safety`): the baseline a policy trained with the filter has to beat.
 //! - `rrt-connect`: `plan_in_scene` with RRT-Connect (1 s budget), to the target pose.
 //! - `policy` / `auto`: `plan_in_scene` with the policy of `--policy` (default: the embedded
-//!   one) alone, or with the RRT-Connect fallback; "alone" is up to `policy_attempts`
+//!   free-space default; `--policy policies/obstacles` for the obstacle policy) alone, or with the RRT-Connect fallback; "alone" is up to `policy_attempts`
 //!   rollouts of the policy (the first as it acts, the others with action noise), the column
 //!   "by a later policy rollout" counts the problems solved by one after the first.
 //!
 //! Success of a planner: a trajectory whose every sample is collision-free (re-checked by
 //! `plan_in_scene`) ending at the target. Times are wall-clock medians over the solved
-//! problems; lengths are of the output TCP path; G1 of the output TCP path (paper Eq. 30); jerk
+//! problems; lengths are of the output TCP path; G1 (paper Eq. 30) of the output TCP path
+//! resampled every 5 mm of its length (`g1_per_spacing`: the planners' own `g1_smoothed` are
+//! taken on different samplings — the policy's curve at as many points as the rollout has,
+//! RRT-Connect's 16 ms samples — and do not compare across planners); jerk
 //! is the largest |third difference| of the output joint samples per s³.
 
 use std::time::Instant;
@@ -41,6 +44,9 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// Arc-length spacing of the G1 column, m.
+const G1_SPACING_M: f64 = 0.005;
+
 fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
     let mut worst = 0.0f64;
     for w in joints.windows(4) {
@@ -54,6 +60,27 @@ fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
         }
     }
     worst
+}
+
+/// G1 variation (paper Eq. 30) of a TCP path resampled every `spacing_m` of arc length along
+/// its polyline: the mean `|g_{i+1} − g_i|` of consecutive unit chords of equal length, so
+/// paths sampled differently (the policy's at its TCP speed, RRT-Connect's time-optimally in
+/// joint space) are compared on their shape alone.
+fn g1_per_spacing(points: &[[f64; 3]], spacing_m: f64) -> f64 {
+    use nalgebra::Vector3;
+    let p: Vec<Vector3<f64>> = points.iter().map(|x| Vector3::from(*x)).collect();
+    let mut out = vec![p[0]];
+    let mut carried = 0.0; // arc length since the last emitted point
+    for w in p.windows(2) {
+        let seg = (w[1] - w[0]).norm();
+        let mut s = spacing_m - carried; // where the next point falls on this segment
+        while s <= seg {
+            out.push(w[0] + (w[1] - w[0]) * (s / seg));
+            s += spacing_m;
+        }
+        carried = seg - (s - spacing_m);
+    }
+    m2acd_nurbs::metrics::g1_variation(&out)
 }
 
 #[derive(Default)]
@@ -92,6 +119,13 @@ fn main() {
     let noise_std: Option<f32> =
         arg("--noise-std").map(|v| v.parse().expect("--noise-std: a number"));
     let why = args.iter().any(|a| a == "--why");
+    let smoothing = match arg("--smoothing") {
+        None => Smoothing::Keypoints(11),
+        Some(v) if v.starts_with("approx:") => Smoothing::Approximate {
+            tolerance_m: v[7..].parse().expect("--smoothing approx:TOL_M"),
+        },
+        Some(v) => Smoothing::Keypoints(v.parse().expect("--smoothing N or approx:TOL_M")),
+    };
     let seed_base: u64 = arg("--seed-base")
         .map(|v| v.parse().expect("--seed-base: an integer"))
         .unwrap_or(TEST_SEED_OFFSET);
@@ -109,7 +143,7 @@ fn main() {
     })
     .expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for family in Family::ALL {
@@ -159,7 +193,7 @@ fn main() {
                 start_m: p.start_m,
                 start_rpy_rad: None,
                 target_m: p.target_m,
-                smoothing: Smoothing::Keypoints(11),
+                smoothing,
                 limits: TrajectoryLimits::default(),
             };
             for (slot, choice) in [
@@ -199,7 +233,9 @@ fn main() {
                     row.solved += 1;
                     row.time_ms.push(ms);
                     row.length_m.push(d.path_length_m);
-                    row.g1.push(d.g1_smoothed);
+                    let tcp: Vec<[f64; 3]> =
+                        sp.plan.tcp_path.iter().map(|s| s.position_m).collect();
+                    row.g1.push(g1_per_spacing(&tcp, G1_SPACING_M));
                     row.jerk.push(max_jerk(&sp.plan.joints));
                     row.duration_s.push(d.duration_s);
                     if sp.rrt_attempts > 1 {
@@ -241,5 +277,32 @@ fn main() {
                 r.later_rollout
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::g1_per_spacing;
+
+    /// On a circle of radius R resampled every h, each chord turns by h/R: |Δg| = 2 sin(h/2R),
+    /// whatever the input sampling (here uneven); a straight line gives 0.
+    #[test]
+    fn g1_per_spacing_of_an_arc_is_its_turning_per_chord() {
+        let r = 0.2;
+        let pts: Vec<[f64; 3]> = (0..=400)
+            .map(|i| {
+                let t = (i as f64 / 400.0).powi(2) * 2.0; // uneven, 2 rad of arc
+                [r * t.cos(), r * t.sin(), 0.1]
+            })
+            .collect();
+        let h = 0.005;
+        let expected = 2.0 * (h / (2.0 * r)).sin();
+        let got = g1_per_spacing(&pts, h);
+        assert!(
+            (got - expected).abs() < 1e-3 * expected,
+            "{got} vs {expected}"
+        );
+        let line: Vec<[f64; 3]> = (0..50).map(|i| [0.01 * i as f64, 0.0, 0.0]).collect();
+        assert!(g1_per_spacing(&line, h) < 1e-12);
     }
 }
