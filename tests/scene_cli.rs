@@ -1,5 +1,6 @@
 //! `m2acd scene generate` through the binary: byte-identical files for the same command, the
-//! problem readable back as a scene by `plan --scene`, bad input (exit 2, no file).
+//! problem readable back as a scene by `plan --scene`, bad input (exit 2, no file), and which
+//! policy rollout made a plan.
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -272,4 +273,83 @@ fn plan_scene_uses_the_embedded_obstacle_policy_on_held_out_problems() {
             }
         }
     }
+}
+
+/// `plan --scene --planner policy` on held-out cage problems: where the embedded obstacle
+/// policy's first rollout does not do, a later one (with action noise) gives the plan, the
+/// JSON says which (`policy_attempts`), the summary says so; with `--policy-attempts 1` the
+/// same problem is refused (exit 3, one line, no file).
+#[test]
+fn plan_scene_says_which_policy_rollout_made_the_plan() {
+    let dir = scratch("attempts");
+    let mut found = None;
+    for seed in 0..30 {
+        let file = dir.join(format!("cage{seed}.json"));
+        let out = run(&[
+            "scene",
+            "generate",
+            "--family",
+            "cage",
+            "--seed",
+            &seed.to_string(),
+            "--test",
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+        let out = run(&[
+            "plan",
+            "--scene",
+            file.to_str().unwrap(),
+            "--planner",
+            "policy",
+            "--json",
+            "--out",
+            dir.join(format!("out{seed}")).to_str().unwrap(),
+        ]);
+        if !out.status.success() {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["planner"], "policy");
+        let k = v["policy_attempts"].as_u64().unwrap();
+        assert!((1..=4).contains(&k), "cage {seed}: {v}");
+        if k > 1 {
+            found = Some((file, k));
+            break;
+        }
+    }
+    let (file, k) = found.expect("a held-out cage problem among 30 that needs a later rollout");
+    let text = run(&[
+        "plan",
+        "--scene",
+        file.to_str().unwrap(),
+        "--planner",
+        "policy",
+        "--out",
+        dir.join("text").to_str().unwrap(),
+    ]);
+    assert!(text.status.success());
+    let summary = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        summary.contains(&format!("on rollout {k}, with action noise")),
+        "{summary}"
+    );
+    let once_dir = dir.join("once");
+    let once = run(&[
+        "plan",
+        "--scene",
+        file.to_str().unwrap(),
+        "--planner",
+        "policy",
+        "--policy-attempts",
+        "1",
+        "--out",
+        once_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(once.status.code(), Some(3), "{once:?}");
+    let err = String::from_utf8_lossy(&once.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("the policy's plan is rejected"), "{err}");
+    assert!(!once_dir.exists() || std::fs::read_dir(&once_dir).unwrap().next().is_none());
 }
