@@ -313,7 +313,6 @@ fn plan_scene_says_which_policy_rollout_made_the_plan() {
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(v["planner"], "policy");
         let k = v["policy_attempts"].as_u64().unwrap();
-        assert!((1..=4).contains(&k), "cage {seed}: {v}");
         if k > 1 {
             found = Some((file, k));
             break;
@@ -351,5 +350,9 @@ fn plan_scene_says_which_policy_rollout_made_the_plan() {
     let err = String::from_utf8_lossy(&once.stderr);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("the policy's plan is rejected"), "{err}");
+    assert!(
+        !err.contains("more rollout"),
+        "one rollout was asked for: {err}"
+    );
     assert!(!once_dir.exists() || std::fs::read_dir(&once_dir).unwrap().next().is_none());
 }

@@ -259,13 +259,13 @@ impl OutputArgs {
                     );
                 }
                 Some(r) if r.policy_attempts > 1 => println!(
-                    "{verdict} the target in {} policy steps (final error {:.2} mm) on rollout {}, with action noise ({} did not pass)",
+                    "{verdict} the target in {} policy steps (final error {:.2} mm) on rollout {}, with action noise ({} did not do)",
                     d.steps,
                     d.final_error_m * 1e3,
                     r.policy_attempts,
                     match r.policy_attempts {
-                        2 => "the first rollout's plan".to_string(),
-                        k => format!("the plans of the first {} rollouts", k - 1),
+                        2 => "the first rollout".to_string(),
+                        k => format!("the first {} rollouts", k - 1),
                     }
                 ),
                 _ => println!(

@@ -97,12 +97,14 @@ pub struct SceneOptions {
     /// Joint limits of the RRT-Connect trajectory (`None`: [`JointLimits::from_robot`]).
     pub joint_limits: Option<JointLimits>,
     /// Rollouts of the policy before its plan is given up (default 4; 0 counts as 1): the first
-    /// as the policy acts; rollout `k = 1, 2, …` with [`ActionNoise`] of standard deviation
-    /// [`Self::policy_noise_std`] and seed `k`. Each rollout's plan is checked as the first
-    /// one's; the first that passes is returned.
+    /// as the policy acts (given up once the arm has stood still for [`GIVE_UP_STILL_STEPS`]
+    /// steps, where a deterministic policy stays); rollout `k = 1, 2, …` with [`ActionNoise`]
+    /// of standard deviation [`Self::policy_noise_std`] and seed `k`. Each rollout's plan is
+    /// checked as the first one's; the first that passes is returned. When none does, the
+    /// reason given is the first rollout's, with how many more were tried.
     pub policy_attempts: u32,
     /// Standard deviation of the action noise of the rollouts after the first, action units
-    /// (1 = the task's largest step; default 0.4; training explored with 0.1).
+    /// (1 = the task's largest step; default 0.4; training explored with 0.1; finite, ≥ 0).
     pub policy_noise_std: f32,
 }
 
@@ -327,12 +329,19 @@ pub fn plan_in_scene(
     options: &SceneOptions,
 ) -> Result<ScenePlan, ScenePlanError> {
     let clock = Instant::now();
+    if !(options.policy_noise_std.is_finite() && options.policy_noise_std >= 0.0) {
+        return Err(PlanError::InvalidRequest(format!(
+            "policy_noise_std must be finite and >= 0, got {}",
+            options.policy_noise_std
+        ))
+        .into());
+    }
     let model = scene_model(policy, scene)?;
     let mut policy_rejected = None;
     let mut policy_attempts = 0;
     if options.planner != PlannerChoice::RrtConnect {
-        // The last attempt's failure: a rejected plan, or a pipeline error.
-        let mut failure: Result<String, PlanError> = Ok(String::new());
+        // Why the first rollout's plan was not used (the later ones only add noise to it).
+        let mut first_reason: Option<String> = None;
         for attempt in 0..options.policy_attempts.max(1) {
             policy_attempts = attempt + 1;
             let rule = if attempt == 0 {
@@ -350,14 +359,16 @@ pub fn plan_in_scene(
                     give_up_still_steps: None,
                 }
             };
-            let planned = plan::plan_in_with(policy, request, scene, &rule);
-            match planned {
+            let reason = match plan::plan_in_with(policy, request, scene, &rule) {
                 Ok(p) => match usable_policy_plan(&model, policy, request, scene, p, &rule)? {
                     Ok(p) => {
                         let joints: Vec<Vec<f64>> =
                             p.joints.iter().map(|s| s.q_rad.clone()).collect();
                         let mut ws = model.workspace();
                         let min_clearance_m = motion::min_clearance(&model, &mut ws, &joints)?;
+                        let mut p = p;
+                        // The whole of it: every rollout and check made, not only this plan's.
+                        p.diagnostics.planning_time_s = clock.elapsed().as_secs_f64();
                         return Ok(ScenePlan {
                             plan: p,
                             planner: "policy",
@@ -367,22 +378,28 @@ pub fn plan_in_scene(
                             policy_attempts: attempt + 1,
                         });
                     }
-                    Err(reason) => failure = Ok(reason),
+                    Err(reason) => reason,
                 },
-                // Errors of the rollout's result: another rollout may do.
-                Err(e) if rollout_may_retry(&e) => failure = Err(e),
+                // Errors of the rollout's result (where it went): the policy's failure, which
+                // another rollout may not repeat. After the first rollout every error is one:
+                // the request passed the first.
+                Err(e) if attempt > 0 || rollout_may_retry(&e) => e.to_string(),
+                // Errors of the request: every rollout would repeat them.
                 Err(e) if options.planner == PlannerChoice::Auto && policy_may_fall_back(&e) => {
-                    failure = Err(e);
+                    first_reason.get_or_insert(e.to_string());
                     break;
                 }
                 Err(e) => return Err(e.into()),
-            }
+            };
+            first_reason.get_or_insert(reason);
         }
-        let reason = match failure {
-            Ok(reason) => reason,
-            Err(e) if options.planner == PlannerChoice::Policy => return Err(e.into()),
-            Err(e) => e.to_string(),
-        };
+        let mut reason = first_reason.unwrap_or_default();
+        if policy_attempts > 1 {
+            let more = policy_attempts - 1;
+            let rollouts = if more == 1 { "rollout" } else { "rollouts" };
+            reason =
+                format!("{reason}; {more} more {rollouts} with action noise did not pass either");
+        }
         if options.planner == PlannerChoice::Policy {
             return Err(ScenePlanError::PolicyRejected(reason));
         }

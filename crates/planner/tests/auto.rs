@@ -93,11 +93,17 @@ fn a_wall_in_the_way_makes_auto_fall_back_and_the_result_is_free() {
     );
     let out = plan_in_scene(&policy, &req, &scene, &SceneOptions::default()).unwrap();
     assert_ne!(out.planner, "policy");
+    // The reason is the policy's own first rollout's, with how many noisy ones followed.
+    let why = out.policy_rejected.as_deref().unwrap();
     assert!(
-        out.policy_rejected.as_deref().unwrap().contains("collides"),
-        "{:?}",
-        out.policy_rejected
+        why.starts_with("the policy's rollout collides at step"),
+        "{why}"
     );
+    assert!(
+        why.ends_with("; 3 more rollouts with action noise did not pass either"),
+        "{why}"
+    );
+    assert_eq!(out.policy_attempts, 4);
     assert!(trajectory_free(&model, &out.plan));
     assert!(out.min_clearance_m > 0.0);
     let e = end_error_m(&out.plan, req.target_m);
@@ -350,7 +356,12 @@ fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
                 || !trajectory_free(&scene_model(&policy, &p.scene).unwrap(), f)),
             "cage {k}: the first rollout's plan would have done"
         );
-        assert!(plan_in_scene(&policy, &req, &p.scene, &once).is_err());
+        match plan_in_scene(&policy, &req, &p.scene, &once) {
+            Err(ScenePlanError::PolicyRejected(why)) => {
+                assert!(!why.contains("more rollout"), "cage {k}: {why}")
+            }
+            other => panic!("cage {k}: {:?}", other.map(|p| p.policy_attempts)),
+        }
         // Where the first rollout stood still, giving it up after `GIVE_UP_STILL_STEPS` lost
         // nothing: the full rollout is the same up to there and then stays where it stood.
         if let Ok(full) = &first {
@@ -402,4 +413,27 @@ fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
         "fewer than 3 of 30 held-out cage problems needed a later rollout"
     );
     assert!(still_checked > 0, "no first rollout stood still");
+}
+
+/// A noise standard deviation that is not a finite number ≥ 0 is refused as bad input before
+/// anything is planned.
+#[test]
+fn a_bad_policy_noise_std_is_refused() {
+    use m2acd_planner::plan::PlanError;
+
+    let policy = m2acd_planner::obstacle_policy().unwrap();
+    let req = request([0.5, -0.2, 0.15], [0.5, 0.2, 0.15]);
+    for std in [f32::NAN, -0.1, f32::INFINITY] {
+        let options = SceneOptions {
+            policy_noise_std: std,
+            ..SceneOptions::default()
+        };
+        match plan_in_scene(&policy, &req, &wall(), &options) {
+            Err(e @ ScenePlanError::Plan(PlanError::InvalidRequest(_))) => {
+                assert!(e.is_bad_input());
+                assert!(e.to_string().contains("policy_noise_std"), "{e}");
+            }
+            other => panic!("{std}: {:?}", other.map(|p| p.planner)),
+        }
+    }
 }
