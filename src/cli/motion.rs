@@ -343,6 +343,9 @@ pub struct BenchMbmArgs {
     /// (RRT-Connect without lazy edges; for comparison)
     #[arg(long)]
     pub eager_edges: bool,
+    /// Base of RRT-Connect's Luby restarts, iterations (0: never restart).
+    #[arg(long, default_value_t = m2acd_planner::motion::RrtConnect::default().restart_iterations)]
+    pub restart_iterations: u64,
     /// Joint step of the independent re-check of every returned path, rad.
     #[arg(long, default_value_t = 0.005)]
     pub recheck_step: f64,
@@ -470,6 +473,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
         planner: motion::RrtConnect {
             range_rad: args.range,
             lazy: !args.eager_edges,
+            restart_iterations: args.restart_iterations,
         },
         ..MotionOptions::default()
     };

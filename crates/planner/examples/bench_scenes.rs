@@ -119,6 +119,8 @@ fn main() {
     let noise_std: Option<f32> =
         arg("--noise-std").map(|v| v.parse().expect("--noise-std: a number"));
     let why = args.iter().any(|a| a == "--why");
+    let restart_iterations: Option<u64> =
+        arg("--restart-iterations").map(|v| v.parse().expect("--restart-iterations: an integer"));
     let smoothing = match arg("--smoothing") {
         None => Smoothing::Keypoints(11),
         Some(v) if v.starts_with("approx:") => Smoothing::Approximate {
@@ -216,6 +218,9 @@ fn main() {
                 }
                 if let Some(std) = noise_std {
                     options.policy_noise_std = std;
+                }
+                if let Some(r) = restart_iterations {
+                    options.motion.planner.restart_iterations = r;
                 }
 
                 let t = Instant::now();

@@ -437,3 +437,81 @@ fn a_bad_policy_noise_std_is_refused() {
         }
     }
 }
+
+/// RRT-Connect's Luby restarts: on the held-out shelf problem 45, whose search needs tens of
+/// thousands of iterations, the default search restarts and still returns a path that is free
+/// when re-checked densely, the same bit for bit twice; on problems solved within the base
+/// (held-out shelf 0, cage 0) the search never restarts and its path is bit for bit the one
+/// without restarts. Iteration budgets only (deterministic, unlike a time limit).
+#[test]
+fn restarts_reset_the_search_deterministically_and_change_nothing_below_the_base() {
+    use m2acd_planner::motion::{self, Budget, Goal, MotionOptions, MotionRequest};
+    use m2acd_sim::families::TEST_SEED_OFFSET;
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+    use nalgebra::{Isometry3, Translation3};
+
+    let policy = m2acd_planner::obstacle_policy().unwrap();
+    let generator = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let task = task_for(&policy).unwrap();
+    let options = |restart_iterations: u64| {
+        let mut o = MotionOptions {
+            budget: Budget {
+                time_limit_s: 1e6,
+                max_iterations: 1_000_000,
+            },
+            ..MotionOptions::default()
+        };
+        o.planner.restart_iterations = restart_iterations;
+        o
+    };
+    assert!(MotionOptions::default().planner.restart_iterations > 0);
+    let mut restarted = 0;
+    for (family, index) in [(Family::Shelf, 45), (Family::Shelf, 0), (Family::Cage, 0)] {
+        let p = generator
+            .generate(family, TEST_SEED_OFFSET + index)
+            .unwrap();
+        let model = scene_model(&policy, &p.scene).unwrap();
+        let (start_q, rotation) = start_joints(&task, &request(p.start_m, p.target_m)).unwrap();
+        let t = p.target_m;
+        let req = MotionRequest {
+            start_rad: start_q,
+            goal: Goal::Pose(Isometry3::from_parts(
+                Translation3::new(t[0], t[1], t[2]),
+                rotation,
+            )),
+        };
+        let base = MotionOptions::default().planner.restart_iterations;
+        let with = motion::motion_plan(&model, &req, &options(base)).unwrap();
+        let without = motion::motion_plan(&model, &req, &options(0)).unwrap();
+        assert_eq!(without.stats.restarts, 0);
+        if without.stats.iterations <= base as usize {
+            assert_eq!(with.stats.restarts, 0, "{family:?} {index}");
+            assert_eq!(with.path_rad, without.path_rad, "{family:?} {index}");
+            continue;
+        }
+        assert_eq!(index, 45, "only shelf 45 needs more than the base");
+        assert!(with.stats.restarts >= 1, "{:?}", with.stats);
+        restarted += 1;
+        let again = motion::motion_plan(&model, &req, &options(base)).unwrap();
+        assert_eq!(with.path_rad, again.path_rad);
+        let mut ws = model.workspace();
+        for w in with.path_rad.windows(2) {
+            let step = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| (b - a).abs())
+                .fold(0.0, f64::max);
+            let n = ((step / 0.005).ceil() as usize).max(1);
+            for k in 0..=n {
+                let s = k as f64 / n as f64;
+                let q: Vec<f64> = w[0]
+                    .iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| a + (b - a) * s)
+                    .collect();
+                assert!(model.is_valid(&mut ws, &q).unwrap(), "contact at {q:?}");
+            }
+        }
+    }
+    assert_eq!(restarted, 1, "shelf 45 needs more than the base");
+}

@@ -124,6 +124,8 @@ pub struct SearchStats {
     pub collision_queries: usize,
     /// Edges of candidate paths that failed certification and were cut (lazy search).
     pub rejected_edges: usize,
+    /// Restarts of the search ([`RrtConnect::restart_iterations`]).
+    pub restarts: usize,
 }
 
 /// A planned path and how it was made.
