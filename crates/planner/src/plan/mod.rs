@@ -351,7 +351,7 @@ fn finish(
     let target_m = task.target_m();
     let final_error_m = rollout.last().map_or(f64::INFINITY, |f| f.distance_m);
     // 3. Smoothing.
-    let (curve, report) = smooth::smooth(&raw, success, target_m, smoothing)?;
+    let (curve, g1) = smooth::smooth(&raw, success, target_m, smoothing)?;
     // 4.–5. Timing and joints.
     let robot = task.robot();
     let joints::Timed {
@@ -376,8 +376,8 @@ fn finish(
         final_error_m,
         raw_path_length_m: polyline_length(&raw),
         path_length_m: polyline_length(&smoothed),
-        g1_raw: report.g1_raw,
-        g1_smoothed: report.g1_smoothed,
+        g1_raw: g1.raw,
+        g1_smoothed: g1.smoothed,
         max_joint_speed_rad_s: max_joint_speed,
         duration_s: tcp_path.last().map_or(0.0, |s| s.time_s),
         slowdowns: slowdowns as u32,

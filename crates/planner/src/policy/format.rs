@@ -96,13 +96,13 @@ pub(super) fn load_mlp(
                 problem: format!("weight shape {w_shape:?} does not fit bias shape {b_shape:?}"),
             });
         }
-        let dense = Dense {
-            weight,
+        let dense = Dense::new(
+            &weight,
             bias,
-            inputs: w_shape[1],
-            outputs: w_shape[0],
-            activation: Activation::parse(&layer.activation)?,
-        };
+            w_shape[1],
+            w_shape[0],
+            Activation::parse(&layer.activation)?,
+        );
         if let Some(prev) = layers.last() {
             let prev: &Dense = prev;
             if prev.outputs != dense.inputs {

@@ -37,10 +37,12 @@ impl Activation {
     }
 }
 
-/// One dense layer `y = act(W·x + b)`, `W` row major `[outputs, inputs]`.
+/// One dense layer `y = act(W·x + b)`, `W` of shape `[outputs, inputs]`, stored column by
+/// column (`weight_t[i·outputs + o] = W[o][i]`) so that the products of one input with every
+/// output are adjacent.
 #[derive(Debug, Clone)]
 pub(super) struct Dense {
-    pub(super) weight: Vec<f32>,
+    weight_t: Vec<f32>,
     pub(super) bias: Vec<f32>,
     pub(super) inputs: usize,
     pub(super) outputs: usize,
@@ -48,11 +50,44 @@ pub(super) struct Dense {
 }
 
 impl Dense {
+    /// A layer from PyTorch's `nn.Linear` layout: `weight` row major `[outputs, inputs]`.
+    pub(super) fn new(
+        weight: &[f32],
+        bias: Vec<f32>,
+        inputs: usize,
+        outputs: usize,
+        activation: Activation,
+    ) -> Self {
+        let mut weight_t = vec![0.0; inputs * outputs];
+        for o in 0..outputs {
+            for i in 0..inputs {
+                weight_t[i * outputs + o] = weight[o * inputs + i];
+            }
+        }
+        Self {
+            weight_t,
+            bias,
+            inputs,
+            outputs,
+            activation,
+        }
+    }
+
+    /// `y = act(W·x + b)`. Each `Σᵢ W[o][i]·x[i]` is added in the order `i = 0, 1, …` from
+    /// the start value of `Iterator::sum`, as a dot product `row · x` summed by iterator would
+    /// be — bit for bit the same result — but all outputs at once, which vectorises.
     fn forward(&self, x: &[f32], y: &mut [f32]) {
-        for (o, y_o) in y[..self.outputs].iter_mut().enumerate() {
-            let row = &self.weight[o * self.inputs..(o + 1) * self.inputs];
-            let dot: f32 = row.iter().zip(x).map(|(w, x)| w * x).sum();
-            *y_o = self.activation.apply(dot + self.bias[o]);
+        let y = &mut y[..self.outputs];
+        let start: f32 = std::iter::empty::<f32>().sum();
+        y.fill(start);
+        for (i, &xi) in x[..self.inputs].iter().enumerate() {
+            let column = &self.weight_t[i * self.outputs..(i + 1) * self.outputs];
+            for (acc, &w) in y.iter_mut().zip(column) {
+                *acc += w * xi;
+            }
+        }
+        for (y_o, &b) in y.iter_mut().zip(&self.bias) {
+            *y_o = self.activation.apply(*y_o + b);
         }
     }
 }
@@ -99,6 +134,48 @@ impl Mlp {
             &a[..self.output_dim()]
         } else {
             &b[..self.output_dim()]
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Activation, Dense};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The column-wise evaluation against the plain row-by-row dot product summed by
+    /// iterator (`act(Σ w·x + b)`), bit for bit, on random layers and inputs with zeros,
+    /// negative zeros and signs mixed.
+    #[test]
+    fn dense_forward_is_bit_identical_to_the_row_dot_product() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for &(inputs, outputs) in &[(42, 64), (64, 64), (64, 3), (45, 64), (64, 1), (1, 5)] {
+            for act in [Activation::Relu, Activation::Tanh, Activation::Identity] {
+                let mut draw = |n: usize| -> Vec<f32> {
+                    (0..n)
+                        .map(|_| match rng.random_range(0..10) {
+                            0 => 0.0,
+                            1 => -0.0,
+                            _ => rng.random_range(-2.0f32..2.0),
+                        })
+                        .collect()
+                };
+                let w = draw(inputs * outputs);
+                let b = draw(outputs);
+                let layer = Dense::new(&w, b.clone(), inputs, outputs, act);
+                for _ in 0..20 {
+                    let x = draw(inputs);
+                    let mut y = vec![0.0f32; outputs];
+                    layer.forward(&x, &mut y);
+                    for o in 0..outputs {
+                        let row = &w[o * inputs..(o + 1) * inputs];
+                        let dot: f32 = row.iter().zip(&x).map(|(w, x)| w * x).sum();
+                        let want = act.apply(dot + b[o]);
+                        assert_eq!(y[o].to_bits(), want.to_bits(), "{inputs}x{outputs} o={o}");
+                    }
+                }
+            }
         }
     }
 }
