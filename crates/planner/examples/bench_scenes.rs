@@ -25,7 +25,8 @@
 //! problems; lengths are of the output TCP path; G1 (paper Eq. 30) of the output TCP path
 //! resampled every 5 mm of its length (`g1_per_spacing`: the planners' own `g1_smoothed` are
 //! taken on different samplings — the policy's curve at as many points as the rollout has,
-//! RRT-Connect's 16 ms samples — and do not compare across planners); jerk
+//! RRT-Connect's 16 ms samples — and do not compare across planners), and of the output joint
+//! trajectory resampled every 0.01 rad of its joint-space length; jerk
 //! is the largest |third difference| of the output joint samples per s³.
 
 use std::time::Instant;
@@ -46,6 +47,8 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Arc-length spacing of the G1 column, m.
 const G1_SPACING_M: f64 = 0.005;
+/// Joint-space arc-length spacing of the joint G1 column, rad.
+const G1_JOINT_SPACING_RAD: f64 = 0.01;
 
 fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
     let mut worst = 0.0f64;
@@ -66,9 +69,9 @@ fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
 /// its polyline: the mean `|g_{i+1} − g_i|` of consecutive unit chords of equal length, so
 /// paths sampled differently (the policy's at its TCP speed, RRT-Connect's time-optimally in
 /// joint space) are compared on their shape alone.
-fn g1_per_spacing(points: &[[f64; 3]], spacing_m: f64) -> f64 {
-    use nalgebra::Vector3;
-    let p: Vec<Vector3<f64>> = points.iter().map(|x| Vector3::from(*x)).collect();
+fn g1_per_spacing<const D: usize>(points: &[[f64; D]], spacing_m: f64) -> f64 {
+    use nalgebra::SVector;
+    let p: Vec<SVector<f64, D>> = points.iter().map(|x| SVector::from(*x)).collect();
     let mut out = vec![p[0]];
     let mut carried = 0.0; // arc length since the last emitted point
     for w in p.windows(2) {
@@ -90,6 +93,7 @@ struct Row {
     time_ms: Vec<f64>,
     length_m: Vec<f64>,
     g1: Vec<f64>,
+    g1_joint: Vec<f64>,
     jerk: Vec<f64>,
     duration_s: Vec<f64>,
     replans: u64,
@@ -145,9 +149,9 @@ fn main() {
     })
     .expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median joint G1 per 0.01 rad | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for family in Family::ALL {
         if families
             .as_ref()
@@ -241,6 +245,13 @@ fn main() {
                     let tcp: Vec<[f64; 3]> =
                         sp.plan.tcp_path.iter().map(|s| s.position_m).collect();
                     row.g1.push(g1_per_spacing(&tcp, G1_SPACING_M));
+                    let q: Vec<[f64; 7]> = sp
+                        .plan
+                        .joints
+                        .iter()
+                        .map(|s| std::array::from_fn(|j| s.q_rad[j]))
+                        .collect();
+                    row.g1_joint.push(g1_per_spacing(&q, G1_JOINT_SPACING_RAD));
                     row.jerk.push(max_jerk(&sp.plan.joints));
                     row.duration_s.push(d.duration_s);
                     if sp.rrt_attempts > 1 {
@@ -269,13 +280,14 @@ fn main() {
                 continue;
             }
             println!(
-                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.0} | {:.2} | {} | {} |",
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.4} | {:.0} | {:.2} | {} | {} |",
                 family.name(),
                 r.solved,
                 r.tried,
                 median(&mut r.time_ms),
                 median(&mut r.length_m),
                 median(&mut r.g1),
+                median(&mut r.g1_joint),
                 median(&mut r.jerk),
                 median(&mut r.duration_s),
                 r.replans,
