@@ -3,7 +3,7 @@
 //!
 //! [`plan_in_scene`] with [`PlannerChoice`]:
 //!
-//! - `policy`: the policy pipeline of [`crate::plan`] (rollout, NURBS smoothing, timing,
+//! - `policy`: the policy pipeline of [`crate::plan`](mod@crate::plan) (rollout, NURBS smoothing, timing,
 //!   joints), then the **check**: the rollout reached the target, and every segment between
 //!   consecutive rollout configurations and between consecutive samples of the output joint
 //!   trajectory is free in the scene (the segment check of [`crate::motion`]). A policy

@@ -3,7 +3,7 @@
 //! - [`policy`]: trained policies — the file format ([`policy::urdf_sha256`], `policy.json` +
 //!   `policy.safetensors`), the networks ([`policy::Mlp`]) and the acting rules
 //!   ([`policy::ActingRule`]).
-//! - [`plan`]: the plan pipeline by its documented steps — episode, rollout, smoothing,
+//! - [`plan`](mod@plan): the plan pipeline by its documented steps — episode, rollout, smoothing,
 //!   timing, joints — shared by the CLI, the Python bindings and the tests.
 //! - [`motion`]: motion planning among obstacles — RRT-Connect, simplification, corner
 //!   rounding, every returned segment checked against the scene's collision model.

@@ -7,7 +7,7 @@
 //! 1. draws `q_rand` uniformly within the joint limits (a seeded ChaCha8 stream),
 //! 2. **extends** tree A from its nearest node towards `q_rand` by at most `range_rad`
 //!    (Euclidean joint distance), keeping the new node if the motion is free (the segment
-//!    check of [`super::checker`]),
+//!    check of `super::checker`),
 //! 3. **connects** tree B to that new node: repeated extensions until it is reached (a path)
 //!    or a motion collides,
 //! 4. swaps the trees.

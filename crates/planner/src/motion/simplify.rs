@@ -7,7 +7,7 @@
 //!    waypoints between them are dropped. `shortcut_attempts` draws from a seeded stream.
 //!
 //! Both steps only ever replace a piece of the path by a straight motion that
-//! the segment check ([`super::checker`]) accepted, so the path stays free.
+//! the segment check (`super::checker`) accepted, so the path stays free.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

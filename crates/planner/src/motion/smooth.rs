@@ -12,7 +12,7 @@
 //! (so neighbouring arcs never overlap for `blend_fraction ≤ 0.5`). An arc leaves the polyline,
 //! so it is checked: sampled at `n + 1` points with `n = ⌈√(‖a − 2w + b‖ / (4 tol))⌉` — the chord
 //! of a quadratic arc over a parameter step `h` deviates from it by at most `‖B''‖h²/8 =
-//! ‖a − 2w + b‖h²/4` — and every chord is checked by the segment check ([`super::checker`]). A
+//! ‖a − 2w + b‖h²/4` — and every chord is checked by the segment check (`super::checker`). A
 //! colliding arc's `d_k` is halved (up to `max_halvings` times), then the corner stays sharp.
 //!
 //! The result is the polyline through those samples (the line pieces as their two ends): the
