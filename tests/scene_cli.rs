@@ -17,6 +17,23 @@ fn run(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("binary runs")
 }
 
+/// `m2acd scene generate --family FAMILY --seed SEED --test --out FILE` (a held-out problem),
+/// which must succeed.
+fn generate_held_out(family: &str, seed: u64, file: &std::path::Path) {
+    let out = run(&[
+        "scene",
+        "generate",
+        "--family",
+        family,
+        "--seed",
+        &seed.to_string(),
+        "--test",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{out:?}");
+}
+
 #[test]
 fn generate_writes_the_same_problem_for_the_same_command() {
     let dir = scratch("same");
@@ -187,19 +204,7 @@ fn plan_scene_uses_the_embedded_obstacle_policy_on_held_out_problems() {
     let explicit = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/obstacles");
     for seed in 0..6 {
         let file = dir.join(format!("bin{seed}.json"));
-        let seed_s = seed.to_string();
-        let out = run(&[
-            "scene",
-            "generate",
-            "--family",
-            "bin",
-            "--seed",
-            &seed_s,
-            "--test",
-            "--out",
-            file.to_str().unwrap(),
-        ]);
-        assert!(out.status.success());
+        generate_held_out("bin", seed, &file);
         let (a, b) = (dir.join(format!("a{seed}")), dir.join(format!("b{seed}")));
         let out = run(&[
             "plan",
@@ -285,18 +290,7 @@ fn plan_scene_says_which_policy_rollout_made_the_plan() {
     let mut found = None;
     for seed in 0..30 {
         let file = dir.join(format!("cage{seed}.json"));
-        let out = run(&[
-            "scene",
-            "generate",
-            "--family",
-            "cage",
-            "--seed",
-            &seed.to_string(),
-            "--test",
-            "--out",
-            file.to_str().unwrap(),
-        ]);
-        assert!(out.status.success());
+        generate_held_out("cage", seed, &file);
         let out = run(&[
             "plan",
             "--scene",

@@ -28,12 +28,12 @@ fn wall() -> Scene {
     .unwrap()
 }
 
-/// Independent re-check of a joint trajectory: every pair of consecutive samples, sampled so no
-/// joint moves more than 0.005 rad, each configuration tested on its own.
-fn trajectory_free(model: &CollisionModel, plan: &Plan) -> bool {
+/// Independent re-check of a joint path: every pair of consecutive configurations, sampled so
+/// no joint moves more than 0.005 rad, each configuration tested on its own.
+fn path_free(model: &CollisionModel, path: &[Vec<f64>]) -> bool {
     let mut ws = model.workspace();
-    plan.joints.windows(2).all(|w| {
-        let (a, b) = (&w[0].q_rad, &w[1].q_rad);
+    path.windows(2).all(|w| {
+        let (a, b) = (&w[0], &w[1]);
         let max = a
             .iter()
             .zip(b)
@@ -46,6 +46,12 @@ fn trajectory_free(model: &CollisionModel, plan: &Plan) -> bool {
             model.is_valid(&mut ws, &q).unwrap()
         })
     })
+}
+
+/// [`path_free`] of a plan's output joint trajectory.
+fn trajectory_free(model: &CollisionModel, plan: &Plan) -> bool {
+    let joints: Vec<Vec<f64>> = plan.joints.iter().map(|s| s.q_rad.clone()).collect();
+    path_free(model, &joints)
 }
 
 /// Distance from the last TCP sample of `plan` to `target_m`, m.
@@ -347,13 +353,14 @@ fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
             continue;
         }
         later += 1;
+        let model = scene_model(&policy, &p.scene).unwrap();
         assert_eq!(sp.planner, "policy");
         // The first rollout's plan is not usable: it stops short (or fails later in the
         // pipeline), and one attempt gives no plan.
         let first = plan_in(&policy, &req, &p.scene);
         assert!(
             first.as_ref().map_or(true, |f| !f.diagnostics.success
-                || !trajectory_free(&scene_model(&policy, &p.scene).unwrap(), f)),
+                || !trajectory_free(&model, f)),
             "cage {k}: the first rollout's plan would have done"
         );
         match plan_in_scene(&policy, &req, &p.scene, &once) {
@@ -394,7 +401,6 @@ fn a_later_noisy_rollout_solves_what_the_first_does_not_and_its_plan_is_free() {
             }
         }
         // The returned plan: free when re-checked densely, at the target, deterministic.
-        let model = scene_model(&policy, &p.scene).unwrap();
         assert!(trajectory_free(&model, &sp.plan), "cage {k}");
         assert!(sp.plan.diagnostics.success);
         assert!(end_error_m(&sp.plan, p.target_m) <= 0.01);
@@ -494,24 +500,7 @@ fn restarts_reset_the_search_deterministically_and_change_nothing_below_the_base
         restarted += 1;
         let again = motion::motion_plan(&model, &req, &options(base)).unwrap();
         assert_eq!(with.path_rad, again.path_rad);
-        let mut ws = model.workspace();
-        for w in with.path_rad.windows(2) {
-            let step = w[0]
-                .iter()
-                .zip(&w[1])
-                .map(|(a, b)| (b - a).abs())
-                .fold(0.0, f64::max);
-            let n = ((step / 0.005).ceil() as usize).max(1);
-            for k in 0..=n {
-                let s = k as f64 / n as f64;
-                let q: Vec<f64> = w[0]
-                    .iter()
-                    .zip(&w[1])
-                    .map(|(a, b)| a + (b - a) * s)
-                    .collect();
-                assert!(model.is_valid(&mut ws, &q).unwrap(), "contact at {q:?}");
-            }
-        }
+        assert!(path_free(&model, &with.path_rad), "{family:?} {index}");
     }
     assert_eq!(restarted, 1, "shelf 45 needs more than the base");
 }

@@ -292,6 +292,16 @@ impl Search<'_> {
     }
 }
 
+/// Empties both trees and roots them again: `start` in `a`, every goal in `b`.
+fn plant(a: &mut Tree, b: &mut Tree, start: &[f64], goals: &[Vec<f64>]) {
+    a.clear();
+    b.clear();
+    a.push(start, NO_PARENT, true);
+    for g in goals {
+        b.push(g, NO_PARENT, true);
+    }
+}
+
 impl MotionPlanner for RrtConnect {
     fn name(&self) -> &'static str {
         "rrt-connect"
@@ -331,10 +341,7 @@ impl MotionPlanner for RrtConnect {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut a = Tree::new(dof);
         let mut b = Tree::new(dof);
-        a.push(start, NO_PARENT, true);
-        for g in goals {
-            b.push(g, NO_PARENT, true);
-        }
+        plant(&mut a, &mut b, start, goals);
         // `a` is the start tree while `a_is_start`.
         let mut a_is_start = true;
         // Restarts: run `run`, which ends after iteration `run_end`.
@@ -367,12 +374,7 @@ impl MotionPlanner for RrtConnect {
                 rng = ChaCha8Rng::seed_from_u64(
                     seed.wrapping_add((run - 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
                 );
-                a.clear();
-                b.clear();
-                a.push(start, NO_PARENT, true);
-                for g in goals {
-                    b.push(g, NO_PARENT, true);
-                }
+                plant(&mut a, &mut b, start, goals);
                 a_is_start = true;
                 search.stats.restarts += 1;
             }
