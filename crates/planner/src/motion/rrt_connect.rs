@@ -90,6 +90,14 @@ fn luby(mut r: u64) -> u64 {
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// Nodes whose distances [`Tree::nearest`] computes side by side.
+const BLOCK: usize = 16;
+/// Joints summed before [`Tree::nearest`] tests a block against the best distance (once).
+/// Chosen by instruction counts of the searches of the MotionBenchMaker cage problems
+/// (callgrind): a test after 2, 3, 4, 5 or 6 joints or none at all cost 345, 303, 280, 257, 297
+/// and 354 M instructions in the scans; earlier tests rarely prune and cost their compares.
+const FIRST: usize = 5;
+
 /// A tree: nodes as rows of a flat array, each with its parent's index (parents come
 /// first), whether the edge from its parent is certified, and whether it is still in the
 /// tree (a node below a rejected edge is not).
@@ -159,30 +167,52 @@ impl Tree {
 
     /// Index of the live node nearest to `x` (squared Euclidean distance, summed joint by
     /// joint in order; the first on ties).
+    ///
+    /// A block of nodes whose partial sums (the first joints' terms) are all already at least
+    /// the best full distance is left: the remaining terms are `≥ 0` and a rounded sum never
+    /// decreases when one is added, so none of its nodes could become the nearest (the answer
+    /// is exactly that of the full scan).
     fn nearest(&self, x: &[f64]) -> usize {
-        const BLOCK: usize = 16;
-        let mut best = 0;
-        let mut best_d = f64::INFINITY;
+        let mut best = (0, f64::INFINITY);
         let n = self.len();
-        let mut start = 0;
-        while start < n {
-            let len = BLOCK.min(n - start);
-            let mut d = [0.0_f64; BLOCK];
-            for (col, &xj) in self.by_joint.iter().zip(x) {
-                for (dk, &c) in d[..len].iter_mut().zip(&col[start..start + len]) {
-                    let e = c - xj;
-                    *dk += e * e;
-                }
-            }
-            for (k, &dk) in d[..len].iter().enumerate() {
-                if dk < best_d && self.alive[start + k] {
-                    best_d = dk;
-                    best = start + k;
-                }
-            }
-            start += len;
+        let full = n - n % BLOCK;
+        for start in (0..full).step_by(BLOCK) {
+            self.nearest_in_block::<BLOCK>(x, start, &mut best);
         }
-        best
+        for start in full..n {
+            self.nearest_in_block::<1>(x, start, &mut best);
+        }
+        best.0
+    }
+
+    /// [`Self::nearest`] over nodes `start..start + B` (fixed-size arrays, so the sums of a
+    /// block are computed side by side).
+    #[inline(always)]
+    fn nearest_in_block<const B: usize>(&self, x: &[f64], start: usize, best: &mut (usize, f64)) {
+        let mut d = [0.0_f64; B];
+        for (j, (col, &xj)) in self.by_joint.iter().zip(x).enumerate() {
+            let col: &[f64; B] = col[start..start + B]
+                .try_into()
+                .expect("a block lies within the tree");
+            for (dk, &c) in d.iter_mut().zip(col) {
+                let e = c - xj;
+                *dk += e * e;
+            }
+            if B > 1 && j + 1 == FIRST && j + 1 < self.dof {
+                let mut below = false;
+                for &dk in &d {
+                    below |= dk < best.1;
+                }
+                if !below {
+                    return;
+                }
+            }
+        }
+        for (k, &dk) in d.iter().enumerate() {
+            if dk < best.1 && self.alive[start + k] {
+                *best = (start + k, dk);
+            }
+        }
     }
 
     /// The node indices from node `i` up to its root.
@@ -221,9 +251,15 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
-    /// One extension of `tree` towards `target` (paper: EXTEND).
-    fn extend(&mut self, tree: &mut Tree, target: &[f64]) -> Result<Extend, MotionError> {
-        let near = tree.nearest(target);
+    /// One extension of `tree` towards `target` (paper: EXTEND), from its nearest node, or
+    /// from `near` when the caller knows that one is the nearest.
+    fn extend(
+        &mut self,
+        tree: &mut Tree,
+        target: &[f64],
+        near: Option<usize>,
+    ) -> Result<Extend, MotionError> {
+        let near = near.unwrap_or_else(|| tree.nearest(target));
         let q_near = tree.node(near);
         let dist = q_near
             .iter()
@@ -282,10 +318,16 @@ impl Search<'_> {
     }
 
     /// Extensions of `tree` towards `target` until reached or trapped (paper: CONNECT).
+    ///
+    /// After the first, each extension starts from the node the one before added, without a
+    /// nearest-node scan: that node is the nearest. (If the nearest node `n` is at distance
+    /// `d` from the target, every node is at least `d` away, and the new node, `range_rad`
+    /// along the straight line from `n`, at `d − range_rad`.)
     fn connect(&mut self, tree: &mut Tree, target: &[f64]) -> Result<Extend, MotionError> {
+        let mut near = None;
         loop {
-            match self.extend(tree, target)? {
-                Extend::Advanced(_) => continue,
+            match self.extend(tree, target, near)? {
+                Extend::Advanced(i) => near = Some(i),
                 other => return Ok(other),
             }
         }
@@ -382,7 +424,7 @@ impl MotionPlanner for RrtConnect {
             for ((v, l), h) in q_rand.iter_mut().zip(&lo).zip(&hi) {
                 *v = rng.random_range(*l..=*h);
             }
-            let new = match search.extend(&mut a, &q_rand)? {
+            let new = match search.extend(&mut a, &q_rand, None)? {
                 Extend::Trapped => None,
                 Extend::Reached(i) | Extend::Advanced(i) => Some(i),
             };
@@ -416,8 +458,6 @@ impl MotionPlanner for RrtConnect {
 mod tests {
     use super::*;
 
-    /// A cut removes the node and exactly its descendants, and `nearest` no longer returns
-    /// them.
     /// The Luby sequence's first 31 terms (Luby, Sinclair & Zuckerman 1993).
     #[test]
     fn luby_sequence() {
@@ -429,6 +469,48 @@ mod tests {
         assert_eq!(got, want);
     }
 
+    /// The blocked, pruned scan returns exactly the brute-force nearest live node (the first
+    /// on ties), for trees across block boundaries, with dead nodes and duplicated nodes.
+    #[test]
+    fn nearest_is_the_brute_force_nearest() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for n in [1usize, 5, 15, 16, 17, 33, 100, 257] {
+            let mut t = Tree::new(7);
+            t.push(&[0.0; 7], NO_PARENT, true);
+            for i in 1..n {
+                let q: Vec<f64> = if i % 9 == 0 {
+                    t.node(i / 2).to_vec() // an exact duplicate: a tie
+                } else {
+                    (0..7).map(|_| rng.random_range(-3.0..3.0)).collect()
+                };
+                t.push(&q, rng.random_range(0..i) as u32, false);
+            }
+            if n > 20 {
+                t.cut(n / 3);
+            }
+            for _ in 0..200 {
+                let x: Vec<f64> = (0..7).map(|_| rng.random_range(-3.5..3.5)).collect();
+                let d2 = |i: usize| -> f64 {
+                    t.node(i)
+                        .iter()
+                        .zip(&x)
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum()
+                };
+                let want = (0..n)
+                    .filter(|&i| t.alive[i])
+                    .fold(None::<usize>, |b, i| match b {
+                        Some(b) if d2(b) <= d2(i) => Some(b),
+                        _ => Some(i),
+                    })
+                    .expect("the root is alive");
+                assert_eq!(t.nearest(&x), want, "n = {n}");
+            }
+        }
+    }
+
+    /// A cut removes the node and exactly its descendants, and `nearest` no longer returns
+    /// them.
     #[test]
     fn cut_removes_the_subtree_only() {
         // 0 ─ 1 ─ 2 ─ 4
