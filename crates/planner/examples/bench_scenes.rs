@@ -23,7 +23,8 @@
 //! Success of a planner: a trajectory whose every sample is collision-free (re-checked by
 //! `plan_in_scene`) ending at the target. Times are wall-clock medians over the solved
 //! problems; lengths are of the output TCP path; G1 (paper Eq. 30) of the output TCP path
-//! resampled every 5 mm of its length (`g1_per_spacing`: the planners' own `g1_smoothed` are
+//! resampled every 5 mm of its length and its total turning on the same resampling, rad
+//! (`g1_per_spacing`, `turning_per_spacing`: the planners' own `g1_smoothed` are
 //! taken on different samplings — the policy's curve at as many points as the rollout has,
 //! RRT-Connect's 16 ms samples — and do not compare across planners), and of the output joint
 //! trajectory resampled every 0.01 rad of its joint-space length; jerk
@@ -65,25 +66,42 @@ fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
     worst
 }
 
-/// G1 variation (paper Eq. 30) of a TCP path resampled every `spacing_m` of arc length along
-/// its polyline: the mean `|g_{i+1} − g_i|` of consecutive unit chords of equal length, so
-/// paths sampled differently (the policy's at its TCP speed, RRT-Connect's time-optimally in
-/// joint space) are compared on their shape alone.
-fn g1_per_spacing<const D: usize>(points: &[[f64; D]], spacing_m: f64) -> f64 {
+/// A path resampled every `spacing` of arc length along its polyline (the first point, then
+/// one every `spacing`).
+fn resample_by_length<const D: usize>(
+    points: &[[f64; D]],
+    spacing: f64,
+) -> Vec<nalgebra::SVector<f64, D>> {
     use nalgebra::SVector;
     let p: Vec<SVector<f64, D>> = points.iter().map(|x| SVector::from(*x)).collect();
     let mut out = vec![p[0]];
     let mut carried = 0.0; // arc length since the last emitted point
     for w in p.windows(2) {
         let seg = (w[1] - w[0]).norm();
-        let mut s = spacing_m - carried; // where the next point falls on this segment
+        let mut s = spacing - carried; // where the next point falls on this segment
         while s <= seg {
             out.push(w[0] + (w[1] - w[0]) * (s / seg));
-            s += spacing_m;
+            s += spacing;
         }
-        carried = seg - (s - spacing_m);
+        carried = seg - (s - spacing);
     }
-    m2acd_nurbs::metrics::g1_variation(&out)
+    out
+}
+
+/// G1 variation (paper Eq. 30) of a TCP path resampled every `spacing_m` of arc length along
+/// its polyline: the mean `|g_{i+1} − g_i|` of consecutive unit chords of equal length, so
+/// paths sampled differently (the policy's at its TCP speed, RRT-Connect's time-optimally in
+/// joint space) are compared on their shape alone. A mean per chord: of two paths that turn
+/// by the same total, the shorter has the larger G1.
+fn g1_per_spacing<const D: usize>(points: &[[f64; D]], spacing_m: f64) -> f64 {
+    m2acd_nurbs::metrics::g1_variation(&resample_by_length(points, spacing_m))
+}
+
+/// Total turning of the same resampled path, rad: the sum of the angles between consecutive
+/// chords (`∫ κ ds` in the limit), which does not grow with the path's length the way a
+/// path's mean turning per chord shrinks with it.
+fn turning_per_spacing<const D: usize>(points: &[[f64; D]], spacing_m: f64) -> f64 {
+    m2acd_nurbs::metrics::total_turning_rad(&resample_by_length(points, spacing_m))
 }
 
 #[derive(Default)]
@@ -93,6 +111,7 @@ struct Row {
     time_ms: Vec<f64>,
     length_m: Vec<f64>,
     g1: Vec<f64>,
+    turning: Vec<f64>,
     g1_joint: Vec<f64>,
     jerk: Vec<f64>,
     duration_s: Vec<f64>,
@@ -149,9 +168,9 @@ fn main() {
     })
     .expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median joint G1 per 0.01 rad | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for family in Family::ALL {
         if families
             .as_ref()
@@ -245,6 +264,7 @@ fn main() {
                     let tcp: Vec<[f64; 3]> =
                         sp.plan.tcp_path.iter().map(|s| s.position_m).collect();
                     row.g1.push(g1_per_spacing(&tcp, G1_SPACING_M));
+                    row.turning.push(turning_per_spacing(&tcp, G1_SPACING_M));
                     let q: Vec<[f64; 7]> = sp
                         .plan
                         .joints
@@ -280,13 +300,14 @@ fn main() {
                 continue;
             }
             println!(
-                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.4} | {:.0} | {:.2} | {} | {} |",
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.2} | {:.4} | {:.0} | {:.2} | {} | {} |",
                 family.name(),
                 r.solved,
                 r.tried,
                 median(&mut r.time_ms),
                 median(&mut r.length_m),
                 median(&mut r.g1),
+                median(&mut r.turning),
                 median(&mut r.g1_joint),
                 median(&mut r.jerk),
                 median(&mut r.duration_s),
@@ -299,7 +320,7 @@ fn main() {
 
 #[cfg(test)]
 mod tests {
-    use super::g1_per_spacing;
+    use super::{g1_per_spacing, turning_per_spacing};
 
     /// On a circle of radius R resampled every h, each chord turns by h/R: |Δg| = 2 sin(h/2R),
     /// whatever the input sampling (here uneven); a straight line gives 0.
@@ -319,7 +340,15 @@ mod tests {
             (got - expected).abs() < 1e-3 * expected,
             "{got} vs {expected}"
         );
+        // The arc turns by 2 rad; the chords of the resampled path miss at most one chord's
+        // angle `h / r` at the ends.
+        let turning = turning_per_spacing(&pts, h);
+        assert!(
+            turning < 2.0 && turning > 2.0 - 2.0 * h / r,
+            "turning {turning} rad"
+        );
         let line: Vec<[f64; 3]> = (0..50).map(|i| [0.01 * i as f64, 0.0, 0.0]).collect();
         assert!(g1_per_spacing(&line, h) < 1e-12);
+        assert!(turning_per_spacing(&line, h) < 1e-6);
     }
 }
