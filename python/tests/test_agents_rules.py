@@ -142,6 +142,22 @@ def test_policy_loss_adds_the_action_penalty(algo):
                         rel_tol=1e-5, abs_tol=1e-6)
 
 
+@pytest.mark.parametrize("algo", sorted(ALGORITHMS))
+def test_policy_loss_adds_the_caps_temporal_term(algo):
+    """``… + λ_T·mean ‖μ(ŝ) − μ(ŝ')‖₂`` (CAPS) against the numpy reference, and a clear error
+    without the next observations."""
+    agent = tiny(algo, action_l2=0.0, caps_temporal=0.4)
+    b, r = batch(6)
+    mu, mu_next = np_mlp(agent.online["actor1"], r["obs"]), np_mlp(agent.online["actor1"], r["next_obs"])
+    ref = -np_q(agent.online["critic1"], r["obs"], mu).mean() + 0.4 * np.linalg.norm(mu - mu_next, axis=1).mean()
+    loss = agent.policy_loss("actor1", "critic1", b.obs, b.next_obs)
+    assert math.isclose(float(loss.detach()), ref, rel_tol=1e-5, abs_tol=1e-6)
+    with pytest.raises(ValueError, match="next observations"):
+        agent.policy_loss("actor1", "critic1", b.obs)
+    with pytest.raises(ValueError, match="caps_temporal"):
+        tiny(algo, caps_temporal=-1.0)
+
+
 def test_m2acd_eq6_identical_initialisation():
     ag = make_agent("m2acd", OBS, ACT, make_config("m2acd", hidden_sizes=(4,)), seed=0)
     for kind in ("actor", "critic"):

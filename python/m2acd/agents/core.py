@@ -88,6 +88,12 @@ class AgentConfig:
     (:meth:`Agent.policy_loss`); keeps the tanh outputs off saturation early in training, where
     their gradient vanishes (the ``action_l2`` of OpenAI baselines' HER-DDPG). 0 disables it (the
     ``paper`` preset: Eq. 17 alone)."""
+    caps_temporal: float = 0.0
+    """Weight λ_T of the temporal smoothness term of CAPS (Mysore et al., "Regularizing action
+    policies for smooth control with reinforcement learning", ICRA 2021, Eq. 4):
+    ``λ_T·mean ‖μ(ŝ) − μ(ŝ')‖₂`` over the minibatch's transitions ``(s, s')``, added to every actor
+    loss (:meth:`Agent.policy_loss`): consecutive states ask for nearby actions, so the rollout's
+    path jitters less. 0 (default) disables it; the term is not in the paper of this project."""
 
     def validate(self) -> None:
         """Raise ``ValueError`` for an out-of-range hyperparameter."""
@@ -110,6 +116,7 @@ class AgentConfig:
              "obs_fixed_scale values must be finite and > 0"),
             (self.max_grad_norm >= 0, "max_grad_norm must be >= 0"),
             (self.action_l2 >= 0, "action_l2 must be >= 0"),
+            (math.isfinite(self.caps_temporal) and self.caps_temporal >= 0, "caps_temporal must be finite and >= 0"),
         ]
         for ok, msg in checks:
             if not ok:
@@ -326,14 +333,22 @@ class Agent:
             self.soft_update_target(n)
         return True
 
-    def policy_loss(self, actor: str, critic: str, obs_n: torch.Tensor) -> torch.Tensor:
+    def policy_loss(
+        self, actor: str, critic: str, obs_n: torch.Tensor, next_obs_n: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """Deterministic policy-gradient loss of one actor against one critic:
         ``−mean Q(ŝ, μ(ŝ)) + action_l2·mean(μ(ŝ)²)`` (DDPG's actor update; the penalty is 0 by default
-        in the paper presets)."""
+        in the paper presets), plus ``caps_temporal·mean ‖μ(ŝ) − μ(ŝ')‖₂`` when that weight is > 0
+        (``next_obs_n``: the transitions' normalized next observations, required then)."""
         a = self.online[actor](obs_n)
         loss = -self.q(critic, obs_n, a).mean()
         if self.config.action_l2 > 0:
             loss = loss + self.config.action_l2 * a.pow(2).mean()
+        if self.config.caps_temporal > 0:
+            if next_obs_n is None:
+                raise ValueError("policy_loss: caps_temporal > 0 needs the next observations")
+            a_next = self.online[actor](next_obs_n)
+            loss = loss + self.config.caps_temporal * (a - a_next).norm(dim=-1).mean()
         return loss
 
     def q(self, net: str, obs_n: torch.Tensor, act: torch.Tensor, target: bool = False) -> torch.Tensor:

@@ -111,7 +111,7 @@ class DARC(Agent):
                 y = self.target_value(b, self.gaussian(b.act.shape, c.target_noise))
             loss, qi = self.critic_loss(i, b, y)
             self.step(f"critic{i}", loss)
-            actor_loss = self.policy_loss(f"actor{i}", f"critic{i}", b.obs)
+            actor_loss = self.policy_loss(f"actor{i}", f"critic{i}", b.obs, b.next_obs)
             self.step(f"actor{i}", actor_loss)
             if (self.updates + 1) % c.target_update_interval == 0:
                 self.soft_update_target(f"critic{i}")

@@ -60,7 +60,7 @@ class DDPG(Agent):
         q = self.q("critic1", b.obs, b.act)
         critic_loss = ((q - y) ** 2).mean()
         self.step("critic", critic_loss)
-        actor_loss = self.policy_loss("actor1", "critic1", b.obs)
+        actor_loss = self.policy_loss("actor1", "critic1", b.obs, b.next_obs)
         self.step("actor", actor_loss)
         self.updates += 1
         self.maybe_update_targets()

@@ -177,7 +177,8 @@ class M2ACD(Agent):
         self.updates += 1
         if self.updates % c.policy_delay == 0:
             # Eq. 17: actor i ascends its own critic on its own minibatch.
-            actor_loss = self.policy_loss("actor1", "critic1", o1) + self.policy_loss("actor2", "critic2", o2)
+            s1, s2 = b.next_obs[:n], b.next_obs[n:]
+            actor_loss = self.policy_loss("actor1", "critic1", o1, s1) + self.policy_loss("actor2", "critic2", o2, s2)
             self.step("actors", actor_loss)
             self._last_actor_loss = actor_loss.detach()
         self.maybe_update_targets()  # Eq. 18–19

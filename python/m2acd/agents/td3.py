@@ -88,7 +88,7 @@ class TD3(Agent):
         self.step("critic", critic_loss)
         self.updates += 1
         if self.updates % c.policy_delay == 0:
-            actor_loss = self.policy_loss("actor1", "critic1", b.obs)
+            actor_loss = self.policy_loss("actor1", "critic1", b.obs, b.next_obs)
             self.step("actor", actor_loss)
             self._last_actor_loss = actor_loss.detach()
             if (self.updates // c.policy_delay) % c.target_update_interval == 0:
