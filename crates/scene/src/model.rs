@@ -67,7 +67,7 @@ use crate::bounds::{
 use crate::error::CollisionError;
 use crate::geometry::{srdf_disabled_pairs, RobotGeometry};
 use crate::scene::Scene;
-use crate::shape::{sdf_box, sdf_capsule, sdf_cylinder, sdf_sphere, Shape};
+use crate::shape::{fmax, fmin, sdf_box, sdf_capsule, sdf_cylinder, sdf_sphere, Shape};
 
 /// Which kinds of contact a configuration has.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -333,17 +333,6 @@ fn linf(x: f64, y: f64, z: f64, c: &[f64; 3], e: &[f64; 3]) -> f64 {
     fmax(fmax(dx, dy), dz)
 }
 
-/// `max` without NaN handling (the culls see finite values only), so it vectorises to one
-/// instruction.
-#[inline(always)]
-fn fmax(a: f64, b: f64) -> f64 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
 impl StaticObstacle {
     /// World AABB: centre and half extents.
     fn aabb(&self) -> (Vector3<f64>, Vector3<f64>) {
@@ -532,7 +521,7 @@ fn spheres_fold<F: Fn(f64, f64, f64) -> f64>(
     let mut best = f64::INFINITY;
     for i in 0..xs.len().min(ys.len()).min(zs.len()).min(rs.len()) {
         let (x, y, z) = ob.local(xs[i], ys[i], zs[i]);
-        best = best.min(sdf(x, y, z) - rs[i]);
+        best = fmin(best, sdf(x, y, z) - rs[i]);
     }
     best
 }

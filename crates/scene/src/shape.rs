@@ -297,13 +297,35 @@ impl Shape {
 // The closed forms of [`Shape::signed_distance`], one function per primitive, so that the
 // collision model's loops can call them without matching on the shape every time.
 
+/// `max(a, b)` as one comparison (`f64::max` also orders NaNs, which costs instructions in
+/// these loops; the closed forms see finite values).
+#[inline(always)]
+pub(crate) fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `min(a, b)` as one comparison (see [`fmax`]).
+#[inline(always)]
+pub(crate) fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Signed distance from `(x, y, z)` to the box of half extents `h` (see
 /// [`Shape::signed_distance`]).
 #[inline(always)]
 pub(crate) fn sdf_box(h: &[f64; 3], x: f64, y: f64, z: f64) -> f64 {
     let q = [x.abs() - h[0], y.abs() - h[1], z.abs() - h[2]];
-    let outside = (q[0].max(0.0).powi(2) + q[1].max(0.0).powi(2) + q[2].max(0.0).powi(2)).sqrt();
-    outside + q[0].max(q[1]).max(q[2]).min(0.0)
+    let (o0, o1, o2) = (fmax(q[0], 0.0), fmax(q[1], 0.0), fmax(q[2], 0.0));
+    let outside = (o0 * o0 + o1 * o1 + o2 * o2).sqrt();
+    outside + fmin(fmax(fmax(q[0], q[1]), q[2]), 0.0)
 }
 
 /// Signed distance from `(x, y, z)` to the ball of radius `r`.
@@ -317,7 +339,8 @@ pub(crate) fn sdf_sphere(r: f64, x: f64, y: f64, z: f64) -> f64 {
 pub(crate) fn sdf_cylinder(r: f64, h: f64, x: f64, y: f64, z: f64) -> f64 {
     let u0 = (x * x + y * y).sqrt() - r;
     let u1 = z.abs() - h;
-    (u0.max(0.0).powi(2) + u1.max(0.0).powi(2)).sqrt() + u0.max(u1).min(0.0)
+    let (o0, o1) = (fmax(u0, 0.0), fmax(u1, 0.0));
+    (o0 * o0 + o1 * o1).sqrt() + fmin(fmax(u0, u1), 0.0)
 }
 
 /// Signed distance from `(x, y, z)` to the capsule of radius `r` around `z ∈ [−h, h]`.
