@@ -158,6 +158,49 @@ def test_policy_loss_adds_the_caps_temporal_term(algo):
         tiny(algo, caps_temporal=-1.0)
 
 
+def _fixed_sampler(raw: dict):
+    keys = ("obs", "act", "rew", "next_obs", "done")
+    return lambda n: Batch(*(raw[k][:n].astype(np.float32) for k in keys))
+
+
+def _raw_batch(n: int, seed: int) -> dict:
+    r = np.random.default_rng(seed)
+    return dict(obs=r.normal(size=(n, OBS)), act=r.uniform(-1, 1, (n, ACT)), rew=r.normal(size=n),
+                next_obs=r.normal(size=(n, OBS)), done=np.zeros(n))
+
+
+@pytest.mark.parametrize("algo", sorted(ALGORITHMS))
+def test_every_update_passes_the_next_observations_to_the_caps_term(algo):
+    """One ``update`` with ``caps_temporal > 0`` runs (each algorithm hands ``policy_loss`` its next
+    observations) and moves actor 1 differently than the same update without the term."""
+    def actor_after(caps: float) -> list[torch.Tensor]:
+        delay = {"policy_delay": 1} if "policy_delay" in make_config(algo).to_dict() else {}
+        ag = tiny(algo, caps_temporal=caps, **delay)
+        ag.update(_fixed_sampler(_raw_batch(2 * N, 11)))
+        return [p.detach().clone() for p in ag.online["actor1"].parameters()]
+
+    with_caps, without = actor_after(0.5), actor_after(0.0)
+    assert any(not torch.equal(a, b) for a, b in zip(with_caps, without))
+
+
+def test_m2acd_caps_term_of_each_actor_uses_its_own_minibatch():
+    """M2ACD stacks the two pairs' minibatches (Eq. 17): actor 1's step depends on the first half's
+    next observations only, so changing the second half's leaves actor 1 as it was (and not
+    actor 2)."""
+    raw = _raw_batch(2 * N, 12)
+    moved = {k: v.copy() for k, v in raw.items()}
+    moved["next_obs"][N:] += 1.0
+
+    def step(batch: dict):
+        ag = tiny("m2acd", caps_temporal=2.0, policy_delay=1)
+        ag.update(_fixed_sampler(batch))
+        return {k: [p.detach().clone() for p in ag.online[k].parameters()] for k in ("actor1", "actor2")}
+
+    a, b = step(raw), step(moved)
+    assert all(torch.equal(x, y) for x, y in zip(a["actor1"], b["actor1"]))
+    assert any(not torch.equal(x, y) for x, y in zip(a["actor2"], b["actor2"]))
+
+
 def test_m2acd_eq6_identical_initialisation():
     ag = make_agent("m2acd", OBS, ACT, make_config("m2acd", hidden_sizes=(4,)), seed=0)
     for kind in ("actor", "critic"):

@@ -24,11 +24,12 @@
 //! `plan_in_scene`) ending at the target. Times are wall-clock medians over the solved
 //! problems; lengths are of the output TCP path; G1 (paper Eq. 30) of the output TCP path
 //! resampled every 5 mm of its length and its total turning on the same resampling, rad
-//! (`g1_per_spacing`, `turning_per_spacing`: the planners' own `g1_smoothed` are
+//! (`shape_per_spacing`: the planners' own `g1_smoothed` are
 //! taken on different samplings — the policy's curve at as many points as the rollout has,
 //! RRT-Connect's 16 ms samples — and do not compare across planners), and of the output joint
 //! trajectory resampled every 0.01 rad of its joint-space length; jerk
-//! is the largest |third difference| of the output joint samples per s³.
+//! is the largest |third difference| of the output joint samples per s³. When both run, a
+//! second table compares the policy and RRT-Connect on the problems both solved.
 
 use std::time::Instant;
 
@@ -88,21 +89,25 @@ fn resample_by_length<const D: usize>(
     out
 }
 
-/// G1 variation (paper Eq. 30) of a TCP path resampled every `spacing_m` of arc length along
-/// its polyline: the mean `|g_{i+1} − g_i|` of consecutive unit chords of equal length, so
-/// paths sampled differently (the policy's at its TCP speed, RRT-Connect's time-optimally in
-/// joint space) are compared on their shape alone. A mean per chord: of two paths that turn
-/// by the same total, the shorter has the larger G1.
-fn g1_per_spacing<const D: usize>(points: &[[f64; D]], spacing_m: f64) -> f64 {
-    m2acd_nurbs::metrics::g1_variation(&resample_by_length(points, spacing_m))
+/// G1 variation (paper Eq. 30) and total turning of a path resampled every `spacing` of arc
+/// length along its polyline ([`resample_by_length`]).
+///
+/// G1 is the mean `|g_{i+1} − g_i|` of consecutive unit chords of equal length, so paths
+/// sampled differently (the policy's at its TCP speed, RRT-Connect's time-optimally in joint
+/// space) are compared on their shape alone; a mean per chord: of two paths that turn by the
+/// same total, the shorter has the larger G1. The total turning, rad, is the sum of the angles
+/// between consecutive chords (`∫ κ ds` in the limit), which does not shrink with the path's
+/// length the way a mean per chord does.
+fn shape_per_spacing<const D: usize>(points: &[[f64; D]], spacing: f64) -> (f64, f64) {
+    let r = resample_by_length(points, spacing);
+    (
+        m2acd_nurbs::metrics::g1_variation(&r),
+        m2acd_nurbs::metrics::total_turning_rad(&r),
+    )
 }
 
-/// Total turning of the same resampled path, rad: the sum of the angles between consecutive
-/// chords (`∫ κ ds` in the limit), which does not grow with the path's length the way a
-/// path's mean turning per chord shrinks with it.
-fn turning_per_spacing<const D: usize>(points: &[[f64; D]], spacing_m: f64) -> f64 {
-    m2acd_nurbs::metrics::total_turning_rad(&resample_by_length(points, spacing_m))
-}
+/// TCP path length m, G1 per 5 mm and total turning rad of one solved problem.
+type Shape = (f64, f64, f64);
 
 #[derive(Default)]
 struct Row {
@@ -113,6 +118,8 @@ struct Row {
     g1: Vec<f64>,
     turning: Vec<f64>,
     g1_joint: Vec<f64>,
+    /// Problem index → shape of the solved ones.
+    by_problem: std::collections::BTreeMap<u64, Shape>,
     jerk: Vec<f64>,
     duration_s: Vec<f64>,
     replans: u64,
@@ -171,6 +178,7 @@ fn main() {
         "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut paired = Vec::new();
     for family in Family::ALL {
         if families
             .as_ref()
@@ -263,15 +271,18 @@ fn main() {
                     row.length_m.push(d.path_length_m);
                     let tcp: Vec<[f64; 3]> =
                         sp.plan.tcp_path.iter().map(|s| s.position_m).collect();
-                    row.g1.push(g1_per_spacing(&tcp, G1_SPACING_M));
-                    row.turning.push(turning_per_spacing(&tcp, G1_SPACING_M));
+                    let (g1, turning) = shape_per_spacing(&tcp, G1_SPACING_M);
+                    row.g1.push(g1);
+                    row.turning.push(turning);
+                    row.by_problem.insert(k, (d.path_length_m, g1, turning));
                     let q: Vec<[f64; 7]> = sp
                         .plan
                         .joints
                         .iter()
                         .map(|s| std::array::from_fn(|j| s.q_rad[j]))
                         .collect();
-                    row.g1_joint.push(g1_per_spacing(&q, G1_JOINT_SPACING_RAD));
+                    row.g1_joint
+                        .push(shape_per_spacing(&q, G1_JOINT_SPACING_RAD).0);
                     row.jerk.push(max_jerk(&sp.plan.joints));
                     row.duration_s.push(d.duration_s);
                     if sp.rrt_attempts > 1 {
@@ -295,6 +306,27 @@ fn main() {
                 }
             }
         }
+        // The policy against RRT-Connect on the problems both solved.
+        let (pol, rrt) = (&rows[1].1.by_problem, &rows[2].1.by_problem);
+        let both: Vec<(&Shape, &Shape)> = pol
+            .iter()
+            .filter_map(|(k, a)| rrt.get(k).map(|b| (a, b)))
+            .collect();
+        if !both.is_empty() {
+            let col = |f: &dyn Fn(&Shape) -> f64| {
+                let mut a: Vec<f64> = both.iter().map(|(p, _)| f(p)).collect();
+                let mut b: Vec<f64> = both.iter().map(|(_, r)| f(r)).collect();
+                format!("{:.3} / {:.3}", median(&mut a), median(&mut b))
+            };
+            paired.push(format!(
+                "| {} | {} | {} | {} | {} |",
+                family.name(),
+                both.len(),
+                col(&|m| m.0),
+                col(&|m| m.1),
+                col(&|m| m.2)
+            ));
+        }
         for (name, mut r) in rows {
             if r.tried == 0 {
                 continue;
@@ -316,16 +348,25 @@ fn main() {
             );
         }
     }
+    if !paired.is_empty() {
+        println!();
+        println!("| family | solved by both | median TCP path m, policy / RRT-Connect | median G1 per 5 mm | median TCP turning rad |");
+        println!("|---|---|---|---|---|");
+        for line in paired {
+            println!("{line}");
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{g1_per_spacing, turning_per_spacing};
+    use super::{resample_by_length, shape_per_spacing};
 
-    /// On a circle of radius R resampled every h, each chord turns by h/R: |Δg| = 2 sin(h/2R),
-    /// whatever the input sampling (here uneven); a straight line gives 0.
+    /// On an arc of radius `r`, chords of length `h` turn by `2·asin(h / 2r)` each: G1 is
+    /// `2 sin` of that (Eq. 30's `|g_{i+1} − g_i|`), the total turning that angle times the
+    /// number of chord pairs; a straight line gives 0 for both.
     #[test]
-    fn g1_per_spacing_of_an_arc_is_its_turning_per_chord() {
+    fn g1_and_turning_per_spacing_of_an_arc() {
         let r = 0.2;
         let pts: Vec<[f64; 3]> = (0..=400)
             .map(|i| {
@@ -334,21 +375,22 @@ mod tests {
             })
             .collect();
         let h = 0.005;
-        let expected = 2.0 * (h / (2.0 * r)).sin();
-        let got = g1_per_spacing(&pts, h);
+        let angle = 2.0 * (h / (2.0 * r)).asin();
+        let (g1, turning) = shape_per_spacing(&pts, h);
+        let g1_expected = 2.0 * (angle / 2.0).sin();
         assert!(
-            (got - expected).abs() < 1e-3 * expected,
-            "{got} vs {expected}"
+            (g1 - g1_expected).abs() < 1e-3 * g1_expected,
+            "{g1} vs {g1_expected}"
         );
-        // The arc turns by 2 rad; the chords of the resampled path miss at most one chord's
-        // angle `h / r` at the ends.
-        let turning = turning_per_spacing(&pts, h);
+        let chords = resample_by_length(&pts, h).len() - 1;
+        let expected = (chords - 1) as f64 * angle;
         assert!(
-            turning < 2.0 && turning > 2.0 - 2.0 * h / r,
-            "turning {turning} rad"
+            (turning - expected).abs() < 1e-3 * expected,
+            "turning {turning} rad vs {expected} ({chords} chords)"
         );
         let line: Vec<[f64; 3]> = (0..50).map(|i| [0.01 * i as f64, 0.0, 0.0]).collect();
-        assert!(g1_per_spacing(&line, h) < 1e-12);
-        assert!(turning_per_spacing(&line, h) < 1e-6);
+        let (g1, turning) = shape_per_spacing(&line, h);
+        assert!(g1 < 1e-12);
+        assert!(turning < 1e-6);
     }
 }

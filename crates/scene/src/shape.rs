@@ -184,8 +184,13 @@ impl Shape {
     /// - sphere: `‖p‖ − r`;
     /// - cylinder: `u = (‖p_xy‖ − r, |p_z| − h)`, `d = ‖max(u, 0)‖ + min(max(u_0, u_1), 0)`;
     /// - capsule: `‖p − (0, 0, clamp(p_z, −h, h))‖ − r`.
+    ///
+    /// A point with a NaN coordinate gives NaN.
     #[inline]
     pub fn signed_distance(&self, p: &Point3<f64>) -> Option<f64> {
+        if p.coords.iter().any(|v| v.is_nan()) {
+            return (!matches!(self, Shape::Mesh(_))).then_some(f64::NAN);
+        }
         Some(match self {
             Shape::Box { half_extents_m: h } => sdf_box(h, p.x, p.y, p.z),
             Shape::Sphere { radius_m } => sdf_sphere(*radius_m, p.x, p.y, p.z),

@@ -106,6 +106,15 @@ fn closed_form_distances_match_parry() {
             }
         }
         assert!(inside > 10, "{shape:?}: only {inside} points inside");
+        // A NaN coordinate, wherever it is, gives NaN (not a distance).
+        for k in 0..3 {
+            let mut p = Point3::new(0.0, 0.0, 0.0);
+            p[k] = f64::NAN;
+            assert!(
+                shape.signed_distance(&p).unwrap().is_nan(),
+                "{shape:?} at {p}"
+            );
+        }
     }
 }
 

@@ -42,7 +42,8 @@ Eq. 14–16 — critic losses ``L_i = mean((y − Q_i(ŝ, a))²)`` (Eq. 15 write
 Eq. 17 — actor ``i`` ascends ``mean Q_i(ŝ, μ_i(ŝ))`` (its own critic), every ``policy_delay``
     critic steps (1 = every step, the paper's Algorithm 1). The tuned default subtracts the shared
     action penalty ``action_l2·mean(μ_i(ŝ)²)`` (:meth:`Agent.policy_loss`, as every algorithm here
-    does); the ``paper`` preset sets it to 0.
+    does); the ``paper`` preset sets it to 0. The optional CAPS term ``caps_temporal`` (default 0)
+    compares each actor's actions on its own minibatch's ``s`` and ``s'``.
 
 Table 3, "cross policy update" — *reading:* the critics' targets cross the two policies (Eq.
     10–11: every target critic is evaluated at both target actors' actions and the min kept),

@@ -327,7 +327,14 @@ impl Search<'_> {
         let mut near = None;
         loop {
             match self.extend(tree, target, near)? {
-                Extend::Advanced(i) => near = Some(i),
+                Extend::Advanced(i) => {
+                    debug_assert_eq!(
+                        tree.nearest(target),
+                        i,
+                        "the node just added is the nearest"
+                    );
+                    near = Some(i);
+                }
                 other => return Ok(other),
             }
         }
@@ -474,37 +481,45 @@ mod tests {
     #[test]
     fn nearest_is_the_brute_force_nearest() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for n in [1usize, 5, 15, 16, 17, 33, 100, 257] {
-            let mut t = Tree::new(7);
-            t.push(&[0.0; 7], NO_PARENT, true);
-            for i in 1..n {
-                let q: Vec<f64> = if i % 9 == 0 {
-                    t.node(i / 2).to_vec() // an exact duplicate: a tie
-                } else {
-                    (0..7).map(|_| rng.random_range(-3.0..3.0)).collect()
-                };
-                t.push(&q, rng.random_range(0..i) as u32, false);
-            }
-            if n > 20 {
-                t.cut(n / 3);
-            }
-            for _ in 0..200 {
-                let x: Vec<f64> = (0..7).map(|_| rng.random_range(-3.5..3.5)).collect();
-                let d2 = |i: usize| -> f64 {
-                    t.node(i)
-                        .iter()
-                        .zip(&x)
-                        .map(|(a, b)| (a - b) * (a - b))
-                        .sum()
-                };
-                let want = (0..n)
-                    .filter(|&i| t.alive[i])
-                    .fold(None::<usize>, |b, i| match b {
-                        Some(b) if d2(b) <= d2(i) => Some(b),
-                        _ => Some(i),
-                    })
-                    .expect("the root is alive");
-                assert_eq!(t.nearest(&x), want, "n = {n}");
+        for dof in [2usize, 5, 6, 7] {
+            for n in [1usize, 5, 15, 16, 17, 33, 100, 257] {
+                let mut t = Tree::new(dof);
+                t.push(&vec![0.0; dof], NO_PARENT, true);
+                for i in 1..n {
+                    let q: Vec<f64> = if i % 9 == 0 {
+                        t.node(i / 2).to_vec() // an exact duplicate: a tie
+                    } else {
+                        (0..dof).map(|_| rng.random_range(-3.0..3.0)).collect()
+                    };
+                    t.push(&q, rng.random_range(0..i) as u32, false);
+                }
+                // Several cuts, so that dead nodes lie among the nearest ones.
+                for k in (1..n).step_by(7) {
+                    t.cut(k);
+                }
+                for m in 0..200 {
+                    let x: Vec<f64> = if m % 4 == 0 && n > 1 {
+                        // Right at a node (often a dead one): a query whose nearest is hidden.
+                        t.node(rng.random_range(1..n)).to_vec()
+                    } else {
+                        (0..dof).map(|_| rng.random_range(-3.5..3.5)).collect()
+                    };
+                    let d2 = |i: usize| -> f64 {
+                        t.node(i)
+                            .iter()
+                            .zip(&x)
+                            .map(|(a, b)| (a - b) * (a - b))
+                            .sum()
+                    };
+                    let want = (0..n)
+                        .filter(|&i| t.alive[i])
+                        .fold(None::<usize>, |b, i| match b {
+                            Some(b) if d2(b) <= d2(i) => Some(b),
+                            _ => Some(i),
+                        })
+                        .expect("the root is alive");
+                    assert_eq!(t.nearest(&x), want, "dof {dof}, n {n}");
+                }
             }
         }
     }
