@@ -175,6 +175,26 @@ fn bad_requests_are_typed_errors() {
         Err(e @ MotionError::NoPlan { .. }) => assert!(!e.is_bad_input()),
         other => panic!("{other:?}"),
     }
+    // A tiny range makes one CONNECT tens of millions of steps long (minutes): the time limit
+    // still ends the search, inside CONNECT.
+    let crawl = MotionOptions {
+        budget: motion::Budget {
+            time_limit_s: 0.2,
+            ..Default::default()
+        },
+        planner: motion::RrtConnect {
+            range_rad: 1e-7,
+            ..Default::default()
+        },
+        ..opts
+    };
+    let clock = std::time::Instant::now();
+    match motion::motion_plan(&model, &request, &crawl) {
+        Err(MotionError::NoPlan { .. }) => {}
+        other => panic!("{other:?}"),
+    }
+    let took = clock.elapsed().as_secs_f64();
+    assert!(took < 10.0, "a 0.2 s limit took {took} s");
 }
 
 #[test]

@@ -248,6 +248,9 @@ struct Search<'a> {
     q_new: Vec<f64>,
     ck: Checker,
     stats: SearchStats,
+    /// The search's start and time limit, s: CONNECT stops at it too (a tiny `range_rad` makes
+    /// one CONNECT many steps long).
+    clock: (Instant, f64),
 }
 
 impl Search<'_> {
@@ -322,10 +325,15 @@ impl Search<'_> {
     /// After the first, each extension starts from the node the one before added, without a
     /// nearest-node scan: that node is the nearest. (If the nearest node `n` is at distance
     /// `d` from the target, every node is at least `d` away, and the new node, `range_rad`
-    /// along the straight line from `n`, at `d − range_rad`.)
+    /// along the straight line from `n`, at `d − range_rad`.) Past the search's time limit it
+    /// stops as if trapped, so a small `range_rad` cannot hold the search beyond its budget.
     fn connect(&mut self, tree: &mut Tree, target: &[f64]) -> Result<Extend, MotionError> {
         let mut near = None;
         loop {
+            if near.is_some() && self.clock.0.elapsed().as_secs_f64() >= self.clock.1 {
+                // Out of time: the search loop ends on its own budget check.
+                return Ok(Extend::Trapped);
+            }
             match self.extend(tree, target, near)? {
                 Extend::Advanced(i) => {
                     debug_assert_eq!(
@@ -404,6 +412,7 @@ impl MotionPlanner for RrtConnect {
             q_new: vec![0.0; dof],
             ck: Checker::new(dof),
             stats: SearchStats::default(),
+            clock: (t0, budget.time_limit_s),
         };
         let mut q_rand = vec![0.0; dof];
         loop {
