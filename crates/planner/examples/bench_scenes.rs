@@ -29,12 +29,16 @@
 //! RRT-Connect's 16 ms samples — and do not compare across planners), and of the output joint
 //! trajectory resampled every 0.01 rad of its joint-space length; jerk
 //! is the largest |third difference| of the output joint samples per s³. When both run, a
-//! second table compares the policy and RRT-Connect on the problems both solved.
+//! second table compares the policy and RRT-Connect on the problems both solved. The column
+//! "re-timed in joint space" times each output joint path again as RRT-Connect's is timed
+//! (`timing::time_optimal` under the joint limits, default options; not re-checked against the
+//! scene): the policy's own timing keeps the paper's TCP speed limit of 0.25 m/s.
 
 use std::time::Instant;
 
 use m2acd_planner::auto::{plan_in_scene, PlannerChoice, SceneOptions};
 use m2acd_planner::plan::{PlanRequest, Smoothing, TrajectoryLimits};
+use m2acd_planner::timing::{time_optimal, JointLimits, TimingOptions};
 use m2acd_planner::Policy;
 use m2acd_sim::families::TEST_SEED_OFFSET;
 use m2acd_sim::{ControlMode, Family, ProblemGenerator, ReachTask, TaskConfig};
@@ -122,6 +126,9 @@ struct Row {
     by_problem: std::collections::BTreeMap<u64, Shape>,
     jerk: Vec<f64>,
     duration_s: Vec<f64>,
+    /// The output joint path re-timed time-optimally under the joint limits (as RRT-Connect's
+    /// is), s.
+    joint_timed_s: Vec<f64>,
     replans: u64,
     later_rollout: u64,
 }
@@ -167,6 +174,7 @@ fn main() {
             .is_none_or(|p| p.iter().any(|q| q == name))
     };
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
+    let joint_limits = JointLimits::from_robot(&m2acd_kinematics::Robot::scr3());
     let mut straight_task =
         ReachTask::new(TaskConfig::obstacles(ControlMode::Kinematic)).expect("task");
     let mut filtered_task = ReachTask::new(TaskConfig {
@@ -175,9 +183,9 @@ fn main() {
     })
     .expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median duration s | RRT-Connect replans | by a later policy rollout |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median duration s | median duration s, re-timed in joint space | RRT-Connect replans | by a later policy rollout |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut paired = Vec::new();
     for family in Family::ALL {
         if families
@@ -285,6 +293,11 @@ fn main() {
                         .push(shape_per_spacing(&q, G1_JOINT_SPACING_RAD).0);
                     row.jerk.push(max_jerk(&sp.plan.joints));
                     row.duration_s.push(d.duration_s);
+                    let q_path: Vec<Vec<f64>> =
+                        sp.plan.joints.iter().map(|s| s.q_rad.clone()).collect();
+                    if let Ok(t) = time_optimal(&q_path, &joint_limits, &TimingOptions::default()) {
+                        row.joint_timed_s.push(t.duration_s);
+                    }
                     if sp.rrt_attempts > 1 {
                         eprintln!(
                             "{} {k}: {} RRT-Connect attempts",
@@ -332,7 +345,7 @@ fn main() {
                 continue;
             }
             println!(
-                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.2} | {:.4} | {:.0} | {:.2} | {} | {} |",
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.2} | {:.4} | {:.0} | {:.2} | {:.2} | {} | {} |",
                 family.name(),
                 r.solved,
                 r.tried,
@@ -343,6 +356,7 @@ fn main() {
                 median(&mut r.g1_joint),
                 median(&mut r.jerk),
                 median(&mut r.duration_s),
+                median(&mut r.joint_timed_s),
                 r.replans,
                 r.later_rollout
             );
