@@ -270,6 +270,9 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     let mut bad_planner = plan_args(&PAPER_START, &PAPER_TARGET, o);
     bad_planner.extend(["--planner", "astar"]);
     assert_clean_failure(&bad_planner, &out, "expected \"auto\"");
+    let mut bad_timing = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    bad_timing.extend(["--policy-timing", "fast"]);
+    assert_clean_failure(&bad_timing, &out, "expected \"tcp\" or \"joint\"");
     let mut no_attempt = plan_args(&PAPER_START, &PAPER_TARGET, o);
     no_attempt.extend(["--policy-attempts", "0"]);
     assert_clean_failure(&no_attempt, &out, "--policy-attempts: at least 1");

@@ -7,7 +7,7 @@ use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
 use m2acd::plan::{replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
-use m2acd_planner::auto::{plan_in_scene, PlannerChoice, SceneOptions};
+use m2acd_planner::auto::{plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions};
 use m2acd_scene::{Obstacle, Scene};
 use m2acd_sim::{box_obstacles, TaskConfig};
 
@@ -115,6 +115,12 @@ pub struct PlanArgs {
     /// policy acts, the others with Gaussian noise on its actions (seeded by their index).
     #[arg(long, default_value_t = SceneOptions::default().policy_attempts)]
     pub policy_attempts: u32,
+    /// How the policy's path is timed: `tcp` (under `--max-speed` and `--max-accel`, the
+    /// paper's pipeline) or `joint` (its joint path timed again time-optimally under the joint
+    /// limits, as RRT-Connect's is, and checked again; faster, the TCP speed limit no longer
+    /// holds).
+    #[arg(long, default_value = "tcp")]
+    pub policy_timing: String,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -355,6 +361,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
         limits: args.output.limits(),
     };
     let planner: PlannerChoice = args.planner.parse().map_err(CliError::Argument)?;
+    let policy_timing: PolicyTiming = args.policy_timing.parse().map_err(CliError::Argument)?;
     if args.policy_attempts == 0 {
         return Err(CliError::Argument(
             "--policy-attempts: at least 1 (the policy's own rollout), got 0".into(),
@@ -367,6 +374,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
     options.motion.seed = args.seed;
     options.motion.budget.time_limit_s = args.time_limit;
     options.policy_attempts = args.policy_attempts;
+    options.policy_timing = policy_timing;
     let result = plan_in_scene(&policy, &request, &scene, &options)?;
     args.output.report(
         &policy,

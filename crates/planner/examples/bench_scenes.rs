@@ -3,11 +3,12 @@
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
 //! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
-//! [--noise-std S] [--why]` (default every family and planner, the planners' 1 s budget — a
-//! longer one lets `valgrind --tool=callgrind` count instructions —, and the held-out problems,
-//! seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes problems of the training
-//! split instead, for validation; `--policy-attempts` and `--noise-std` override
-//! `SceneOptions`' policy rollouts and their action noise; `--why` prints to stderr why each
+//! [--noise-std S] [--policy-timing joint] [--why]` (default every family and planner, the
+//! planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count instructions —,
+//! and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes
+//! problems of the training split instead, for validation; `--policy-attempts`, `--noise-std`
+//! and `--policy-timing` override `SceneOptions`' policy rollouts, their action noise and the
+//! timing of the policy's path; `--why` prints to stderr why each
 //! unsolved problem failed and which ones a later policy rollout solved)
 //!
 //! - `straight`: the straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`) in the obstacle
@@ -173,6 +174,7 @@ fn main() {
             .as_ref()
             .is_none_or(|p| p.iter().any(|q| q == name))
     };
+    let joint_timing = arg("--policy-timing").as_deref() == Some("joint");
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let joint_limits = JointLimits::from_robot(&m2acd_kinematics::Robot::scr3());
     let mut straight_task =
@@ -260,6 +262,9 @@ fn main() {
                 }
                 if let Some(r) = restart_iterations {
                     options.motion.planner.restart_iterations = r;
+                }
+                if joint_timing {
+                    options.policy_timing = m2acd_planner::auto::PolicyTiming::Joint;
                 }
 
                 let t = Instant::now();

@@ -27,6 +27,10 @@
 //!   point without joint solution, a start or target outside the policy's training
 //!   workspace — `rrt-connect`. [`ScenePlan::policy_rejected`] says why.
 //!
+//! The policy's path is timed under the request's TCP limits (the paper's pipeline), or, with
+//! [`SceneOptions::policy_timing`] = [`PolicyTiming::Joint`], again time-optimally under the
+//! joint limits as RRT-Connect's is, and its samples checked again.
+//!
 //! The collision model is the simulator's (the table, with the base and first link allowed on
 //! it, and the task's own box obstacles) plus every obstacle of the scene.
 //!
@@ -84,6 +88,42 @@ impl FromStr for PlannerChoice {
     }
 }
 
+/// How the policy's path is timed in [`plan_in_scene`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PolicyTiming {
+    /// Under the TCP speed and acceleration limits of the request (the paper's pipeline,
+    /// [`crate::plan::TrajectoryLimits`]; default).
+    #[default]
+    Tcp,
+    /// Its joint path (the TCP-timed samples) timed again time-optimally under the joint
+    /// limits, as RRT-Connect's path is ([`SceneOptions::timing`], [`SceneOptions::joint_limits`])
+    /// and checked again; the TCP speed limit no longer holds. Held-out, this makes the policy's
+    /// trajectories 30–40 % shorter in time (BENCHMARKS, "Duration, timed alike"). Where the
+    /// re-timed trajectory still touches the scene after the timing's tolerance is tightened,
+    /// the TCP-timed one (which passed its check) is returned.
+    Joint,
+}
+
+impl PolicyTiming {
+    /// The names accepted by [`FromStr`].
+    pub const NAMES: &'static str = "\"tcp\" or \"joint\"";
+}
+
+impl FromStr for PolicyTiming {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "tcp" => Ok(Self::Tcp),
+            "joint" => Ok(Self::Joint),
+            other => Err(format!(
+                "policy timing: expected {}, got {other:?}",
+                PolicyTiming::NAMES
+            )),
+        }
+    }
+}
+
 /// Options of [`plan_in_scene`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneOptions {
@@ -106,6 +146,8 @@ pub struct SceneOptions {
     /// Standard deviation of the action noise of the rollouts after the first, action units
     /// (1 = the task's largest step; default 0.4; training explored with 0.1; finite, ≥ 0).
     pub policy_noise_std: f32,
+    /// How the policy's path is timed (default [`PolicyTiming::Tcp`]).
+    pub policy_timing: PolicyTiming,
 }
 
 impl Default for SceneOptions {
@@ -120,6 +162,7 @@ impl Default for SceneOptions {
             joint_limits: None,
             policy_attempts: 4,
             policy_noise_std: 0.4,
+            policy_timing: PolicyTiming::Tcp,
         }
     }
 }
@@ -362,6 +405,10 @@ pub fn plan_in_scene(
             let reason = match plan::plan_in_with(policy, request, scene, &rule) {
                 Ok(p) => match usable_policy_plan(&model, policy, request, scene, p, &rule)? {
                     Ok(p) => {
+                        let p = match options.policy_timing {
+                            PolicyTiming::Tcp => p,
+                            PolicyTiming::Joint => retime_in_joint_space(&model, p, options)?,
+                        };
                         let joints: Vec<Vec<f64>> =
                             p.joints.iter().map(|s| s.q_rad.clone()).collect();
                         let mut ws = model.workspace();
@@ -518,18 +565,106 @@ fn timed_attempt(
 ) -> Result<(motion::MotionPlan, JointTrajectory, f64), ScenePlanError> {
     let mplan = motion::motion_plan(model, request, options)?;
     let clock = Instant::now();
+    match time_checked(model, &mplan.path_rad, limits, timing)? {
+        Some(t) => Ok((mplan, t, clock.elapsed().as_secs_f64())),
+        None => Err(ScenePlanError::Internal(
+            "the timed trajectory collides even close to its checked path".into(),
+        )),
+    }
+}
+
+/// [`time_optimal`] timing of a checked joint `path` whose samples are checked again: where
+/// they touch the scene, the spline is pulled closer to the polyline (`polyline_tolerance_rad`
+/// from `timing`, 0.04 rad if unset, divided by 4 each time, 3 times); `None` if it still
+/// touches.
+fn time_checked(
+    model: &CollisionModel,
+    path: &[Vec<f64>],
+    limits: &JointLimits,
+    timing: &TimingOptions,
+) -> Result<Option<JointTrajectory>, ScenePlanError> {
     let mut timing = timing.clone();
     for _ in 0..4 {
-        let t = time_optimal(&mplan.path_rad, limits, &timing)?;
+        let t = time_optimal(path, limits, &timing)?;
         if first_collision(model, &t.q_rad)?.is_none() {
-            return Ok((mplan, t, clock.elapsed().as_secs_f64()));
+            return Ok(Some(t));
         }
         let tol = timing.polyline_tolerance_rad.unwrap_or(0.04);
         timing.polyline_tolerance_rad = Some(tol / 4.0);
     }
-    Err(ScenePlanError::Internal(
-        "the timed trajectory collides even close to its checked path".into(),
-    ))
+    Ok(None)
+}
+
+/// [`PolicyTiming::Joint`]: the policy plan `p`'s joint samples timed again time-optimally
+/// (see there); the rollout, raw and smoothed TCP paths stay, the samples, their TCP path and
+/// the durations are the new timing's.
+fn retime_in_joint_space(
+    model: &CollisionModel,
+    p: Plan,
+    options: &SceneOptions,
+) -> Result<Plan, ScenePlanError> {
+    let robot = model.robot();
+    let limits = options
+        .joint_limits
+        .clone()
+        .unwrap_or_else(|| JointLimits::from_robot(robot));
+    let path: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
+    let Some(traj) = time_checked(model, &path, &limits, &options.timing)? else {
+        return Ok(p);
+    };
+    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(robot, &traj)?;
+    let mut p = p;
+    p.diagnostics.path_length_m = tcp_path
+        .windows(2)
+        .map(|w| (Vector3::from(w[1].position_m) - Vector3::from(w[0].position_m)).norm())
+        .sum();
+    p.diagnostics.duration_s = traj.duration_s;
+    p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
+    p.tcp_path = tcp_path;
+    p.joints = joints;
+    Ok(p)
+}
+
+/// The TCP samples (velocity `J(q) q̇`, acceleration its central difference), the joint
+/// samples and the largest joint speed, rad/s, of a timed joint trajectory.
+fn samples_of(
+    robot: &m2acd_kinematics::Robot,
+    traj: &JointTrajectory,
+) -> Result<(Vec<TcpSample>, Vec<JointSample>, f64), ScenePlanError> {
+    let kin = |e: m2acd_kinematics::KinematicsError| ScenePlanError::Plan(PlanError::from(e));
+    let mut tcp_path: Vec<TcpSample> = Vec::with_capacity(traj.time_s.len());
+    let mut joints = Vec::with_capacity(traj.time_s.len());
+    let mut max_joint_speed_rad_s: f64 = 0.0;
+    for ((t, q), qd) in traj.time_s.iter().zip(&traj.q_rad).zip(&traj.qd_rad_s) {
+        let p = robot.fk(q).map_err(kin)?.translation.vector;
+        let j = robot.jacobian(q).map_err(kin)?;
+        let v = j.fixed_rows::<3>(0) * nalgebra::DVector::from_column_slice(qd);
+        tcp_path.push(TcpSample {
+            time_s: *t,
+            position_m: p.into(),
+            velocity_m_s: [v[0], v[1], v[2]],
+            acceleration_m_s2: [0.0; 3],
+        });
+        max_joint_speed_rad_s = qd.iter().fold(max_joint_speed_rad_s, |m, v| m.max(v.abs()));
+        joints.push(JointSample {
+            time_s: *t,
+            q_rad: q.clone(),
+            qd_rad_s: qd.clone(),
+        });
+    }
+    // TCP acceleration: central differences of the velocity (one-sided at the ends).
+    let n = tcp_path.len();
+    for i in 0..n {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        let dt = tcp_path[b].time_s - tcp_path[a].time_s;
+        if dt > 0.0 {
+            for c in 0..3 {
+                tcp_path[i].acceleration_m_s2[c] =
+                    (tcp_path[b].velocity_m_s[c] - tcp_path[a].velocity_m_s[c]) / dt;
+            }
+        }
+    }
+    Ok((tcp_path, joints, max_joint_speed_rad_s))
 }
 
 /// A [`Plan`] from a joint path and its timed trajectory (the RRT-Connect branch).
@@ -576,38 +711,7 @@ fn plan_from_joints(
             collided: false,
         });
     }
-    let mut tcp_path: Vec<TcpSample> = Vec::with_capacity(traj.time_s.len());
-    let mut joints = Vec::with_capacity(traj.time_s.len());
-    let mut max_joint_speed_rad_s: f64 = 0.0;
-    for ((t, q), qd) in traj.time_s.iter().zip(&traj.q_rad).zip(&traj.qd_rad_s) {
-        let p = robot.fk(q).map_err(kin)?.translation.vector;
-        let j = robot.jacobian(q).map_err(kin)?;
-        let v = j.fixed_rows::<3>(0) * nalgebra::DVector::from_column_slice(qd);
-        tcp_path.push(TcpSample {
-            time_s: *t,
-            position_m: p.into(),
-            velocity_m_s: [v[0], v[1], v[2]],
-            acceleration_m_s2: [0.0; 3],
-        });
-        max_joint_speed_rad_s = qd.iter().fold(max_joint_speed_rad_s, |m, v| m.max(v.abs()));
-        joints.push(JointSample {
-            time_s: *t,
-            q_rad: q.clone(),
-            qd_rad_s: qd.clone(),
-        });
-    }
-    // TCP acceleration: central differences of the velocity (one-sided at the ends).
-    let n = tcp_path.len();
-    for i in 0..n {
-        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-        let dt = tcp_path[b].time_s - tcp_path[a].time_s;
-        if dt > 0.0 {
-            for c in 0..3 {
-                tcp_path[i].acceleration_m_s2[c] =
-                    (tcp_path[b].velocity_m_s[c] - tcp_path[a].velocity_m_s[c]) / dt;
-            }
-        }
-    }
+    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(robot, traj)?;
     let to_v =
         |p: &[[f64; 3]]| -> Vec<Vector3<f64>> { p.iter().map(|x| Vector3::from(*x)).collect() };
     let smoothed: Vec<[f64; 3]> = tcp_path.iter().map(|s| s.position_m).collect();

@@ -504,3 +504,79 @@ fn restarts_reset_the_search_deterministically_and_change_nothing_below_the_base
     }
     assert_eq!(restarted, 1, "shelf 45 needs more than the base");
 }
+
+/// `PolicyTiming::Joint`: the same rollout and path, timed again under the joint limits — the
+/// velocity limits hold (finite differences of the samples), the trajectory is free when
+/// re-checked densely, it ends where the TCP-timed one ends, and it is shorter in time (the
+/// TCP speed limit no longer holds).
+#[test]
+fn joint_timing_of_the_policy_path_keeps_the_joint_limits_and_is_faster() {
+    use m2acd_planner::auto::PolicyTiming;
+    use m2acd_planner::timing::JointLimits;
+    use m2acd_sim::families::TEST_SEED_OFFSET;
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+
+    let policy = m2acd_planner::obstacle_policy().unwrap();
+    let generator = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let tcp = SceneOptions {
+        planner: PlannerChoice::Policy,
+        ..SceneOptions::default()
+    };
+    let joint = SceneOptions {
+        policy_timing: PolicyTiming::Joint,
+        ..tcp.clone()
+    };
+    assert_eq!(SceneOptions::default().policy_timing, PolicyTiming::Tcp);
+    let mut checked = 0;
+    for (family, k) in [
+        (Family::TablePick, 0),
+        (Family::Bin, 1),
+        (Family::Shelf, 0),
+        (Family::Wall, 2),
+    ] {
+        let p = generator.generate(family, TEST_SEED_OFFSET + k).unwrap();
+        let req = request(p.start_m, p.target_m);
+        let Ok(a) = plan_in_scene(&policy, &req, &p.scene, &tcp) else {
+            continue;
+        };
+        let b = plan_in_scene(&policy, &req, &p.scene, &joint).unwrap();
+        assert_eq!(b.planner, "policy");
+        assert_eq!(a.policy_attempts, b.policy_attempts);
+        let bits =
+            |v: &[[f64; 3]]| -> Vec<u64> { v.iter().flatten().map(|x| x.to_bits()).collect() };
+        assert_eq!(
+            bits(&a.plan.raw_tcp_m),
+            bits(&b.plan.raw_tcp_m),
+            "the same rollout"
+        );
+        let model = scene_model(&policy, &p.scene).unwrap();
+        assert!(trajectory_free(&model, &b.plan), "{} {k}", family.name());
+        assert_eq!(
+            a.plan.joints.last().unwrap().q_rad,
+            b.plan.joints.last().unwrap().q_rad,
+            "the same end"
+        );
+        assert!(end_error_m(&b.plan, p.target_m) < 0.011);
+        let v_max = JointLimits::from_robot(model.robot()).max_velocity_rad_s;
+        for w in b.plan.joints.windows(2) {
+            let dt = w[1].time_s - w[0].time_s;
+            assert!(dt > 0.0);
+            for (j, v) in v_max.iter().enumerate() {
+                let speed = (w[1].q_rad[j] - w[0].q_rad[j]).abs() / dt;
+                assert!(speed <= v * 1.01, "joint {j}: {speed} rad/s over {v}");
+            }
+        }
+        assert!(
+            b.plan.diagnostics.duration_s < a.plan.diagnostics.duration_s,
+            "{} {k}: {} s re-timed against {} s",
+            family.name(),
+            b.plan.diagnostics.duration_s,
+            a.plan.diagnostics.duration_s
+        );
+        checked += 1;
+    }
+    assert!(
+        checked >= 3,
+        "only {checked} problems planned by the policy"
+    );
+}
