@@ -100,7 +100,7 @@ pub enum PolicyTiming {
     /// and checked again; the TCP speed limit no longer holds. Held-out, this makes the policy's
     /// trajectories 30–40 % shorter in time (BENCHMARKS, "Duration, timed alike"). Where the
     /// re-timed trajectory still touches the scene after the timing's tolerance is tightened,
-    /// the TCP-timed one (which passed its check) is returned.
+    /// or the timing refuses the path, the TCP-timed one (which passed its check) is returned.
     Joint,
 }
 
@@ -609,7 +609,9 @@ fn retime_in_joint_space(
         .clone()
         .unwrap_or_else(|| JointLimits::from_robot(robot));
     let path: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
-    let Some(traj) = time_checked(model, &path, &limits, &options.timing)? else {
+    // A path the timing refuses (or whose re-timed samples still touch) keeps its TCP timing,
+    // which passed every check.
+    let Ok(Some(traj)) = time_checked(model, &path, &limits, &options.timing) else {
         return Ok(p);
     };
     let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(robot, &traj)?;
