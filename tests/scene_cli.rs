@@ -17,6 +17,32 @@ fn run(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("binary runs")
 }
 
+/// `m2acd plan --scene FILE --planner policy --out OUT` and the `extra` arguments.
+fn plan_policy(file: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "plan",
+        "--scene",
+        file.to_str().unwrap(),
+        "--planner",
+        "policy",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+/// The rows of a written `joint_trajectory.csv` (`time_s`, the joints' q, then their qd), its
+/// header skipped.
+fn trajectory_rows(file: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(file)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
 /// `m2acd scene generate --family FAMILY --seed SEED --test --out FILE` (a held-out problem),
 /// which must succeed.
 fn generate_held_out(family: &str, seed: u64, file: &std::path::Path) {
@@ -206,16 +232,7 @@ fn plan_scene_uses_the_embedded_obstacle_policy_on_held_out_problems() {
         let file = dir.join(format!("bin{seed}.json"));
         generate_held_out("bin", seed, &file);
         let (a, b) = (dir.join(format!("a{seed}")), dir.join(format!("b{seed}")));
-        let out = run(&[
-            "plan",
-            "--scene",
-            file.to_str().unwrap(),
-            "--planner",
-            "policy",
-            "--json",
-            "--out",
-            a.to_str().unwrap(),
-        ]);
+        let out = plan_policy(&file, &a, &["--json"]);
         assert!(
             out.status.success(),
             "bin {seed}: {}",
@@ -224,17 +241,7 @@ fn plan_scene_uses_the_embedded_obstacle_policy_on_held_out_problems() {
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(v["planner"], "policy", "bin {seed}: {v}");
         assert_eq!(v["success"], true, "bin {seed}: {v}");
-        let out = run(&[
-            "plan",
-            "--scene",
-            file.to_str().unwrap(),
-            "--planner",
-            "policy",
-            "--out",
-            b.to_str().unwrap(),
-            "--policy",
-            explicit.to_str().unwrap(),
-        ]);
+        let out = plan_policy(&file, &b, &["--policy", explicit.to_str().unwrap()]);
         assert!(out.status.success());
         let traj = std::fs::read_to_string(a.join("joint_trajectory.csv")).unwrap();
         assert_eq!(
@@ -245,16 +252,9 @@ fn plan_scene_uses_the_embedded_obstacle_policy_on_held_out_problems() {
         let scene = Scene::from_file(&file).unwrap();
         let model = scene_model(&policy, &scene).unwrap();
         let mut ws = model.workspace();
-        let rows: Vec<Vec<f64>> = traj
-            .lines()
-            .skip(1)
-            .map(|l| {
-                l.split(',')
-                    .skip(1)
-                    .take(7)
-                    .map(|s| s.parse().unwrap())
-                    .collect()
-            })
+        let rows: Vec<Vec<f64>> = trajectory_rows(&a.join("joint_trajectory.csv"))
+            .into_iter()
+            .map(|r| r[1..8].to_vec())
             .collect();
         assert!(rows.len() > 10);
         for w in rows.windows(2) {
@@ -291,16 +291,7 @@ fn plan_scene_says_which_policy_rollout_made_the_plan() {
     for seed in 0..30 {
         let file = dir.join(format!("cage{seed}.json"));
         generate_held_out("cage", seed, &file);
-        let out = run(&[
-            "plan",
-            "--scene",
-            file.to_str().unwrap(),
-            "--planner",
-            "policy",
-            "--json",
-            "--out",
-            dir.join(format!("out{seed}")).to_str().unwrap(),
-        ]);
+        let out = plan_policy(&file, &dir.join(format!("out{seed}")), &["--json"]);
         if !out.status.success() {
             continue;
         }
@@ -313,15 +304,7 @@ fn plan_scene_says_which_policy_rollout_made_the_plan() {
         }
     }
     let (file, k) = found.expect("a held-out cage problem among 30 that needs a later rollout");
-    let text = run(&[
-        "plan",
-        "--scene",
-        file.to_str().unwrap(),
-        "--planner",
-        "policy",
-        "--out",
-        dir.join("text").to_str().unwrap(),
-    ]);
+    let text = plan_policy(&file, &dir.join("text"), &[]);
     assert!(text.status.success());
     let summary = String::from_utf8_lossy(&text.stdout);
     assert!(
@@ -329,17 +312,7 @@ fn plan_scene_says_which_policy_rollout_made_the_plan() {
         "{summary}"
     );
     let once_dir = dir.join("once");
-    let once = run(&[
-        "plan",
-        "--scene",
-        file.to_str().unwrap(),
-        "--planner",
-        "policy",
-        "--policy-attempts",
-        "1",
-        "--out",
-        once_dir.to_str().unwrap(),
-    ]);
+    let once = plan_policy(&file, &once_dir, &["--policy-attempts", "1"]);
     assert_eq!(once.status.code(), Some(3), "{once:?}");
     let err = String::from_utf8_lossy(&once.stderr);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
@@ -360,18 +333,11 @@ fn plan_scene_policy_timing_joint_is_faster_and_keeps_the_joint_limits() {
     let file = dir.join("table_pick0.json");
     generate_held_out("table_pick", 0, &file);
     let plan = |timing: &str, out: &str| -> serde_json::Value {
-        let o = run(&[
-            "plan",
-            "--scene",
-            file.to_str().unwrap(),
-            "--planner",
-            "policy",
-            "--policy-timing",
-            timing,
-            "--json",
-            "--out",
-            dir.join(out).to_str().unwrap(),
-        ]);
+        let o = plan_policy(
+            &file,
+            &dir.join(out),
+            &["--policy-timing", timing, "--json"],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice(&o.stdout).unwrap()
     };
@@ -383,15 +349,10 @@ fn plan_scene_policy_timing_joint_is_faster_and_keeps_the_joint_limits() {
         joint["duration_s"].as_f64().unwrap(),
     );
     assert!(dj < dt, "joint timing {dj} s against TCP timing {dt} s");
-    // The SCR3's URDF velocity limits, read from the file the planner used.
+    // The velocity limits of the SCR3's URDF.
     let robot = m2acd_kinematics::Robot::scr3();
     let v_max = robot.velocity_limits_rad_s();
-    let csv = std::fs::read_to_string(dir.join("joint/joint_trajectory.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
+    let rows = trajectory_rows(&dir.join("joint/joint_trajectory.csv"));
     assert!(rows.len() > 10);
     for w in rows.windows(2) {
         let dt = w[1][0] - w[0][0];

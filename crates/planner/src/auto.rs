@@ -134,7 +134,8 @@ pub struct SceneOptions {
     /// Timing of the RRT-Connect path (default: the 16 ms period, and the spline kept within
     /// 0.01 rad of the checked polyline).
     pub timing: TimingOptions,
-    /// Joint limits of the RRT-Connect trajectory (`None`: [`JointLimits::from_robot`]).
+    /// Joint limits of the RRT-Connect trajectory, and of the policy's under
+    /// [`PolicyTiming::Joint`] (`None`: [`JointLimits::from_robot`]).
     pub joint_limits: Option<JointLimits>,
     /// Rollouts of the policy before its plan is given up (default 4; 0 counts as 1): the first
     /// as the policy acts (given up once the arm has stood still for [`GIVE_UP_STILL_STEPS`]
@@ -380,6 +381,11 @@ pub fn plan_in_scene(
         .into());
     }
     let model = scene_model(policy, scene)?;
+    // The joint limits of RRT-Connect's trajectory and of the policy's under `PolicyTiming::Joint`.
+    let limits = options
+        .joint_limits
+        .clone()
+        .unwrap_or_else(|| JointLimits::from_robot(model.robot()));
     let mut policy_rejected = None;
     let mut policy_attempts = 0;
     if options.planner != PlannerChoice::RrtConnect {
@@ -407,7 +413,9 @@ pub fn plan_in_scene(
                     Ok(p) => {
                         let p = match options.policy_timing {
                             PolicyTiming::Tcp => p,
-                            PolicyTiming::Joint => retime_in_joint_space(&model, p, options)?,
+                            PolicyTiming::Joint => {
+                                retime_in_joint_space(&model, p, &limits, &options.timing)?
+                            }
                         };
                         let joints: Vec<Vec<f64>> =
                             p.joints.iter().map(|s| s.q_rad.clone()).collect();
@@ -465,10 +473,6 @@ pub fn plan_in_scene(
         ),
         rotation,
     );
-    let limits = options
-        .joint_limits
-        .clone()
-        .unwrap_or_else(|| JointLimits::from_robot(&robot));
     let goal = MotionRequest {
         start_rad: start_q,
         goal: Goal::Pose(target),
@@ -601,20 +605,16 @@ fn time_checked(
 fn retime_in_joint_space(
     model: &CollisionModel,
     p: Plan,
-    options: &SceneOptions,
+    limits: &JointLimits,
+    timing: &TimingOptions,
 ) -> Result<Plan, ScenePlanError> {
-    let robot = model.robot();
-    let limits = options
-        .joint_limits
-        .clone()
-        .unwrap_or_else(|| JointLimits::from_robot(robot));
     let path: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
     // A path the timing refuses (or whose re-timed samples still touch) keeps its TCP timing,
     // which passed every check.
-    let Ok(Some(traj)) = time_checked(model, &path, &limits, &options.timing) else {
+    let Ok(Some(traj)) = time_checked(model, &path, limits, timing) else {
         return Ok(p);
     };
-    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(robot, &traj)?;
+    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(model.robot(), &traj)?;
     let mut p = p;
     p.diagnostics.path_length_m = tcp_path
         .windows(2)
