@@ -346,6 +346,14 @@ pub struct BenchMbmArgs {
     /// Base of RRT-Connect's Luby restarts, iterations (0: never restart).
     #[arg(long, default_value_t = m2acd_planner::motion::RrtConnect::default().restart_iterations)]
     pub restart_iterations: u64,
+    /// RRT-Connect's dynamic-domain radius after a node's first failed extension, rad
+    /// (0: no dynamic domain, plain uniform sampling; the smallest radius is 1 rad or this,
+    /// whichever is less).
+    #[arg(long, default_value_t = m2acd_planner::motion::rrt_connect::DynamicDomain::default().radius_rad)]
+    pub domain_radius: f64,
+    /// Let RRT-Connect's trees strictly take turns instead of growing the smaller one.
+    #[arg(long)]
+    pub no_balance: bool,
     /// Joint step of the independent re-check of every returned path, rad.
     #[arg(long, default_value_t = 0.005)]
     pub recheck_step: f64,
@@ -474,6 +482,15 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
             range_rad: args.range,
             lazy: !args.eager_edges,
             restart_iterations: args.restart_iterations,
+            dynamic_domain: (args.domain_radius > 0.0).then(|| {
+                let d = motion::rrt_connect::DynamicDomain::default();
+                motion::rrt_connect::DynamicDomain {
+                    radius_rad: args.domain_radius,
+                    min_radius_rad: d.min_radius_rad.min(args.domain_radius),
+                    ..d
+                }
+            }),
+            balance: !args.no_balance,
         },
         ..MotionOptions::default()
     };
@@ -528,6 +545,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
                 line["iterations"] = plan.stats.iterations.into();
                 line["collision_queries"] = plan.stats.collision_queries.into();
                 line["rejected_edges"] = plan.stats.rejected_edges.into();
+                line["rejected_samples"] = plan.stats.rejected_samples.into();
                 line["nodes"] = plan.stats.nodes.into();
                 line["waypoints"] = plan.path_rad.len().into();
                 line["path_length_rad"] = plan.path_length_rad().into();

@@ -3,12 +3,13 @@
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
 //! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
-//! [--noise-std S] [--policy-timing joint] [--why]` (default every family and planner, the
+//! [--noise-std S] [--policy-timing joint] [--plain-rrt-connect] [--why]` (default every family and planner, the
 //! planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count instructions —,
 //! and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes
 //! problems of the training split instead, for validation; `--policy-attempts`, `--noise-std`
 //! and `--policy-timing` override `SceneOptions`' policy rollouts, their action noise and the
-//! timing of the policy's path; `--why` prints to stderr why each
+//! timing of the policy's path; `--plain-rrt-connect` turns RRT-Connect's dynamic domain and
+//! tree balance off; `--why` prints to stderr why each
 //! unsolved problem failed and which ones a later policy rollout solved)
 //!
 //! - `straight`: the straight-line scripted policy (`Δ / max(‖Δ‖∞, max_step)`) in the obstacle
@@ -159,6 +160,8 @@ fn main() {
     let why = args.iter().any(|a| a == "--why");
     let restart_iterations: Option<u64> =
         arg("--restart-iterations").map(|v| v.parse().expect("--restart-iterations: an integer"));
+    // RRT-Connect without the dynamic domain and the tree balance (for comparison).
+    let plain_rrt = args.iter().any(|a| a == "--plain-rrt-connect");
     let smoothing = match arg("--smoothing") {
         None => Smoothing::Keypoints(11),
         Some(v) if v.starts_with("approx:") => Smoothing::Approximate {
@@ -262,6 +265,10 @@ fn main() {
                 }
                 if let Some(r) = restart_iterations {
                     options.motion.planner.restart_iterations = r;
+                }
+                if plain_rrt {
+                    options.motion.planner.dynamic_domain = None;
+                    options.motion.planner.balance = false;
                 }
                 if joint_timing {
                     options.policy_timing = m2acd_planner::auto::PolicyTiming::Joint;

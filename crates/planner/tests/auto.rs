@@ -73,10 +73,14 @@ fn rrt_on_held_out(
     let p = gen
         .generate(family, m2acd_sim::families::TEST_SEED_OFFSET + seed)
         .unwrap();
-    let options = SceneOptions {
+    let mut options = SceneOptions {
         planner: PlannerChoice::RrtConnect,
         ..SceneOptions::default()
     };
+    // The plain RRT-Connect (uniform sampling, trees taking turns) on which these problems
+    // were found.
+    options.motion.planner.dynamic_domain = None;
+    options.motion.planner.balance = false;
     let sp = plan_in_scene(policy, &request(p.start_m, p.target_m), &p.scene, &options)
         .unwrap_or_else(|e| panic!("{} {seed}: {e}", family.name()));
     (p, sp)
@@ -468,6 +472,9 @@ fn restarts_reset_the_search_deterministically_and_change_nothing_below_the_base
             ..MotionOptions::default()
         };
         o.planner.restart_iterations = restart_iterations;
+        // The plain RRT-Connect, on which shelf 45 needs more than the base.
+        o.planner.dynamic_domain = None;
+        o.planner.balance = false;
         o
     };
     assert!(MotionOptions::default().planner.restart_iterations > 0);

@@ -243,3 +243,118 @@ fn a_pose_goal_is_reached_by_a_collision_free_ik_solution() {
     assert!(reached.rotation.angle_to(&target.rotation) < 1e-6);
     assert!(dense_free(&model, &plan.path_rad, 0.005));
 }
+
+/// The dynamic domain and the tree balance (the defaults) against the plain RRT-Connect
+/// (uniform sampling, the trees in strict turns) on the first five cage problems, seeds 0 and
+/// 1: every problem solved by both with a path free when re-checked at 0.005 rad, samples
+/// dropped by the domain, and less than half of the plain search's collision queries in all
+/// (11.8k against 87k and 12.8k against 50k when this was written).
+#[test]
+fn dynamic_domain_and_balance_solve_the_cage_with_fewer_collision_queries() {
+    let plain_planner = motion::RrtConnect {
+        dynamic_domain: None,
+        balance: false,
+        ..Default::default()
+    };
+    assert!(motion::RrtConnect::default().dynamic_domain.is_some());
+    assert!(motion::RrtConnect::default().balance);
+    for seed in [0, 1] {
+        let (mut queries, mut plain_queries, mut dropped) = (0, 0, 0);
+        for k in 1..=5 {
+            let (model, request) = problem("cage", k);
+            let options = MotionOptions {
+                seed,
+                budget: motion::Budget {
+                    time_limit_s: 100.0,
+                    ..Default::default()
+                },
+                smooth: None,
+                shortcut_attempts: 0,
+                measure_clearance: false,
+                ..Default::default()
+            };
+            let plan = motion::motion_plan(&model, &request, &options).unwrap();
+            let plain = motion::motion_plan(
+                &model,
+                &request,
+                &MotionOptions {
+                    planner: plain_planner,
+                    ..options
+                },
+            )
+            .unwrap();
+            for p in [&plan, &plain] {
+                assert!(
+                    dense_free(&model, &p.raw_path_rad, 0.005),
+                    "cage {k}, seed {seed}"
+                );
+            }
+            assert_eq!(plain.stats.rejected_samples, 0);
+            dropped += plan.stats.rejected_samples;
+            queries += plan.stats.collision_queries;
+            plain_queries += plain.stats.collision_queries;
+        }
+        assert!(dropped > 0, "seed {seed}: the domain dropped no sample");
+        assert!(
+            2 * queries < plain_queries,
+            "seed {seed}: {queries} queries against the plain search's {plain_queries}"
+        );
+    }
+}
+
+/// The dynamic domain's radius rule: `∞` until the first failure, then the initial radius,
+/// shrinking by `1 − α` per failure down to the smallest radius, growing by `1 + α` per success.
+#[test]
+fn dynamic_domain_radius_follows_the_rule() {
+    let dd = motion::rrt_connect::DynamicDomain {
+        radius_rad: 4.0,
+        min_radius_rad: 3.9,
+        alpha: 0.01,
+    };
+    let mut r = f64::INFINITY;
+    dd.update(&mut r, false);
+    assert_eq!(
+        r,
+        f64::INFINITY,
+        "a success leaves an unbounded node unbounded"
+    );
+    dd.update(&mut r, true);
+    assert_eq!(r, 4.0);
+    dd.update(&mut r, true);
+    assert!((r - 3.96).abs() < 1e-12, "{r}");
+    for _ in 0..10 {
+        dd.update(&mut r, true);
+    }
+    assert_eq!(r, 3.9, "clamped at the smallest radius");
+    dd.update(&mut r, false);
+    assert!((r - 3.939).abs() < 1e-12, "{r}");
+}
+
+/// A dynamic domain that cannot work is bad input, not a panic or an endless search.
+#[test]
+fn a_bad_dynamic_domain_is_invalid_input() {
+    let (model, request) = problem("cage", 1);
+    for dd in [
+        (f64::INFINITY, 1.0, 1e-4),
+        (4.0, 0.0, 1e-4),
+        (1.0, 2.0, 1e-4),
+        (4.0, 1.0, 1.0),
+        (4.0, 1.0, f64::NAN),
+    ] {
+        let options = MotionOptions {
+            planner: motion::RrtConnect {
+                dynamic_domain: Some(motion::rrt_connect::DynamicDomain {
+                    radius_rad: dd.0,
+                    min_radius_rad: dd.1,
+                    alpha: dd.2,
+                }),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        match motion::motion_plan(&model, &request, &options) {
+            Err(e @ MotionError::InvalidInput(_)) => assert!(e.is_bad_input()),
+            other => panic!("{dd:?}: {other:?}"),
+        }
+    }
+}

@@ -126,6 +126,9 @@ pub struct SearchStats {
     pub rejected_edges: usize,
     /// Restarts of the search ([`RrtConnect::restart_iterations`]).
     pub restarts: usize,
+    /// Samples dropped by the dynamic domain before any collision test
+    /// ([`RrtConnect::dynamic_domain`]).
+    pub rejected_samples: usize,
 }
 
 /// A planned path and how it was made.

@@ -10,7 +10,22 @@
 //!    check of `super::checker`),
 //! 3. **connects** tree B to that new node: repeated extensions until it is reached (a path)
 //!    or a motion collides,
-//! 4. swaps the trees.
+//! 4. swaps the trees — unless **balance** ([`RrtConnect::balance`], the default) keeps a tree
+//!    with fewer than half of the other's nodes growing: the tree trapped in a narrow region
+//!    (a start inside a cage or a shelf cell) gets the samples, not the one spreading through
+//!    free space.
+//!
+//! **Dynamic domain** ([`RrtConnect::dynamic_domain`], the default; [`DynamicDomain`]). A
+//! sample whose nearest node has failed to extend before and lies farther than that node's
+//! radius is dropped after the nearest-node scan, before any collision test: nodes at an
+//! obstacle stop drawing the samples that lie behind it (the Voronoi bias of RRTs, which sends
+//! most samples to the boundary nodes, is what makes them slow in cages). Dropped samples
+//! count as iterations.
+//!
+//! On the 105 MotionBenchMaker problems (seed 0) the two together cut the collision queries of
+//! the searches from 327k to 78k and their instructions from 3.28 G to 1.24 G; balance alone
+//! does most of it (125k queries), the dynamic domain alone little (367k, with strict turns).
+//! See BENCHMARKS.
 //!
 //! **Lazy edges** ([`RrtConnect::lazy`], the default). While the trees grow, an edge gets only
 //! the coarse contact tests of the segment check (its end and configurations at most 10 cm of
@@ -60,6 +75,11 @@ pub struct RrtConnect {
     /// on the SCR3 held-out problems against 1,000, 3,000 and 16,000; most problems need far
     /// fewer and never restart); 0: never restart.
     pub restart_iterations: u64,
+    /// Dynamic-domain sampling (see the module docs); `None`: plain uniform sampling.
+    pub dynamic_domain: Option<DynamicDomain>,
+    /// Grow the smaller tree (see the module docs; default `true`); `false`: the trees
+    /// alternate strictly.
+    pub balance: bool,
 }
 
 impl Default for RrtConnect {
@@ -68,6 +88,49 @@ impl Default for RrtConnect {
             range_rad: 1.0,
             lazy: true,
             restart_iterations: 8000,
+            dynamic_domain: Some(DynamicDomain::default()),
+            balance: true,
+        }
+    }
+}
+
+/// The adaptive dynamic domain of Jaillet, Yershova, LaValle & Siméon ("Adaptive tuning of the
+/// sampling domain for dynamic-domain RRTs", IROS 2005): each node `n` has a radius `R_n`,
+/// `∞` until an extension from it fails. A sample whose nearest node `n` lies farther than `R_n`
+/// is dropped before any collision test. A failed extension from `n` sets `R_n = radius_rad`
+/// (first failure) or `R_n ← max((1 − α) R_n, min_radius_rad)`; a successful one from a node
+/// with a finite radius `R_n ← (1 + α) R_n`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicDomain {
+    /// `R` after a node's first failed extension, rad (default 4.0).
+    pub radius_rad: f64,
+    /// Smallest radius, rad (default 1.0).
+    pub min_radius_rad: f64,
+    /// `α`, the relative change per extension (default 1e-4).
+    pub alpha: f64,
+}
+
+impl DynamicDomain {
+    /// The radius `r` of a node after an extension from it (`trapped`: the motion collided).
+    pub fn update(&self, r: &mut f64, trapped: bool) {
+        if trapped {
+            *r = if r.is_finite() {
+                (*r * (1.0 - self.alpha)).max(self.min_radius_rad)
+            } else {
+                self.radius_rad
+            };
+        } else if r.is_finite() {
+            *r *= 1.0 + self.alpha;
+        }
+    }
+}
+
+impl Default for DynamicDomain {
+    fn default() -> Self {
+        Self {
+            radius_rad: 4.0,
+            min_radius_rad: 1.0,
+            alpha: 1e-4,
         }
     }
 }
@@ -110,6 +173,8 @@ struct Tree {
     parent: Vec<u32>,
     certified: Vec<bool>,
     alive: Vec<bool>,
+    /// The dynamic-domain radius of each node, rad (`∞`: unbounded).
+    radius: Vec<f64>,
 }
 
 impl Tree {
@@ -122,6 +187,7 @@ impl Tree {
         self.parent.clear();
         self.certified.clear();
         self.alive.clear();
+        self.radius.clear();
     }
 
     fn new(dof: usize) -> Self {
@@ -132,6 +198,7 @@ impl Tree {
             parent: Vec::with_capacity(1024),
             certified: Vec::with_capacity(1024),
             alive: Vec::with_capacity(1024),
+            radius: Vec::with_capacity(1024),
         }
     }
 
@@ -150,6 +217,16 @@ impl Tree {
         self.parent.len()
     }
 
+    /// Euclidean distance from node `i` to `x`, rad.
+    fn distance(&self, i: usize, x: &[f64]) -> f64 {
+        self.node(i)
+            .iter()
+            .zip(x)
+            .map(|(a, b)| (b - a) * (b - a))
+            .sum::<f64>()
+            .sqrt()
+    }
+
     fn node(&self, i: usize) -> &[f64] {
         &self.q[i * self.dof..(i + 1) * self.dof]
     }
@@ -162,6 +239,7 @@ impl Tree {
         self.parent.push(parent);
         self.certified.push(certified);
         self.alive.push(true);
+        self.radius.push(f64::INFINITY);
         self.parent.len() - 1
     }
 
@@ -320,6 +398,43 @@ impl Search<'_> {
         Ok(true)
     }
 
+    /// One iteration on the sample `q_rand`: EXTEND `a` towards it (unless the dynamic domain
+    /// drops it), CONNECT `b` to the new node, and certify the path if they met. `Some`: the
+    /// certified path from `a`'s root to `b`'s.
+    fn iterate(
+        &mut self,
+        a: &mut Tree,
+        b: &mut Tree,
+        q_rand: &[f64],
+        domain: Option<&DynamicDomain>,
+    ) -> Result<Option<Vec<Vec<f64>>>, MotionError> {
+        let near = a.nearest(q_rand);
+        if domain.is_some() && a.distance(near, q_rand) > a.radius[near] {
+            // Outside the nearest node's domain: dropped before any collision test.
+            self.stats.rejected_samples += 1;
+            return Ok(None);
+        }
+        let extended = self.extend(a, q_rand, Some(near))?;
+        if let Some(dd) = domain {
+            dd.update(&mut a.radius[near], extended == Extend::Trapped);
+        }
+        let (Extend::Reached(i) | Extend::Advanced(i)) = extended else {
+            return Ok(None);
+        };
+        let q = a.node(i).to_vec();
+        let Extend::Reached(j) = self.connect(b, &q)? else {
+            return Ok(None);
+        };
+        // `a` node `i` and `b` node `j` hold the same configuration.
+        let (branch_a, branch_b) = (a.branch(i), b.branch(j));
+        if !(self.certify_branch(a, &branch_a)? && self.certify_branch(b, &branch_b)?) {
+            return Ok(None);
+        }
+        let mut path: Vec<Vec<f64>> = branch_a.iter().rev().map(|&k| a.node(k).to_vec()).collect();
+        path.extend(branch_b.iter().skip(1).map(|&k| b.node(k).to_vec()));
+        Ok(Some(path))
+    }
+
     /// Extensions of `tree` towards `target` until reached or trapped (paper: CONNECT).
     ///
     /// After the first, each extension starts from the node the one before added, without a
@@ -378,6 +493,18 @@ impl MotionPlanner for RrtConnect {
                 "range_rad must be finite and > 0, got {}",
                 self.range_rad
             )));
+        }
+        if let Some(dd) = &self.dynamic_domain {
+            let ok = dd.radius_rad.is_finite()
+                && dd.min_radius_rad > 0.0
+                && dd.min_radius_rad <= dd.radius_rad
+                && (0.0..1.0).contains(&dd.alpha);
+            if !ok {
+                return Err(MotionError::InvalidInput(format!(
+                    "dynamic domain: need 0 < min_radius_rad <= radius_rad < inf and \
+                     0 <= alpha < 1, got {dd:?}"
+                )));
+            }
         }
         let t0 = Instant::now();
         let dof = model.dof();
@@ -440,32 +567,22 @@ impl MotionPlanner for RrtConnect {
             for ((v, l), h) in q_rand.iter_mut().zip(&lo).zip(&hi) {
                 *v = rng.random_range(*l..=*h);
             }
-            let new = match search.extend(&mut a, &q_rand, None)? {
-                Extend::Trapped => None,
-                Extend::Reached(i) | Extend::Advanced(i) => Some(i),
-            };
-            if let Some(i) = new {
-                let q = a.node(i).to_vec();
-                if let Extend::Reached(j) = search.connect(&mut b, &q)? {
-                    // `a` node `i` and `b` node `j` hold the same configuration.
-                    let (branch_a, branch_b) = (a.branch(i), b.branch(j));
-                    if search.certify_branch(&mut a, &branch_a)?
-                        && search.certify_branch(&mut b, &branch_b)?
-                    {
-                        let mut path: Vec<Vec<f64>> =
-                            branch_a.iter().rev().map(|&k| a.node(k).to_vec()).collect();
-                        path.extend(branch_b.iter().skip(1).map(|&k| b.node(k).to_vec()));
-                        if !a_is_start {
-                            path.reverse();
-                        }
-                        search.stats.nodes = a.len() + b.len();
-                        search.stats.collision_queries = search.ck.queries;
-                        return Ok((path, search.stats));
-                    }
+            if let Some(mut path) =
+                search.iterate(&mut a, &mut b, &q_rand, self.dynamic_domain.as_ref())?
+            {
+                if !a_is_start {
+                    path.reverse();
                 }
+                search.stats.nodes = a.len() + b.len();
+                search.stats.collision_queries = search.ck.queries;
+                return Ok((path, search.stats));
             }
-            std::mem::swap(&mut a, &mut b);
-            a_is_start = !a_is_start;
+            // The trees take turns, except that one with less than half of the other's
+            // nodes grows again.
+            if !(self.balance && 2 * a.len() < b.len()) {
+                std::mem::swap(&mut a, &mut b);
+                a_is_start = !a_is_start;
+            }
         }
     }
 }
