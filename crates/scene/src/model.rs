@@ -442,6 +442,10 @@ pub struct CollisionWorkspace {
     /// with closed-form bounds report their lower bound without asking parry, the others a
     /// shortened parry distance.
     lower_bounds_only: bool,
+    /// The link–obstacle pair that limited the last [`CollisionModel::safe_step`]: tested
+    /// first by the next one, whose culls it tightens (consecutive steps along a segment are
+    /// usually limited by the same pair). A hint only: the step does not depend on it.
+    step_hint: Option<(usize, usize)>,
 }
 
 /// The collision model of a robot in a scene; see the module docs.
@@ -768,6 +772,7 @@ impl CollisionModel {
             certified: Vec::new(),
             sweep: vec![0.0; n],
             lower_bounds_only: false,
+            step_hint: None,
         }
     }
 
@@ -1661,10 +1666,30 @@ impl CollisionModel {
             }
         };
         let mut best = f64::INFINITY;
+        // The pair that limited the last step first (`step_hint`): `best` is then near its
+        // final value from the start and culls the other pairs sooner. The minimum over the
+        // pairs is the same in any order.
+        let hint = ws
+            .step_hint
+            .filter(|&(l, o)| l < self.links.len() && o < self.obstacles.len());
+        let mut limiting = None;
+        if let Some((l, o)) = hint {
+            let sl = ws.sweep[self.links[l].chain_link];
+            if !(self.obstacles[o].support && self.links[l].support_exempt) && sl > 0.0 {
+                let d = self.link_obstacle_distance(ws, l, o, f64::INFINITY);
+                if d <= pad {
+                    return Ok(0.0);
+                }
+                best = (d - pad) / sl;
+                limiting = hint;
+            }
+        }
         for l in 0..self.links.len() {
             let sl = ws.sweep[self.links[l].chain_link];
             for o in 0..self.obstacles.len() {
-                if self.obstacles[o].support && self.links[l].support_exempt {
+                if (self.obstacles[o].support && self.links[l].support_exempt)
+                    || hint == Some((l, o))
+                {
                     continue;
                 }
                 let lim = limit(best, sl);
@@ -1675,10 +1700,17 @@ impl CollisionModel {
                 }
                 let d = self.link_obstacle_distance(ws, l, o, lim + CULL_EPS_M);
                 if d <= pad {
+                    ws.step_hint = Some((l, o));
                     return Ok(0.0);
                 }
-                best = best.min((d - pad) / sl);
+                if (d - pad) / sl < best {
+                    best = (d - pad) / sl;
+                    limiting = Some((l, o));
+                }
             }
+        }
+        if limiting.is_some() {
+            ws.step_hint = limiting;
         }
         for (k, &(a, b)) in self.self_pairs.iter().enumerate() {
             let (la, lb) = (&self.links[a], &self.links[b]);

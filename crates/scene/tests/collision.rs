@@ -557,13 +557,8 @@ fn safe_steps_are_free_all_the_way_and_zero_in_contact() {
         .is_infinite());
 }
 
-/// `min_distance_below(q, cap)` is `min(min_distance(q), cap)`: on the Panda's spheres in a
-/// bookshelf and on the SCR3's cylinders among boxes, cylinders and spheres (pairs parry
-/// answers), for caps below, around and above the distance.
-#[test]
-fn capped_distances_equal_full_queries_below_the_cap() {
-    let shelf =
-        Scene::from_file(mbm().join("problems/bookshelf_small_panda/scene0001.yaml")).unwrap();
+/// The SCR3 among a box, a cylinder and a sphere: pairs of cylinders against each primitive.
+fn scr3_among_primitives() -> CollisionModel {
     let mut scr3_scene = Scene::new();
     scr3_scene.obstacles = vec![
         obstacle(
@@ -587,8 +582,53 @@ fn capped_distances_equal_full_queries_below_the_cap() {
         ),
         obstacle("ball", Shape::Sphere { radius_m: 0.06 }, 0.2, -0.35, 0.4),
     ];
-    let scr3 =
-        CollisionModel::new(&Robot::scr3(), &scr3_scene, &CollisionOptions::default()).unwrap();
+    CollisionModel::new(&Robot::scr3(), &scr3_scene, &CollisionOptions::default()).unwrap()
+}
+
+/// `safe_step` does not depend on what the workspace answered before (it tests the pair that
+/// limited the last step first, a hint): bit for bit the step of a fresh workspace, along
+/// segments as the segment check walks them and between unrelated configurations, on the
+/// Panda in the cage and on the SCR3's cylinders among primitives.
+#[test]
+fn safe_steps_do_not_depend_on_the_previous_query() {
+    let cage = Scene::from_file(mbm().join("problems/cage_panda/scene0001.yaml")).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for model in [panda_model(&cage), scr3_among_primitives()] {
+        let robot = model.robot().clone();
+        let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+        let mut warm = model.workspace();
+        let mut positive = 0;
+        for _ in 0..60 {
+            let q0: Vec<f64> = (0..robot.dof())
+                .map(|i| rng.random_range(lo[i]..hi[i]))
+                .collect();
+            let dq: Vec<f64> = (0..robot.dof())
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            for k in 0..8 {
+                let t = k as f64 / 8.0;
+                let q: Vec<f64> = q0.iter().zip(&dq).map(|(a, d)| a + d * t * 0.5).collect();
+                if !robot.within_limits(&q) {
+                    continue;
+                }
+                let fresh = model.safe_step(&mut model.workspace(), &q, &dq).unwrap();
+                let got = model.safe_step(&mut warm, &q, &dq).unwrap();
+                assert_eq!(got.to_bits(), fresh.to_bits(), "{got} vs {fresh}");
+                positive += (fresh > 0.0 && fresh.is_finite()) as usize;
+            }
+        }
+        assert!(positive > 100, "{positive} positive steps");
+    }
+}
+
+/// `min_distance_below(q, cap)` is `min(min_distance(q), cap)`: on the Panda's spheres in a
+/// bookshelf and on the SCR3's cylinders among boxes, cylinders and spheres (pairs parry
+/// answers), for caps below, around and above the distance.
+#[test]
+fn capped_distances_equal_full_queries_below_the_cap() {
+    let shelf =
+        Scene::from_file(mbm().join("problems/bookshelf_small_panda/scene0001.yaml")).unwrap();
+    let scr3 = scr3_among_primitives();
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     for model in [panda_model(&shelf), scr3] {
         let robot = model.robot().clone();
