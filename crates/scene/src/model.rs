@@ -1111,39 +1111,35 @@ impl CollisionModel {
     /// rotation, no square root. A chunk of four obstacles whose union is beyond `limit`
     /// gives its union's bound to all four (a lower bound for each).
     fn link_aabb_bounds(&self, ws: &mut CollisionWorkspace, limit: f64) {
+        for l in 0..self.links.len() {
+            ws.near[l] = self.link_aabb_row(ws, l, limit);
+        }
+    }
+
+    /// Link `l`'s row of [`Self::link_aabb_bounds`]: whether any of its bounds is `≤ limit`.
+    #[inline]
+    fn link_aabb_row(&self, ws: &mut CollisionWorkspace, l: usize, limit: f64) -> bool {
         let np = self.aabbs.len();
         if np == 0 {
-            ws.near.iter_mut().for_each(|n| *n = false);
-            return;
+            return false;
         }
-        let links = ws
-            .link_x
-            .iter()
-            .zip(&ws.link_y)
-            .zip(&ws.link_z)
-            .zip(&self.link_r);
-        for ((row, near), (((&x, &y), &z), &r)) in ws
-            .bound
-            .chunks_exact_mut(np)
-            .zip(ws.near.iter_mut())
-            .zip(links)
-        {
-            let mut any = false;
-            for (out, ch) in row.chunks_exact_mut(4).zip(&self.aabbs.chunks) {
-                let u = linf(x, y, z, &ch.union_c, &ch.union_e) - r;
-                if u > limit {
-                    out.iter_mut().for_each(|b| *b = u);
-                    continue;
-                }
-                for (lane, b) in out.iter_mut().enumerate() {
-                    let c = [ch.c[0][lane], ch.c[1][lane], ch.c[2][lane]];
-                    let e = [ch.e[0][lane], ch.e[1][lane], ch.e[2][lane]];
-                    *b = linf(x, y, z, &c, &e) - r;
-                    any |= *b <= limit;
-                }
+        let (x, y, z, r) = (ws.link_x[l], ws.link_y[l], ws.link_z[l], self.link_r[l]);
+        let row = &mut ws.bound[l * np..(l + 1) * np];
+        let mut any = false;
+        for (out, ch) in row.chunks_exact_mut(4).zip(&self.aabbs.chunks) {
+            let u = linf(x, y, z, &ch.union_c, &ch.union_e) - r;
+            if u > limit {
+                out.iter_mut().for_each(|b| *b = u);
+                continue;
             }
-            *near = any;
+            for (lane, b) in out.iter_mut().enumerate() {
+                let c = [ch.c[0][lane], ch.c[1][lane], ch.c[2][lane]];
+                let e = [ch.e[0][lane], ch.e[1][lane], ch.e[2][lane]];
+                *b = linf(x, y, z, &c, &e) - r;
+                any |= *b <= limit;
+            }
         }
+        any
     }
 
     /// Obstacle `o`'s entry of link `l`'s row of [`Self::link_aabb_bounds`].
@@ -1648,7 +1644,6 @@ impl CollisionModel {
     ) -> Result<f64, CollisionError> {
         self.check_q(dq)?;
         self.place(ws, q)?;
-        self.link_aabb_bounds(ws, f64::INFINITY);
         ws.sweep.iter_mut().for_each(|v| *v = 0.0);
         for (j, &c) in self.joint_child.iter().enumerate() {
             ws.sweep[c] += self.joint_reach_m[j] * dq[j].abs();
@@ -1686,6 +1681,11 @@ impl CollisionModel {
         }
         for l in 0..self.links.len() {
             let sl = ws.sweep[self.links[l].chain_link];
+            // The link's AABB row at the limit of the moment (`best` only falls, so the limit
+            // too: a row beyond it now stays beyond it).
+            if !self.link_aabb_row(ws, l, limit(best, sl) + CULL_EPS_M) {
+                continue;
+            }
             for o in 0..self.obstacles.len() {
                 if (self.obstacles[o].support && self.links[l].support_exempt)
                     || hint == Some((l, o))
