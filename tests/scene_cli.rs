@@ -324,11 +324,12 @@ fn plan_scene_says_which_policy_rollout_made_the_plan() {
     assert!(!once_dir.exists() || std::fs::read_dir(&once_dir).unwrap().next().is_none());
 }
 
-/// `plan --scene … --policy-timing joint` through the binary: the policy's plan, timed again
-/// under the joint limits, is shorter in time than the default TCP timing's, and the joint
-/// trajectory file keeps every joint within its URDF velocity limit between samples.
+/// `plan --scene … --policy-timing joint|simplified` through the binary: the policy's plan,
+/// timed again under the joint limits (and first simplified as RRT-Connect's path is), is
+/// shorter in time than the default TCP timing's, and the joint trajectory file keeps every
+/// joint within its URDF velocity limit between samples.
 #[test]
-fn plan_scene_policy_timing_joint_is_faster_and_keeps_the_joint_limits() {
+fn plan_scene_policy_timing_joint_and_simplified_are_faster_and_keep_the_joint_limits() {
     let dir = scratch("policy-timing");
     let file = dir.join("table_pick0.json");
     generate_held_out("table_pick", 0, &file);
@@ -342,23 +343,28 @@ fn plan_scene_policy_timing_joint_is_faster_and_keeps_the_joint_limits() {
         serde_json::from_slice(&o.stdout).unwrap()
     };
     let tcp = plan("tcp", "tcp");
-    let joint = plan("joint", "joint");
-    assert_eq!(joint["planner"], "policy");
-    let (dt, dj) = (
-        tcp["duration_s"].as_f64().unwrap(),
-        joint["duration_s"].as_f64().unwrap(),
-    );
-    assert!(dj < dt, "joint timing {dj} s against TCP timing {dt} s");
     // The velocity limits of the SCR3's URDF.
     let robot = m2acd_kinematics::Robot::scr3();
     let v_max = robot.velocity_limits_rad_s();
-    let rows = trajectory_rows(&dir.join("joint/joint_trajectory.csv"));
-    assert!(rows.len() > 10);
-    for w in rows.windows(2) {
-        let dt = w[1][0] - w[0][0];
-        for (j, v) in v_max.iter().enumerate() {
-            let speed = (w[1][1 + j] - w[0][1 + j]).abs() / dt;
-            assert!(speed <= v * 1.01, "joint {j}: {speed} rad/s over {v}");
+    for timing in ["joint", "simplified"] {
+        let retimed = plan(timing, timing);
+        assert_eq!(retimed["planner"], "policy");
+        let (dt, dj) = (
+            tcp["duration_s"].as_f64().unwrap(),
+            retimed["duration_s"].as_f64().unwrap(),
+        );
+        assert!(dj < dt, "{timing} timing {dj} s against TCP timing {dt} s");
+        let rows = trajectory_rows(&dir.join(timing).join("joint_trajectory.csv"));
+        assert!(rows.len() > 10);
+        for w in rows.windows(2) {
+            let dt = w[1][0] - w[0][0];
+            for (j, v) in v_max.iter().enumerate() {
+                let speed = (w[1][1 + j] - w[0][1 + j]).abs() / dt;
+                assert!(
+                    speed <= v * 1.01,
+                    "{timing}, joint {j}: {speed} rad/s over {v}"
+                );
+            }
         }
     }
 }

@@ -115,10 +115,12 @@ pub struct PlanArgs {
     /// policy acts, the others with Gaussian noise on its actions (seeded by their index).
     #[arg(long, default_value_t = SceneOptions::default().policy_attempts)]
     pub policy_attempts: u32,
-    /// How the policy's path is timed: `tcp` (under `--max-speed` and `--max-accel`, the
-    /// paper's pipeline) or `joint` (its joint path timed again time-optimally under the joint
-    /// limits, as RRT-Connect's is, and checked again; faster, the TCP speed limit no longer
-    /// holds).
+    /// How the policy's path is smoothed and timed: `tcp` (the paper's NURBS curve under
+    /// `--max-speed` and `--max-accel`), `joint` (that curve's joint path timed again
+    /// time-optimally under the joint limits, as RRT-Connect's is, and checked again; faster,
+    /// the TCP speed limit no longer holds) or `simplified` (the rollout simplified and its
+    /// corners rounded exactly as RRT-Connect's path, then timed as `joint`; the smoothest and
+    /// fastest trajectories, about 10 ms more planning).
     #[arg(long, default_value = "tcp")]
     pub policy_timing: String,
     #[command(flatten)]

@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
 //! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
-//! [--noise-std S] [--policy-timing joint] [--plain-rrt-connect] [--why]` (default every family and planner, the
+//! [--noise-std S] [--policy-timing joint|simplified] [--plain-rrt-connect] [--why]` (default every family and planner, the
 //! planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count instructions —,
 //! and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes
 //! problems of the training split instead, for validation; `--policy-attempts`, `--noise-std`
@@ -177,7 +177,11 @@ fn main() {
             .as_ref()
             .is_none_or(|p| p.iter().any(|q| q == name))
     };
-    let joint_timing = arg("--policy-timing").as_deref() == Some("joint");
+    let policy_timing: Option<m2acd_planner::auto::PolicyTiming> =
+        arg("--policy-timing").map(|v| {
+            v.parse()
+                .expect("--policy-timing: tcp, joint or simplified")
+        });
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let joint_limits = JointLimits::from_robot(&m2acd_kinematics::Robot::scr3());
     let mut straight_task =
@@ -270,8 +274,8 @@ fn main() {
                     options.motion.planner.dynamic_domain = None;
                     options.motion.planner.balance = false;
                 }
-                if joint_timing {
-                    options.policy_timing = m2acd_planner::auto::PolicyTiming::Joint;
+                if let Some(t) = policy_timing {
+                    options.policy_timing = t;
                 }
 
                 let t = Instant::now();

@@ -102,11 +102,18 @@ pub enum PolicyTiming {
     /// re-timed trajectory still touches the scene after the timing's tolerance is tightened,
     /// or the timing refuses the path, the TCP-timed one (which passed its check) is returned.
     Joint,
+    /// The policy's rollout (its joint configurations, then the smoothed plan's last, at the
+    /// target; every segment checked) simplified and smoothed exactly as RRT-Connect's path is
+    /// ([`motion::simplify_path`] with [`SceneOptions::motion`]: vertex reduction, shortcuts,
+    /// corner rounding), then timed as under [`PolicyTiming::Joint`] and checked again. The
+    /// paper's NURBS curve is not used; both planners' paths get the same smoothing. Where a
+    /// step refuses the path or the timed samples still touch, the TCP-timed plan is returned.
+    Simplified,
 }
 
 impl PolicyTiming {
     /// The names accepted by [`FromStr`].
-    pub const NAMES: &'static str = "\"tcp\" or \"joint\"";
+    pub const NAMES: &'static str = "\"tcp\", \"joint\" or \"simplified\"";
 }
 
 impl FromStr for PolicyTiming {
@@ -116,6 +123,7 @@ impl FromStr for PolicyTiming {
         match s {
             "tcp" => Ok(Self::Tcp),
             "joint" => Ok(Self::Joint),
+            "simplified" => Ok(Self::Simplified),
             other => Err(format!(
                 "policy timing: expected {}, got {other:?}",
                 PolicyTiming::NAMES
@@ -416,6 +424,9 @@ pub fn plan_in_scene(
                             PolicyTiming::Joint => {
                                 retime_in_joint_space(&model, p, &limits, &options.timing)?
                             }
+                            PolicyTiming::Simplified => {
+                                simplify_policy_path(&model, p, &limits, options)?
+                            }
                         };
                         let joints: Vec<Vec<f64>> =
                             p.joints.iter().map(|s| s.q_rad.clone()).collect();
@@ -622,6 +633,46 @@ fn retime_in_joint_space(
         .sum();
     p.diagnostics.duration_s = traj.duration_s;
     p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
+    p.tcp_path = tcp_path;
+    p.joints = joints;
+    Ok(p)
+}
+
+/// [`PolicyTiming::Simplified`]: the policy plan `p`'s rollout simplified and smoothed as
+/// RRT-Connect's path is, then timed (see there); the rollout and the raw TCP path stay, the
+/// samples, their TCP path, its G1 and the durations are the new path's.
+fn simplify_policy_path(
+    model: &CollisionModel,
+    p: Plan,
+    limits: &JointLimits,
+    options: &SceneOptions,
+) -> Result<Plan, ScenePlanError> {
+    let mut path: Vec<Vec<f64>> = p.rollout.iter().map(|f| f.q_rad.clone()).collect();
+    if let Some(end) = p.joints.last() {
+        path.push(end.q_rad.clone());
+    }
+    let mut ws = model.workspace();
+    // A path a step refuses keeps its TCP timing, which passed every check.
+    let Ok(simplified) = motion::simplify_path(model, &mut ws, &path, "policy", &options.motion)
+    else {
+        return Ok(p);
+    };
+    let Ok(Some(traj)) = time_checked(model, &simplified.path_rad, limits, &options.timing) else {
+        return Ok(p);
+    };
+    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(model.robot(), &traj)?;
+    let mut p = p;
+    p.diagnostics.path_length_m = tcp_path
+        .windows(2)
+        .map(|w| (Vector3::from(w[1].position_m) - Vector3::from(w[0].position_m)).norm())
+        .sum();
+    p.diagnostics.duration_s = traj.duration_s;
+    p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
+    let smoothed: Vec<Vector3<f64>> = tcp_path
+        .iter()
+        .map(|s| Vector3::from(s.position_m))
+        .collect();
+    p.diagnostics.g1_smoothed = g1_variation(&smoothed);
     p.tcp_path = tcp_path;
     p.joints = joints;
     Ok(p)

@@ -587,3 +587,119 @@ fn joint_timing_of_the_policy_path_keeps_the_joint_limits_and_is_faster() {
         "only {checked} problems planned by the policy"
     );
 }
+
+/// Total turning of a TCP path resampled every 5 mm of its length: the sum of the angles
+/// between consecutive chords, rad (`∫ κ ds` in the limit).
+fn turning_rad(points: &[[f64; 3]]) -> f64 {
+    let v = |p: &[f64; 3]| nalgebra::Vector3::from(*p);
+    let mut samples = vec![v(&points[0])];
+    let mut carry = 0.0;
+    for w in points.windows(2) {
+        let (a, b) = (v(&w[0]), v(&w[1]));
+        let len = (b - a).norm();
+        let mut s = 0.005 - carry;
+        while s <= len {
+            samples.push(a + (b - a) * (s / len));
+            s += 0.005;
+        }
+        carry = len - (s - 0.005);
+    }
+    samples
+        .windows(3)
+        .map(|w| (w[1] - w[0]).angle(&(w[2] - w[1])))
+        .sum()
+}
+
+/// `PolicyTiming::Simplified`: the same rollout, simplified and smoothed as RRT-Connect's path
+/// is and timed under the joint limits — free when re-checked densely, the same end as the
+/// TCP-timed plan, within the joint velocity limits (finite differences), turning less in all
+/// than the paper's NURBS curve (5 mm resampling), and shorter than RRT-Connect's path on the
+/// same problem.
+#[test]
+fn simplified_policy_paths_turn_less_than_the_nurbs_curve_and_are_shorter_than_rrt_connect() {
+    use m2acd_planner::auto::PolicyTiming;
+    use m2acd_planner::timing::JointLimits;
+    use m2acd_sim::families::TEST_SEED_OFFSET;
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+
+    let policy = m2acd_planner::obstacle_policy().unwrap();
+    let generator = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    let tcp = SceneOptions {
+        planner: PlannerChoice::Policy,
+        ..SceneOptions::default()
+    };
+    let simplified = SceneOptions {
+        policy_timing: PolicyTiming::Simplified,
+        ..tcp.clone()
+    };
+    let rrt = SceneOptions {
+        planner: PlannerChoice::RrtConnect,
+        ..SceneOptions::default()
+    };
+    assert_eq!("simplified".parse(), Ok(PolicyTiming::Simplified));
+    let mut checked = 0;
+    for (family, k) in [
+        (Family::TablePick, 0),
+        (Family::Bin, 1),
+        (Family::Shelf, 0),
+        (Family::Wall, 2),
+    ] {
+        let p = generator.generate(family, TEST_SEED_OFFSET + k).unwrap();
+        let req = request(p.start_m, p.target_m);
+        let Ok(a) = plan_in_scene(&policy, &req, &p.scene, &tcp) else {
+            continue;
+        };
+        let b = plan_in_scene(&policy, &req, &p.scene, &simplified).unwrap();
+        let name = format!("{} {k}", family.name());
+        assert_eq!(b.planner, "policy");
+        assert_eq!(
+            a.plan.raw_tcp_m, b.plan.raw_tcp_m,
+            "{name}: the same rollout"
+        );
+        let model = scene_model(&policy, &p.scene).unwrap();
+        assert!(trajectory_free(&model, &b.plan), "{name}");
+        assert_eq!(
+            a.plan.joints.last().unwrap().q_rad,
+            b.plan.joints.last().unwrap().q_rad,
+            "{name}: the same end"
+        );
+        let v_max = JointLimits::from_robot(model.robot()).max_velocity_rad_s;
+        for w in b.plan.joints.windows(2) {
+            let dt = w[1].time_s - w[0].time_s;
+            assert!(dt > 0.0);
+            for (j, v) in v_max.iter().enumerate() {
+                let speed = (w[1].q_rad[j] - w[0].q_rad[j]).abs() / dt;
+                assert!(
+                    speed <= v * 1.01,
+                    "{name}, joint {j}: {speed} rad/s over {v}"
+                );
+            }
+        }
+        let positions =
+            |p: &Plan| -> Vec<[f64; 3]> { p.tcp_path.iter().map(|s| s.position_m).collect() };
+        let length = |p: &[[f64; 3]]| -> f64 {
+            p.windows(2)
+                .map(|w| (nalgebra::Vector3::from(w[1]) - nalgebra::Vector3::from(w[0])).norm())
+                .sum()
+        };
+        let (turn_a, turn_b) = (
+            turning_rad(&positions(&a.plan)),
+            turning_rad(&positions(&b.plan)),
+        );
+        assert!(
+            turn_b < turn_a,
+            "{name}: turning {turn_b} rad against the NURBS curve's {turn_a}"
+        );
+        let r = plan_in_scene(&policy, &req, &p.scene, &rrt).unwrap();
+        let (len_b, len_r) = (length(&positions(&b.plan)), length(&positions(&r.plan)));
+        assert!(
+            len_b < len_r,
+            "{name}: {len_b} m against RRT-Connect's {len_r} m"
+        );
+        checked += 1;
+    }
+    assert!(
+        checked >= 3,
+        "only {checked} problems planned by the policy"
+    );
+}

@@ -358,3 +358,34 @@ fn a_bad_dynamic_domain_is_invalid_input() {
         }
     }
 }
+
+/// `simplify_path` on a search's raw path is `motion_plan`'s own simplification, bit for bit
+/// (same seed); a path with a colliding segment and an empty path are invalid input.
+#[test]
+fn simplify_path_is_the_planners_simplification_and_refuses_colliding_paths() {
+    let (model, request) = problem("bookshelf_small", 2);
+    let options = MotionOptions::default();
+    let plan = motion::motion_plan(&model, &request, &options).unwrap();
+    assert!(plan.raw_path_rad.len() > 2);
+    let mut ws = model.workspace();
+    let again =
+        motion::simplify_path(&model, &mut ws, &plan.raw_path_rad, "given", &options).unwrap();
+    assert_eq!(again.planner, "given");
+    let bits = |p: &[Vec<f64>]| -> Vec<u64> { p.iter().flatten().map(|v| v.to_bits()).collect() };
+    assert_eq!(bits(&again.path_rad), bits(&plan.path_rad));
+    // The straight line from start to goal collides on this problem (the data's README).
+    let Goal::Joints(goal) = &request.goal else {
+        unreachable!()
+    };
+    let straight = vec![request.start_rad.clone(), goal.clone()];
+    match motion::simplify_path(&model, &mut ws, &straight, "given", &options) {
+        Err(e @ MotionError::InvalidInput(_)) => {
+            assert!(e.to_string().contains("segment 0"), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        motion::simplify_path(&model, &mut ws, &[], "given", &options),
+        Err(MotionError::InvalidInput(_))
+    ));
+}

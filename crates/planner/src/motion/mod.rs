@@ -368,15 +368,45 @@ pub fn motion_plan_with(
         }
     };
     let planning_time_s = t0.elapsed().as_secs_f64();
+    finish(
+        &mut sp,
+        raw,
+        &goals,
+        Found {
+            planner,
+            planning_time_s,
+            stats,
+        },
+        options,
+    )
+}
 
+/// What found a raw path: [`finish`]'s bookkeeping.
+struct Found {
+    planner: &'static str,
+    planning_time_s: f64,
+    stats: SearchStats,
+}
+
+/// Steps 4–6 of [`motion_plan`] on a free `raw` path from the start (its first waypoint) to
+/// one of `goals`.
+fn finish(
+    sp: &mut checker::Space<'_>,
+    raw: Vec<Vec<f64>>,
+    goals: &[Vec<f64>],
+    found: Found,
+    options: &MotionOptions,
+) -> Result<MotionPlan, MotionError> {
+    let start = raw[0].clone();
+    let model = sp.model;
     // 4–5. Simplification and smoothing.
     let t1 = Instant::now();
     let mut path = raw.clone();
     simplify::dedup(&mut path);
     if path.len() > 2 {
-        path = simplify::reduce_vertices(&mut sp, &path)?;
+        path = simplify::reduce_vertices(sp, &path)?;
         path = simplify::shortcut(
-            &mut sp,
+            sp,
             path,
             options.shortcut_attempts,
             stream_seed(options.seed, 3),
@@ -384,7 +414,7 @@ pub fn motion_plan_with(
     }
     let mut corners_rounded = 0;
     if let Some(s) = &options.smooth {
-        let (p, n) = smooth::round_corners(&mut sp, &path, s)?;
+        let (p, n) = smooth::round_corners(sp, &path, s)?;
         path = p;
         corners_rounded = n;
     }
@@ -392,7 +422,7 @@ pub fn motion_plan_with(
 
     // 6. Validation.
     let t2 = Instant::now();
-    if path.first() != Some(start) {
+    if path.first() != Some(&start) {
         return Err(MotionError::Internal(
             "the path does not begin at the start".into(),
         ));
@@ -421,14 +451,61 @@ pub fn motion_plan_with(
         path_rad: path,
         raw_path_rad: raw,
         goal_rad,
-        planner,
-        planning_time_s,
+        planner: found.planner,
+        planning_time_s: found.planning_time_s,
         simplify_time_s,
         validate_time_s,
-        stats,
+        stats: found.stats,
         corners_rounded,
         min_clearance_m,
     })
+}
+
+/// Simplifies and smooths a given free joint `path` — another planner's, a policy's rollout —
+/// exactly as [`motion_plan`] does its search's path (steps 4–6: vertex reduction, shortcuts,
+/// corner rounding, validation; `options.seed` seeds the shortcuts), from `path[0]` to its last
+/// waypoint. Every segment of `path` is checked first: one that the segment check does not
+/// accept is [`MotionError::InvalidInput`]. [`MotionPlan::planner`] is `planner`; its search
+/// times and counters are zero.
+pub fn simplify_path(
+    model: &CollisionModel,
+    ws: &mut CollisionWorkspace,
+    path: &[Vec<f64>],
+    planner: &'static str,
+    options: &MotionOptions,
+) -> Result<MotionPlan, MotionError> {
+    check_budget(options)?;
+    let (Some(first), Some(last)) = (path.first(), path.last()) else {
+        return Err(MotionError::InvalidInput("the path is empty".into()));
+    };
+    for q in path {
+        check_joints(model, q, "path waypoint")?;
+    }
+    let mut sp = checker::Space::new(model, ws);
+    if !model.is_valid(sp.ws, first)? {
+        return Err(MotionError::InvalidInput(
+            "the path's first waypoint is in collision".into(),
+        ));
+    }
+    for (k, w) in path.windows(2).enumerate() {
+        if !sp.free(&w[0], &w[1])? {
+            return Err(MotionError::InvalidInput(format!(
+                "segment {k} of the given path is not free"
+            )));
+        }
+    }
+    let goals = [last.clone()];
+    finish(
+        &mut sp,
+        path.to_vec(),
+        &goals,
+        Found {
+            planner,
+            planning_time_s: 0.0,
+            stats: SearchStats::default(),
+        },
+        options,
+    )
 }
 
 /// Whether the segment `q0 → q1` is free by the planners' segment check (conservative
