@@ -307,31 +307,8 @@ fn check_policy_plan(
     model: &CollisionModel,
     p: &Plan,
 ) -> Result<Option<(String, bool)>, MotionError> {
-    if !p.diagnostics.success {
-        // A task that ends episodes on contact stops the rollout there: say so.
-        if let Some(k) = p.rollout.iter().position(|f| f.collided) {
-            return Ok(Some((
-                format!(
-                    "the policy's rollout collides at step {k} (the episode ended there, {:.4} m from the target)",
-                    p.diagnostics.final_error_m
-                ),
-                false,
-            )));
-        }
-        return Ok(Some((
-            format!(
-                "the policy did not reach the target (final distance {:.4} m after {} steps)",
-                p.diagnostics.final_error_m, p.diagnostics.steps
-            ),
-            false,
-        )));
-    }
-    let rollout: Vec<Vec<f64>> = p.rollout.iter().map(|f| f.q_rad.clone()).collect();
-    if let Some(k) = first_collision(model, &rollout)? {
-        return Ok(Some((
-            format!("the policy's rollout collides at step {k}"),
-            false,
-        )));
+    if let Some(reason) = check_rollout(model, p)? {
+        return Ok(Some((reason, false)));
     }
     let joints: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
     if let Some(k) = first_collision(model, &joints)? {
@@ -342,6 +319,29 @@ fn check_policy_plan(
             ),
             true,
         )));
+    }
+    Ok(None)
+}
+
+/// The first part of [`check_policy_plan`]: why the policy's rollout cannot be used (it did
+/// not reach the target, or it collides), if it cannot.
+fn check_rollout(model: &CollisionModel, p: &Plan) -> Result<Option<String>, MotionError> {
+    if !p.diagnostics.success {
+        // A task that ends episodes on contact stops the rollout there: say so.
+        if let Some(k) = p.rollout.iter().position(|f| f.collided) {
+            return Ok(Some(format!(
+                "the policy's rollout collides at step {k} (the episode ended there, {:.4} m from the target)",
+                p.diagnostics.final_error_m
+            )));
+        }
+        return Ok(Some(format!(
+            "the policy did not reach the target (final distance {:.4} m after {} steps)",
+            p.diagnostics.final_error_m, p.diagnostics.steps
+        )));
+    }
+    let rollout: Vec<Vec<f64>> = p.rollout.iter().map(|f| f.q_rad.clone()).collect();
+    if let Some(k) = first_collision(model, &rollout)? {
+        return Ok(Some(format!("the policy's rollout collides at step {k}")));
     }
     Ok(None)
 }
@@ -417,17 +417,10 @@ pub fn plan_in_scene(
                 }
             };
             let reason = match plan::plan_in_with(policy, request, scene, &rule) {
-                Ok(p) => match usable_policy_plan(&model, policy, request, scene, p, &rule)? {
+                Ok(p) => match finish_policy_plan(
+                    &model, policy, request, scene, p, &rule, &limits, options,
+                )? {
                     Ok(p) => {
-                        let p = match options.policy_timing {
-                            PolicyTiming::Tcp => p,
-                            PolicyTiming::Joint => {
-                                retime_in_joint_space(&model, p, &limits, &options.timing)?
-                            }
-                            PolicyTiming::Simplified => {
-                                simplify_policy_path(&model, p, &limits, options)?
-                            }
-                        };
                         let joints: Vec<Vec<f64>> =
                             p.joints.iter().map(|s| s.q_rad.clone()).collect();
                         let mut ws = model.workspace();
@@ -638,27 +631,60 @@ fn retime_in_joint_space(
     Ok(p)
 }
 
-/// [`PolicyTiming::Simplified`]: the policy plan `p`'s rollout simplified and smoothed as
-/// RRT-Connect's path is, then timed (see there); the rollout and the raw TCP path stay, the
-/// samples, their TCP path, its G1 and the durations are the new path's.
+/// The policy's plan `p` checked and finished by [`SceneOptions::policy_timing`], or why it
+/// cannot be used. Under [`PolicyTiming::Simplified`] a free rollout is simplified first and
+/// the NURBS trajectory is checked (and used, TCP-timed) only when that fails.
+#[allow(clippy::too_many_arguments)]
+fn finish_policy_plan(
+    model: &CollisionModel,
+    policy: &Policy,
+    request: &PlanRequest,
+    scene: &Scene,
+    p: Plan,
+    rule: &RolloutRule,
+    limits: &JointLimits,
+    options: &SceneOptions,
+) -> Result<Result<Plan, String>, ScenePlanError> {
+    let p = match options.policy_timing {
+        PolicyTiming::Simplified if check_rollout(model, &p)?.is_none() => {
+            match simplify_policy_path(model, p, limits, options)? {
+                Ok(simplified) => return Ok(Ok(simplified)),
+                Err(p) => p,
+            }
+        }
+        _ => p,
+    };
+    Ok(
+        match usable_policy_plan(model, policy, request, scene, p, rule)? {
+            Ok(p) if options.policy_timing == PolicyTiming::Joint => {
+                Ok(retime_in_joint_space(model, p, limits, &options.timing)?)
+            }
+            other => other,
+        },
+    )
+}
+
+/// [`PolicyTiming::Simplified`]: the policy plan `p`'s rollout (free) simplified and smoothed
+/// as RRT-Connect's path is, then timed (see there); the rollout and the raw TCP path stay, the
+/// samples, their TCP path, its G1 and the durations are the new path's. `Err(p)` when a step
+/// refuses the path or the timed samples still touch the scene.
 fn simplify_policy_path(
     model: &CollisionModel,
     p: Plan,
     limits: &JointLimits,
     options: &SceneOptions,
-) -> Result<Plan, ScenePlanError> {
+) -> Result<Result<Plan, Plan>, ScenePlanError> {
     let mut path: Vec<Vec<f64>> = p.rollout.iter().map(|f| f.q_rad.clone()).collect();
     if let Some(end) = p.joints.last() {
         path.push(end.q_rad.clone());
     }
     let mut ws = model.workspace();
-    // A path a step refuses keeps its TCP timing, which passed every check.
     let Ok(simplified) = motion::simplify_path(model, &mut ws, &path, "policy", &options.motion)
     else {
-        return Ok(p);
+        return Ok(Err(p));
     };
     let Ok(Some(traj)) = time_checked(model, &simplified.path_rad, limits, &options.timing) else {
-        return Ok(p);
+        return Ok(Err(p));
     };
     let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(model.robot(), &traj)?;
     let mut p = p;
@@ -675,7 +701,7 @@ fn simplify_policy_path(
     p.diagnostics.g1_smoothed = g1_variation(&smoothed);
     p.tcp_path = tcp_path;
     p.joints = joints;
-    Ok(p)
+    Ok(Ok(p))
 }
 
 /// The TCP samples (velocity `J(q) q̇`, acceleration its central difference), the joint
