@@ -272,7 +272,11 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     assert_clean_failure(&bad_planner, &out, "expected \"auto\"");
     let mut bad_timing = plan_args(&PAPER_START, &PAPER_TARGET, o);
     bad_timing.extend(["--policy-timing", "fast"]);
-    assert_clean_failure(&bad_timing, &out, "expected \"tcp\" or \"joint\"");
+    assert_clean_failure(
+        &bad_timing,
+        &out,
+        "expected \"tcp\", \"joint\" or \"simplified\"",
+    );
     let mut no_attempt = plan_args(&PAPER_START, &PAPER_TARGET, o);
     no_attempt.extend(["--policy-attempts", "0"]);
     assert_clean_failure(&no_attempt, &out, "--policy-attempts: at least 1");

@@ -482,7 +482,8 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
             range_rad: args.range,
             lazy: !args.eager_edges,
             restart_iterations: args.restart_iterations,
-            dynamic_domain: (args.domain_radius > 0.0).then(|| {
+            // Anything but 0 is a domain (a negative or NaN radius is refused by the planner).
+            dynamic_domain: (args.domain_radius != 0.0).then(|| {
                 let d = motion::rrt_connect::DynamicDomain::default();
                 motion::rrt_connect::DynamicDomain {
                     radius_rad: args.domain_radius,

@@ -120,7 +120,7 @@ pub struct PlanArgs {
     /// time-optimally under the joint limits, as RRT-Connect's is, and checked again; faster,
     /// the TCP speed limit no longer holds) or `simplified` (the rollout simplified and its
     /// corners rounded exactly as RRT-Connect's path, then timed as `joint`; the smoothest and
-    /// fastest trajectories, about 10 ms more planning).
+    /// fastest trajectories, a few ms more planning).
     #[arg(long, default_value = "tcp")]
     pub policy_timing: String,
     #[command(flatten)]

@@ -29,7 +29,9 @@
 //!
 //! The policy's path is timed under the request's TCP limits (the paper's pipeline), or, with
 //! [`SceneOptions::policy_timing`] = [`PolicyTiming::Joint`], again time-optimally under the
-//! joint limits as RRT-Connect's is, and its samples checked again.
+//! joint limits as RRT-Connect's is, and its samples checked again; with
+//! [`PolicyTiming::Simplified`] its rollout is first simplified and corner-rounded as
+//! RRT-Connect's path is.
 //!
 //! The collision model is the simulator's (the table, with the base and first link allowed on
 //! it, and the task's own box obstacles) plus every obstacle of the scene.
@@ -106,8 +108,12 @@ pub enum PolicyTiming {
     /// target; every segment checked) simplified and smoothed exactly as RRT-Connect's path is
     /// ([`motion::simplify_path`] with [`SceneOptions::motion`]: vertex reduction, shortcuts,
     /// corner rounding), then timed as under [`PolicyTiming::Joint`] and checked again. The
-    /// paper's NURBS curve is not used; both planners' paths get the same smoothing. Where a
-    /// step refuses the path or the timed samples still touch, the TCP-timed plan is returned.
+    /// paper's NURBS curve is not used; both planners' paths get the same smoothing. Where the
+    /// last step to the target is not free, the validation rejects its own path, the timing's
+    /// solver fails or the timed samples still touch, the checked TCP-timed plan is returned;
+    /// bad motion or timing options are errors. Held-out, this makes the policy's paths turn
+    /// 1.45–2.6× less in all than RRT-Connect's, at a few ms more planning (BENCHMARKS, "The
+    /// policy's path smoothed as RRT-Connect's").
     Simplified,
 }
 
@@ -143,7 +149,8 @@ pub struct SceneOptions {
     /// 0.01 rad of the checked polyline).
     pub timing: TimingOptions,
     /// Joint limits of the RRT-Connect trajectory, and of the policy's under
-    /// [`PolicyTiming::Joint`] (`None`: [`JointLimits::from_robot`]).
+    /// [`PolicyTiming::Joint`] and [`PolicyTiming::Simplified`] (`None`:
+    /// [`JointLimits::from_robot`]).
     pub joint_limits: Option<JointLimits>,
     /// Rollouts of the policy before its plan is given up (default 4; 0 counts as 1): the first
     /// as the policy acts (given up once the arm has stood still for [`GIVE_UP_STILL_STEPS`]
@@ -626,6 +633,8 @@ fn retime_in_joint_space(
         .sum();
     p.diagnostics.duration_s = traj.duration_s;
     p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
+    // Time-optimal under the joint limits: never slowed down afterwards.
+    p.diagnostics.slowdowns = 0;
     p.tcp_path = tcp_path;
     p.joints = joints;
     Ok(p)
@@ -675,16 +684,33 @@ fn simplify_policy_path(
     options: &SceneOptions,
 ) -> Result<Result<Plan, Plan>, ScenePlanError> {
     let mut path: Vec<Vec<f64>> = p.rollout.iter().map(|f| f.q_rad.clone()).collect();
-    if let Some(end) = p.joints.last() {
+    let mut ws = model.workspace();
+    if let (Some(end), Some(last)) = (p.joints.last(), path.last()) {
+        // The rollout is checked; its last step to the plan's end (at the target) is not.
+        if !motion::segment_free(model, &mut ws, last, &end.q_rad)? {
+            return Ok(Err(p));
+        }
         path.push(end.q_rad.clone());
     }
-    let mut ws = model.workspace();
-    let Ok(simplified) = motion::simplify_path(model, &mut ws, &path, "policy", &options.motion)
-    else {
-        return Ok(Err(p));
+    // The clearance is measured on the timed trajectory by the caller.
+    let motion_options = MotionOptions {
+        measure_clearance: false,
+        ..options.motion
     };
-    let Ok(Some(traj)) = time_checked(model, &simplified.path_rad, limits, &options.timing) else {
-        return Ok(Err(p));
+    let simplified = match motion::simplify_path(model, &mut ws, &path, "policy", &motion_options) {
+        Ok(s) => s,
+        // The validation rejected its own simplified path (a bug of the certification; the
+        // RRT-Connect branch plans again instead): the checked TCP-timed plan.
+        Err(MotionError::Internal(_)) => return Ok(Err(p)),
+        Err(e) => return Err(e.into()),
+    };
+    let traj = match time_checked(model, &simplified.path_rad, limits, &options.timing) {
+        Ok(Some(t)) => t,
+        // Still touching when pulled close to the path, or the solver failed: the checked
+        // TCP-timed plan.
+        Ok(None) | Err(ScenePlanError::Timing(TimingError::Solver(_))) => return Ok(Err(p)),
+        // Bad limits or timing options: the caller's.
+        Err(e) => return Err(e),
     };
     let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(model.robot(), &traj)?;
     let mut p = p;
@@ -694,6 +720,8 @@ fn simplify_policy_path(
         .sum();
     p.diagnostics.duration_s = traj.duration_s;
     p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
+    // Time-optimal under the joint limits: never slowed down afterwards.
+    p.diagnostics.slowdowns = 0;
     let smoothed: Vec<Vector3<f64>> = tcp_path
         .iter()
         .map(|s| Vector3::from(s.position_m))

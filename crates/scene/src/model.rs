@@ -409,7 +409,8 @@ impl StaticObstacle {
     }
 }
 
-/// Per-call scratch of the queries: create one with [`CollisionModel::workspace`] per thread.
+/// Scratch of the queries, and the hint `safe_step` leaves for the next call: create one with
+/// [`CollisionModel::workspace`] per thread.
 #[derive(Debug, Clone)]
 pub struct CollisionWorkspace {
     /// Chain link frames of the placed configuration (`[R | t]`, rows first).
@@ -442,9 +443,13 @@ pub struct CollisionWorkspace {
     /// with closed-form bounds report their lower bound without asking parry, the others a
     /// shortened parry distance.
     lower_bounds_only: bool,
-    /// The link–obstacle pair that limited the last [`CollisionModel::safe_step`]: tested
-    /// first by the next one, whose culls it tightens (consecutive steps along a segment are
-    /// usually limited by the same pair). A hint only: the step does not depend on it.
+    /// The link–obstacle pair that limited the last [`CollisionModel::safe_step`] (or touched):
+    /// tested first by the next one, whose culls it tightens (consecutive steps along a segment
+    /// are usually limited by the same pair). A hint: where every pair's value is at least its
+    /// cull bounds — exact sphere distances, every pair of a spherized robot — the step does not
+    /// depend on it. A refined cylinder bound or a shortened parry distance can lie below a
+    /// cull bound; then the order the pairs are visited in can change the step's last digits
+    /// (it stays conservative, and a fixed sequence of queries gives the same steps).
     step_hint: Option<(usize, usize)>,
 }
 
@@ -1662,22 +1667,27 @@ impl CollisionModel {
         };
         let mut best = f64::INFINITY;
         // The pair that limited the last step first (`step_hint`): `best` is then near its
-        // final value from the start and culls the other pairs sooner. The minimum over the
-        // pairs is the same in any order.
-        let hint = ws
-            .step_hint
-            .filter(|&(l, o)| l < self.links.len() && o < self.obstacles.len());
+        // final value from the start and culls the other pairs sooner. Any order gives a
+        // conservative step (a culled pair's bound exceeds the limit); where every pair's value
+        // is at least its cull bounds (exact sphere distances: a spherized robot), the same
+        // step (see `CollisionWorkspace::step_hint`).
+        // Only a pair that moves (`sl > 0`) is taken first; the loop skips it then, and tests
+        // every other pair (a hinted pair that does not move included, against the padding).
+        let hint = ws.step_hint.filter(|&(l, o)| {
+            l < self.links.len()
+                && o < self.obstacles.len()
+                && !(self.obstacles[o].support && self.links[l].support_exempt)
+                && ws.sweep[self.links[l].chain_link] > 0.0
+        });
         let mut limiting = None;
         if let Some((l, o)) = hint {
             let sl = ws.sweep[self.links[l].chain_link];
-            if !(self.obstacles[o].support && self.links[l].support_exempt) && sl > 0.0 {
-                let d = self.link_obstacle_distance(ws, l, o, f64::INFINITY);
-                if d <= pad {
-                    return Ok(0.0);
-                }
-                best = (d - pad) / sl;
-                limiting = hint;
+            let d = self.link_obstacle_distance(ws, l, o, f64::INFINITY);
+            if d <= pad {
+                return Ok(0.0);
             }
+            best = (d - pad) / sl;
+            limiting = hint;
         }
         for l in 0..self.links.len() {
             let sl = ws.sweep[self.links[l].chain_link];

@@ -619,6 +619,24 @@ fn safe_steps_do_not_depend_on_the_previous_query() {
         }
         assert!(positive > 100, "{positive} positive steps");
     }
+    // A configuration in contact gets 0 whatever the workspace saw before, also for motions
+    // that do not move the touching link (the hint is then that pair, which does not move).
+    let model = panda_model(&cage);
+    let robot = model.robot().clone();
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    let mut ws = model.workspace();
+    let mut contacts = 0;
+    while contacts < 20 {
+        let q: Vec<f64> = (0..7).map(|i| rng.random_range(lo[i]..hi[i])).collect();
+        if model.is_valid(&mut ws, &q).unwrap() {
+            continue;
+        }
+        contacts += 1;
+        assert_eq!(model.safe_step(&mut ws, &q, &[1.0; 7]).unwrap(), 0.0);
+        for dq in [[0.0; 7], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]] {
+            assert_eq!(model.safe_step(&mut ws, &q, &dq).unwrap(), 0.0, "dq {dq:?}");
+        }
+    }
 }
 
 /// `min_distance_below(q, cap)` is `min(min_distance(q), cap)`: on the Panda's spheres in a

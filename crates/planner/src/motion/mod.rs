@@ -292,7 +292,7 @@ fn check_budget(options: &MotionOptions) -> Result<(), MotionError> {
     if let Some(s) = &options.smooth {
         s.validate()?;
     }
-    Ok(())
+    options.planner.validate()
 }
 
 /// Seeds of the pipeline's random streams, one per step.
@@ -370,6 +370,7 @@ pub fn motion_plan_with(
     let planning_time_s = t0.elapsed().as_secs_f64();
     finish(
         &mut sp,
+        start,
         raw,
         &goals,
         Found {
@@ -388,16 +389,15 @@ struct Found {
     stats: SearchStats,
 }
 
-/// Steps 4–6 of [`motion_plan`] on a free `raw` path from the start (its first waypoint) to
-/// one of `goals`.
+/// Steps 4–6 of [`motion_plan`] on a free `raw` path from `start` to one of `goals`.
 fn finish(
     sp: &mut checker::Space<'_>,
+    start: &[f64],
     raw: Vec<Vec<f64>>,
     goals: &[Vec<f64>],
     found: Found,
     options: &MotionOptions,
 ) -> Result<MotionPlan, MotionError> {
-    let start = raw[0].clone();
     let model = sp.model;
     // 4–5. Simplification and smoothing.
     let t1 = Instant::now();
@@ -422,7 +422,7 @@ fn finish(
 
     // 6. Validation.
     let t2 = Instant::now();
-    if path.first() != Some(&start) {
+    if path.first().map(Vec::as_slice) != Some(start) {
         return Err(MotionError::Internal(
             "the path does not begin at the start".into(),
         ));
@@ -497,6 +497,7 @@ pub fn simplify_path(
     let goals = [last.clone()];
     finish(
         &mut sp,
+        first,
         path.to_vec(),
         &goals,
         Found {

@@ -24,8 +24,8 @@
 //!
 //! On the 105 MotionBenchMaker problems (seed 0) the two together cut the collision queries of
 //! the searches from 327k to 78k and their instructions from 3.28 G to 1.24 G; balance alone
-//! does most of it (125k queries), the dynamic domain alone little (367k, with strict turns).
-//! See BENCHMARKS.
+//! does most of it (125k queries), while the dynamic domain alone, with strict turns, makes it
+//! worse (367k). See BENCHMARKS.
 //!
 //! **Lazy edges** ([`RrtConnect::lazy`], the default). While the trees grow, an edge gets only
 //! the coarse contact tests of the segment check (its end and configurations at most 10 cm of
@@ -72,8 +72,9 @@ pub struct RrtConnect {
     /// `false` certifies every edge as it is added.
     pub lazy: bool,
     /// Base `b` of the Luby restarts (see the module docs), iterations (default 8,000, chosen
-    /// on the SCR3 held-out problems against 1,000, 3,000 and 16,000; most problems need far
-    /// fewer and never restart); 0: never restart.
+    /// on the SCR3 held-out problems against 1,000, 3,000 and 16,000 with the plain search —
+    /// before the dynamic domain, whose dropped samples count as iterations, and not tuned
+    /// again since; most problems need far fewer and never restart); 0: never restart.
     pub restart_iterations: u64,
     /// Dynamic-domain sampling (see the module docs); `None`: plain uniform sampling.
     pub dynamic_domain: Option<DynamicDomain>,
@@ -91,6 +92,32 @@ impl Default for RrtConnect {
             dynamic_domain: Some(DynamicDomain::default()),
             balance: true,
         }
+    }
+}
+
+impl RrtConnect {
+    /// Checks the parameters: `range_rad` finite and `> 0`; a dynamic domain with
+    /// `0 < min_radius_rad ≤ radius_rad < ∞` and `0 ≤ alpha < 1`.
+    pub fn validate(&self) -> Result<(), MotionError> {
+        if !(self.range_rad.is_finite() && self.range_rad > 0.0) {
+            return Err(MotionError::InvalidInput(format!(
+                "range_rad must be finite and > 0, got {}",
+                self.range_rad
+            )));
+        }
+        if let Some(dd) = &self.dynamic_domain {
+            let ok = dd.radius_rad.is_finite()
+                && dd.min_radius_rad > 0.0
+                && dd.min_radius_rad <= dd.radius_rad
+                && (0.0..1.0).contains(&dd.alpha);
+            if !ok {
+                return Err(MotionError::InvalidInput(format!(
+                    "dynamic domain: need 0 < min_radius_rad <= radius_rad < inf and \
+                     0 <= alpha < 1, got {dd:?}"
+                )));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -488,24 +515,7 @@ impl MotionPlanner for RrtConnect {
         budget: &Budget,
         seed: u64,
     ) -> Result<(Vec<Vec<f64>>, SearchStats), MotionError> {
-        if !(self.range_rad.is_finite() && self.range_rad > 0.0) {
-            return Err(MotionError::InvalidInput(format!(
-                "range_rad must be finite and > 0, got {}",
-                self.range_rad
-            )));
-        }
-        if let Some(dd) = &self.dynamic_domain {
-            let ok = dd.radius_rad.is_finite()
-                && dd.min_radius_rad > 0.0
-                && dd.min_radius_rad <= dd.radius_rad
-                && (0.0..1.0).contains(&dd.alpha);
-            if !ok {
-                return Err(MotionError::InvalidInput(format!(
-                    "dynamic domain: need 0 < min_radius_rad <= radius_rad < inf and \
-                     0 <= alpha < 1, got {dd:?}"
-                )));
-            }
-        }
+        self.validate()?;
         let t0 = Instant::now();
         let dof = model.dof();
         let robot = model.robot();
