@@ -11,7 +11,7 @@
 //! 3. **connects** tree B to that new node: repeated extensions until it is reached (a path)
 //!    or a motion collides,
 //! 4. swaps the trees — unless **balance** ([`RrtConnect::balance`], the default) keeps a tree
-//!    with fewer than half of the other's nodes growing: the tree trapped in a narrow region
+//!    with fewer than half of the other's live nodes (those not cut) growing: the tree trapped in a narrow region
 //!    (a start inside a cage or a shelf cell) gets the samples, not the one spreading through
 //!    free space.
 //!
@@ -202,6 +202,8 @@ struct Tree {
     alive: Vec<bool>,
     /// The dynamic-domain radius of each node, rad (`∞`: unbounded).
     radius: Vec<f64>,
+    /// Nodes still in the tree (what the balance compares).
+    live: usize,
 }
 
 impl Tree {
@@ -215,6 +217,7 @@ impl Tree {
         self.certified.clear();
         self.alive.clear();
         self.radius.clear();
+        self.live = 0;
     }
 
     fn new(dof: usize) -> Self {
@@ -226,16 +229,19 @@ impl Tree {
             certified: Vec::with_capacity(1024),
             alive: Vec::with_capacity(1024),
             radius: Vec::with_capacity(1024),
+            live: 0,
         }
     }
 
     /// Removes node `k` and every node below it.
     fn cut(&mut self, k: usize) {
+        self.live -= usize::from(self.alive[k]);
         self.alive[k] = false;
         for i in k + 1..self.len() {
             let p = self.parent[i];
-            if p != NO_PARENT && !self.alive[p as usize] {
+            if p != NO_PARENT && !self.alive[p as usize] && self.alive[i] {
                 self.alive[i] = false;
+                self.live -= 1;
             }
         }
     }
@@ -267,6 +273,7 @@ impl Tree {
         self.certified.push(certified);
         self.alive.push(true);
         self.radius.push(f64::INFINITY);
+        self.live += 1;
         self.parent.len() - 1
     }
 
@@ -589,7 +596,7 @@ impl MotionPlanner for RrtConnect {
             }
             // The trees take turns, except that one with less than half of the other's
             // nodes grows again.
-            if !(self.balance && 2 * a.len() < b.len()) {
+            if !(self.balance && 2 * a.live < b.live) {
                 std::mem::swap(&mut a, &mut b);
                 a_is_start = !a_is_start;
             }
@@ -676,6 +683,9 @@ mod tests {
         assert_eq!(t.nearest(&[2.1]), 2);
         t.cut(1);
         assert_eq!(t.alive, [true, false, false, true, false, false]);
+        assert_eq!(t.live, 2, "the live count follows the cut");
+        t.cut(2); // already dead: nothing changes
+        assert_eq!(t.live, 2);
         assert_eq!(t.nearest(&[2.1]), 0);
         assert_eq!(t.nearest(&[-0.9]), 3);
     }
