@@ -248,7 +248,7 @@ fn a_pose_goal_is_reached_by_a_collision_free_ik_solution() {
 /// (uniform sampling, the trees in strict turns) on the first five cage problems, seeds 0 and
 /// 1: every problem solved by both with a path free when re-checked at 0.005 rad, samples
 /// dropped by the domain, and less than half of the plain search's collision queries in all
-/// (11.8k against 87k and 12.8k against 50k when this was written).
+/// (11.8k against 87k and 12.7k against 50k when this was written).
 #[test]
 fn dynamic_domain_and_balance_solve_the_cage_with_fewer_collision_queries() {
     let plain_planner = motion::RrtConnect {
