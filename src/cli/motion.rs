@@ -495,6 +495,11 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
         },
         ..MotionOptions::default()
     };
+    // Bad search parameters are the command's fault, not each problem's.
+    plan_options
+        .planner
+        .validate()
+        .map_err(|e| CliError::Argument(format!("--range / --domain-radius: {e}")))?;
     // Per family: (problems, solvable, solved, planning times, simplification times, rechecks failed).
     type Family = (usize, usize, usize, Vec<f64>, Vec<f64>, usize);
     let mut families: Vec<(String, Family)> = Vec::new();
