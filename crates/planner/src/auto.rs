@@ -625,8 +625,17 @@ fn retime_in_joint_space(
     let Ok(Some(traj)) = time_checked(model, &path, limits, timing) else {
         return Ok(p);
     };
-    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(model.robot(), &traj)?;
-    let mut p = p;
+    retimed(model.robot(), p, &traj)
+}
+
+/// `p` with the samples of the joint trajectory `traj`: its joint and TCP samples, their path
+/// length, its duration and largest joint speed (the rollout and the raw TCP path stay).
+fn retimed(
+    robot: &m2acd_kinematics::Robot,
+    mut p: Plan,
+    traj: &JointTrajectory,
+) -> Result<Plan, ScenePlanError> {
+    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(robot, traj)?;
     p.diagnostics.path_length_m = tcp_path
         .windows(2)
         .map(|w| (Vector3::from(w[1].position_m) - Vector3::from(w[0].position_m)).norm())
@@ -697,13 +706,15 @@ fn simplify_policy_path(
         measure_clearance: false,
         ..options.motion
     };
-    let simplified = match motion::simplify_path(model, &mut ws, &path, "policy", &motion_options) {
-        Ok(s) => s,
-        // The validation rejected its own simplified path (a bug of the certification; the
-        // RRT-Connect branch plans again instead): the checked TCP-timed plan.
-        Err(MotionError::Internal(_)) => return Ok(Err(p)),
-        Err(e) => return Err(e.into()),
-    };
+    // The rollout's steps are checked (`check_rollout`) and its last step just above.
+    let simplified =
+        match motion::simplify_checked_path(model, &mut ws, &path, "policy", &motion_options) {
+            Ok(s) => s,
+            // The validation rejected its own simplified path (a bug of the certification; the
+            // RRT-Connect branch plans again instead): the checked TCP-timed plan.
+            Err(MotionError::Internal(_)) => return Ok(Err(p)),
+            Err(e) => return Err(e.into()),
+        };
     let traj = match time_checked(model, &simplified.path_rad, limits, &options.timing) {
         Ok(Some(t)) => t,
         // Still touching when pulled close to the path, or the solver failed: the checked
@@ -712,23 +723,13 @@ fn simplify_policy_path(
         // Bad limits or timing options: the caller's.
         Err(e) => return Err(e),
     };
-    let (tcp_path, joints, max_joint_speed_rad_s) = samples_of(model.robot(), &traj)?;
-    let mut p = p;
-    p.diagnostics.path_length_m = tcp_path
-        .windows(2)
-        .map(|w| (Vector3::from(w[1].position_m) - Vector3::from(w[0].position_m)).norm())
-        .sum();
-    p.diagnostics.duration_s = traj.duration_s;
-    p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
-    // Time-optimal under the joint limits: never slowed down afterwards.
-    p.diagnostics.slowdowns = 0;
-    let smoothed: Vec<Vector3<f64>> = tcp_path
+    let mut p = retimed(model.robot(), p, &traj)?;
+    let smoothed: Vec<Vector3<f64>> = p
+        .tcp_path
         .iter()
         .map(|s| Vector3::from(s.position_m))
         .collect();
     p.diagnostics.g1_smoothed = g1_variation(&smoothed);
-    p.tcp_path = tcp_path;
-    p.joints = joints;
     Ok(Ok(p))
 }
 

@@ -512,6 +512,23 @@ fn restarts_reset_the_search_deterministically_and_change_nothing_below_the_base
     assert_eq!(restarted, 1, "shelf 45 needs more than the base");
 }
 
+/// Every joint of `plan`'s samples within its velocity limit (`JointLimits::from_robot`, 1 %
+/// for the discretisation), by finite differences of consecutive samples.
+fn assert_within_velocity_limits(model: &CollisionModel, plan: &Plan, name: &str) {
+    let v_max = m2acd_planner::timing::JointLimits::from_robot(model.robot()).max_velocity_rad_s;
+    for w in plan.joints.windows(2) {
+        let dt = w[1].time_s - w[0].time_s;
+        assert!(dt > 0.0);
+        for (j, v) in v_max.iter().enumerate() {
+            let speed = (w[1].q_rad[j] - w[0].q_rad[j]).abs() / dt;
+            assert!(
+                speed <= v * 1.01,
+                "{name}, joint {j}: {speed} rad/s over {v}"
+            );
+        }
+    }
+}
+
 /// `PolicyTiming::Joint`: the same rollout and path, timed again under the joint limits — the
 /// velocity limits hold (finite differences of the samples), the trajectory is free when
 /// re-checked densely, it ends where the TCP-timed one ends, and it is shorter in time (the
@@ -519,7 +536,6 @@ fn restarts_reset_the_search_deterministically_and_change_nothing_below_the_base
 #[test]
 fn joint_timing_of_the_policy_path_keeps_the_joint_limits_and_is_faster() {
     use m2acd_planner::auto::PolicyTiming;
-    use m2acd_planner::timing::JointLimits;
     use m2acd_sim::families::TEST_SEED_OFFSET;
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
 
@@ -564,15 +580,7 @@ fn joint_timing_of_the_policy_path_keeps_the_joint_limits_and_is_faster() {
             "the same end"
         );
         assert!(end_error_m(&b.plan, p.target_m) < 0.011);
-        let v_max = JointLimits::from_robot(model.robot()).max_velocity_rad_s;
-        for w in b.plan.joints.windows(2) {
-            let dt = w[1].time_s - w[0].time_s;
-            assert!(dt > 0.0);
-            for (j, v) in v_max.iter().enumerate() {
-                let speed = (w[1].q_rad[j] - w[0].q_rad[j]).abs() / dt;
-                assert!(speed <= v * 1.01, "joint {j}: {speed} rad/s over {v}");
-            }
-        }
+        assert_within_velocity_limits(&model, &b.plan, &format!("{} {k}", family.name()));
         assert!(
             b.plan.diagnostics.duration_s < a.plan.diagnostics.duration_s,
             "{} {k}: {} s re-timed against {} s",
@@ -618,7 +626,6 @@ fn turning_rad(points: &[[f64; 3]]) -> f64 {
 #[test]
 fn simplified_policy_paths_turn_less_than_the_nurbs_curve_and_are_shorter_than_rrt_connect() {
     use m2acd_planner::auto::PolicyTiming;
-    use m2acd_planner::timing::JointLimits;
     use m2acd_sim::families::TEST_SEED_OFFSET;
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
 
@@ -663,18 +670,7 @@ fn simplified_policy_paths_turn_less_than_the_nurbs_curve_and_are_shorter_than_r
             b.plan.joints.last().unwrap().q_rad,
             "{name}: the same end"
         );
-        let v_max = JointLimits::from_robot(model.robot()).max_velocity_rad_s;
-        for w in b.plan.joints.windows(2) {
-            let dt = w[1].time_s - w[0].time_s;
-            assert!(dt > 0.0);
-            for (j, v) in v_max.iter().enumerate() {
-                let speed = (w[1].q_rad[j] - w[0].q_rad[j]).abs() / dt;
-                assert!(
-                    speed <= v * 1.01,
-                    "{name}, joint {j}: {speed} rad/s over {v}"
-                );
-            }
-        }
+        assert_within_velocity_limits(&model, &b.plan, &name);
         let positions =
             |p: &Plan| -> Vec<[f64; 3]> { p.tcp_path.iter().map(|s| s.position_m).collect() };
         let length = |p: &[[f64; 3]]| -> f64 {

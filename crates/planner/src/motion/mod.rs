@@ -474,6 +474,29 @@ pub fn simplify_path(
     planner: &'static str,
     options: &MotionOptions,
 ) -> Result<MotionPlan, MotionError> {
+    simplify_with(model, ws, path, planner, options, true)
+}
+
+/// [`simplify_path`] of a path whose segments the caller has checked with the segment check
+/// already (the policy's rollout): they are not checked again before the simplification.
+pub(crate) fn simplify_checked_path(
+    model: &CollisionModel,
+    ws: &mut CollisionWorkspace,
+    path: &[Vec<f64>],
+    planner: &'static str,
+    options: &MotionOptions,
+) -> Result<MotionPlan, MotionError> {
+    simplify_with(model, ws, path, planner, options, false)
+}
+
+fn simplify_with(
+    model: &CollisionModel,
+    ws: &mut CollisionWorkspace,
+    path: &[Vec<f64>],
+    planner: &'static str,
+    options: &MotionOptions,
+    check_segments: bool,
+) -> Result<MotionPlan, MotionError> {
     check_budget(options)?;
     let (Some(first), Some(last)) = (path.first(), path.last()) else {
         return Err(MotionError::InvalidInput("the path is empty".into()));
@@ -482,16 +505,18 @@ pub fn simplify_path(
         check_joints(model, q, "path waypoint")?;
     }
     let mut sp = checker::Space::new(model, ws);
-    if !model.is_valid(sp.ws, first)? {
-        return Err(MotionError::InvalidInput(
-            "the path's first waypoint is in collision".into(),
-        ));
-    }
-    for (k, w) in path.windows(2).enumerate() {
-        if !sp.free(&w[0], &w[1])? {
-            return Err(MotionError::InvalidInput(format!(
-                "segment {k} of the given path is not free"
-            )));
+    if check_segments {
+        if !model.is_valid(sp.ws, first)? {
+            return Err(MotionError::InvalidInput(
+                "the path's first waypoint is in collision".into(),
+            ));
+        }
+        for (k, w) in path.windows(2).enumerate() {
+            if !sp.free(&w[0], &w[1])? {
+                return Err(MotionError::InvalidInput(format!(
+                    "segment {k} of the given path is not free"
+                )));
+            }
         }
     }
     let goals = [last.clone()];

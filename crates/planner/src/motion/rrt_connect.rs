@@ -375,13 +375,8 @@ impl Search<'_> {
         near: Option<usize>,
     ) -> Result<Extend, MotionError> {
         let near = near.unwrap_or_else(|| tree.nearest(target));
+        let dist = tree.distance(near, target);
         let q_near = tree.node(near);
-        let dist = q_near
-            .iter()
-            .zip(target)
-            .map(|(a, b)| (b - a) * (b - a))
-            .sum::<f64>()
-            .sqrt();
         let reached = dist <= self.range_rad;
         if reached {
             self.q_new.copy_from_slice(target);
