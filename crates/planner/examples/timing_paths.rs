@@ -42,6 +42,7 @@ fn main() {
     let limits = JointLimits {
         max_velocity_rad_s: floats(&input["max_velocity_rad_s"]),
         max_acceleration_rad_s2: floats(&input["max_acceleration_rad_s2"]),
+        max_jerk_rad_s3: None,
     };
     let options = TimingOptions {
         grid_intervals: input["grid_intervals"].as_u64().unwrap_or(1000) as usize,

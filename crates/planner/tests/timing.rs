@@ -213,6 +213,7 @@ fn bang_bang_when_the_speed_limit_is_not_reached() {
     let limits = JointLimits {
         max_velocity_rad_s: vec![10.0, 10.0],
         max_acceleration_rad_s2: vec![2.0, 4.0],
+        max_jerk_rad_s3: None,
     };
     let traj = time_optimal(
         &[vec![0.0, 0.0], vec![1.0, 0.0]],
@@ -537,7 +538,197 @@ fn awkward_but_valid_paths_are_timed() {
     let one = JointLimits {
         max_velocity_rad_s: vec![1.0],
         max_acceleration_rad_s2: vec![1.0],
+        max_jerk_rad_s3: None,
     };
     let traj = time_optimal(&[vec![0.0], vec![1.0], vec![0.5]], &one, &options).unwrap();
     assert!(traj.duration_s > 2.0);
+}
+
+/// Fastest rest-to-rest move over `h` under speed `v`, acceleration `a` and jerk `j` limits:
+/// the seven-phase double-S profile (Biagiotti & Melchiorri, *Trajectory Planning for Automatic
+/// Machines and Robots*, 2008, §3.4).
+fn double_s(h: f64, v: f64, a: f64, j: f64) -> f64 {
+    // Acceleration phase to full speed: jerk-limited ramps, with or without a constant part.
+    let (tj, ta) = if v * j >= a * a {
+        (a / j, a / j + v / a)
+    } else {
+        ((v / j).sqrt(), 2.0 * (v / j).sqrt())
+    };
+    if h >= v * ta {
+        return h / v + ta;
+    }
+    // Full speed is not reached.
+    if h >= 2.0 * a.powi(3) / (j * j) {
+        let tj = a / j;
+        let ta = tj / 2.0 + ((tj / 2.0).powi(2) + h / a).sqrt();
+        2.0 * ta
+    } else {
+        let _ = tj;
+        4.0 * (h / (2.0 * j)).cbrt()
+    }
+}
+
+/// Largest `|6 · third divided difference| / J_j` of the samples: the divided difference over
+/// four samples is a weighted mean of `q⃛ / 6` (its Peano kernel, a B-spline, is ≥ 0), so it
+/// cannot exceed the continuous maximum.
+fn finite_difference_jerk_ratio(traj: &JointTrajectory, max_jerk: &[f64]) -> f64 {
+    let (t, q) = (&traj.time_s, &traj.q_rad);
+    let mut worst: f64 = 0.0;
+    for k in 0..t.len().saturating_sub(3) {
+        if (0..3).any(|i| t[k + i + 1] - t[k + i] < 1e-3) {
+            continue;
+        }
+        for (j, jm) in max_jerk.iter().enumerate() {
+            let d1: Vec<f64> = (0..3)
+                .map(|i| (q[k + i + 1][j] - q[k + i][j]) / (t[k + i + 1] - t[k + i]))
+                .collect();
+            let d2: Vec<f64> = (0..2)
+                .map(|i| (d1[i + 1] - d1[i]) / (t[k + i + 2] - t[k + i]))
+                .collect();
+            let d3 = (d2[1] - d2[0]) / (t[k + 3] - t[k]);
+            worst = worst.max((6.0 * d3).abs() / jm);
+        }
+    }
+    worst
+}
+
+#[test]
+fn jerk_limited_straight_moves_match_the_double_s_profile() {
+    // (distance rad, v, a, j): cruise with a constant-acceleration phase, cruise with
+    // jerk-only ramps (a not reached), no cruise, and a move too short for full acceleration.
+    for (h, v, a, j) in [
+        (2.0, 1.0, 2.0, 10.0),
+        (2.0, 1.0, 4.0, 4.0),
+        (0.3, 2.0, 2.0, 10.0),
+        (0.05, 2.0, 2.0, 10.0),
+    ] {
+        // The second joint moves a tenth as far under ten times the limits: joint 0 rules.
+        let limits = JointLimits {
+            max_velocity_rad_s: vec![v, 10.0 * v],
+            max_acceleration_rad_s2: vec![a, 10.0 * a],
+            max_jerk_rad_s3: Some(vec![j, 10.0 * j]),
+        };
+        let path = [vec![0.0, 0.0], vec![h, 0.1 * h]];
+        let reference = double_s(h, v, a, j);
+        let options = TimingOptions::default();
+        let traj = time_optimal(&path, &limits, &options).unwrap();
+        let excess = traj.duration_s / reference - 1.0;
+        assert!(
+            (-1e-9..0.01).contains(&excess),
+            "h {h} v {v} a {a} j {j}: {} s against the double-S {reference} s",
+            traj.duration_s
+        );
+        check_sampling(&traj, options.period_s);
+        let (rv, ra) = finite_difference_ratios(&traj, &limits);
+        let rj = finite_difference_jerk_ratio(&traj, &[j, 10.0 * j]);
+        assert!(
+            rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
+            "{rv} {ra} {rj}"
+        );
+        // The reported jerk is the samples' own: a weighted mean of it over four samples is
+        // the divided difference (equal where the jerk is constant over them).
+        let qddd = traj.qddd_rad_s3.as_ref().expect("jerk-limited");
+        let peak = qddd.iter().map(|r| r[0].abs()).fold(0.0, f64::max);
+        assert!(
+            peak <= j * (1.0 + 1e-6) && peak >= 0.9 * j,
+            "peak jerk {peak} of {j}"
+        );
+        // Without the jerk limit the same move is faster (the trapezoid).
+        let free = time_optimal(
+            &path,
+            &JointLimits {
+                max_jerk_rad_s3: None,
+                ..limits.clone()
+            },
+            &options,
+        )
+        .unwrap();
+        assert!(free.duration_s < traj.duration_s && free.qddd_rad_s3.is_none());
+    }
+}
+
+#[test]
+fn jerk_limited_random_panda_paths_keep_every_limit() {
+    let base = panda_limits();
+    // Five times the acceleration limits (full acceleration in 0.2 s).
+    let jerk: Vec<f64> = base
+        .max_acceleration_rad_s2
+        .iter()
+        .map(|a| 5.0 * a)
+        .collect();
+    let limits = base.clone().with_max_jerk(jerk.clone());
+    let options = TimingOptions {
+        polyline_tolerance_rad: Some(0.05),
+        ..TimingOptions::default()
+    };
+    for seed in 0..3u64 {
+        let path = random_path(seed, 5);
+        let traj = time_optimal(&path, &limits, &options).unwrap();
+        check_sampling(&traj, options.period_s);
+        assert_eq!(&traj.q_rad[0], &path[0]);
+        assert_eq!(traj.q_rad.last().unwrap(), path.last().unwrap());
+        // Every limit, recomputed from the positions alone.
+        let (rv, ra) = finite_difference_ratios(&traj, &limits);
+        let rj = finite_difference_jerk_ratio(&traj, &jerk);
+        assert!(
+            rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
+            "seed {seed}: {rv} {ra} {rj}"
+        );
+        // ... and the reported jerk at every sample.
+        for row in traj.qddd_rad_s3.as_ref().unwrap() {
+            for (q, jm) in row.iter().zip(&jerk) {
+                assert!(
+                    q.abs() <= jm * (1.0 + 1e-6),
+                    "seed {seed}: jerk {q} of {jm}"
+                );
+            }
+        }
+        assert!(traj.max_deviation_from_polyline_rad <= 0.05 + 1e-12);
+        // Without the jerk limit: faster, and far above the limit somewhere.
+        let free = time_optimal(&path, &base, &options).unwrap();
+        assert!(free.duration_s < traj.duration_s, "seed {seed}");
+        assert!(
+            finite_difference_jerk_ratio(&free, &jerk) > 3.0,
+            "seed {seed}"
+        );
+        // Bit for bit again.
+        assert_eq!(time_optimal(&path, &limits, &options).unwrap(), traj);
+    }
+}
+
+#[test]
+fn bad_jerk_limits_are_input_errors() {
+    let path = [vec![0.0, 0.0], vec![1.0, 1.0]];
+    let limits = |jerk: Vec<f64>| JointLimits {
+        max_velocity_rad_s: vec![1.0, 1.0],
+        max_acceleration_rad_s2: vec![1.0, 1.0],
+        max_jerk_rad_s3: Some(jerk),
+    };
+    let options = TimingOptions::default();
+    assert!(matches!(
+        time_optimal(&path, &limits(vec![1.0]), &options),
+        Err(TimingError::WrongDof {
+            got: 1,
+            expected: 2,
+            ..
+        })
+    ));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            time_optimal(&path, &limits(vec![1.0, bad]), &options),
+            Err(TimingError::InvalidLimit {
+                what: "max_jerk_rad_s3",
+                joint: 1,
+                ..
+            })
+        ));
+    }
+    let coarse = TimingOptions {
+        jerk_grid_intervals: 4,
+        ..TimingOptions::default()
+    };
+    assert!(matches!(
+        time_optimal(&path, &limits(vec![1.0, 1.0]), &coarse),
+        Err(TimingError::InvalidOption(_))
+    ));
 }

@@ -67,6 +67,7 @@
 //!
 //! Everything is deterministic: the same input gives bit-identical output.
 
+pub mod jerk;
 mod spline;
 
 use copp::robot::Robot as CoppRobot;
@@ -101,6 +102,11 @@ pub struct JointLimits {
     pub max_velocity_rad_s: Vec<f64>,
     /// `a_j`, rad/s² (m/s²).
     pub max_acceleration_rad_s2: Vec<f64>,
+    /// `J_j`, rad/s³ (m/s³): `Some` makes [`time_optimal`] limit the jerk as well
+    /// (`|q⃛_j| ≤ J_j`, the [`jerk`] module: a conic programme, about 10–100× the time of the
+    /// second-order timing). `None` (default): velocity and acceleration only, and the
+    /// acceleration switches at once where the limits change which joint is active.
+    pub max_jerk_rad_s3: Option<Vec<f64>>,
 }
 
 impl JointLimits {
@@ -122,12 +128,19 @@ impl JointLimits {
         JointLimits {
             max_velocity_rad_s: v,
             max_acceleration_rad_s2: a,
+            max_jerk_rad_s3: None,
         }
     }
 
     /// The same limits with other acceleration limits, rad/s².
     pub fn with_max_acceleration(mut self, max_acceleration_rad_s2: Vec<f64>) -> JointLimits {
         self.max_acceleration_rad_s2 = max_acceleration_rad_s2;
+        self
+    }
+
+    /// The same limits with jerk limits, rad/s³.
+    pub fn with_max_jerk(mut self, max_jerk_rad_s3: Vec<f64>) -> JointLimits {
+        self.max_jerk_rad_s3 = Some(max_jerk_rad_s3);
         self
     }
 
@@ -161,6 +174,16 @@ pub struct TimingOptions {
     /// are +0.14 % mean, +0.30 % max against toppra's). The rounds stop early once every limit
     /// holds.
     pub refine_rounds: usize,
+    /// Grid intervals of the jerk-limited timing (default 150), used instead of
+    /// [`TimingOptions::grid_intervals`] when [`JointLimits::max_jerk_rad_s3`] is set: the
+    /// conic programme costs far more per interval than TOPP-RA.
+    pub jerk_grid_intervals: usize,
+    /// Convex programmes solved for the jerk-limited timing (default 3; 0 counts as 1): the
+    /// jerk rows linearised at the TOPP-RA profile, then at the previous solution. On random
+    /// Panda paths the second is 1–5 % faster than the first and a third changes < 0.1 %; on
+    /// short straight moves the third brings the duration from within 2 % to within 1 % of
+    /// the analytic double-S optimum.
+    pub jerk_rounds: usize,
 }
 
 impl Default for TimingOptions {
@@ -170,6 +193,8 @@ impl Default for TimingOptions {
             grid_intervals: 1000,
             polyline_tolerance_rad: None,
             refine_rounds: 0,
+            jerk_grid_intervals: 150,
+            jerk_rounds: 3,
         }
     }
 }
@@ -190,6 +215,10 @@ pub struct JointTrajectory {
     /// Joint accelerations `q''(s) ṡ² + q'(s) s̈`, rad/s² (`s̈` is piecewise constant, the
     /// value of the grid interval the sample falls in; at the end, the last interval's).
     pub qdd_rad_s2: Vec<Vec<f64>>,
+    /// Joint jerks `q''' ṡ³ + 3 q'' ṡ s̈ + q' s⃛`, rad/s³, when the timing limited them
+    /// ([`JointLimits::max_jerk_rad_s3`]); `None` otherwise (the jerk of the second-order
+    /// timing is unbounded where `s̈` switches).
+    pub qddd_rad_s3: Option<Vec<Vec<f64>>>,
     /// Total time `T`, s; 0 for a path that does not move.
     pub duration_s: f64,
     /// The spline's knot parameters `s_k` (cumulative chord length, rad).
@@ -240,7 +269,7 @@ pub enum TimingError {
     /// A velocity or acceleration limit is not finite and positive.
     #[error("{what}[{joint}] = {value} is not a finite positive limit")]
     InvalidLimit {
-        /// `"max_velocity_rad_s"` or `"max_acceleration_rad_s2"`.
+        /// `"max_velocity_rad_s"`, `"max_acceleration_rad_s2"` or `"max_jerk_rad_s3"`.
         what: &'static str,
         /// Joint index.
         joint: usize,
@@ -289,6 +318,10 @@ pub fn time_optimal(
             q_rad: vec![poly[0].clone()],
             qd_rad_s: vec![vec![0.0; dof]],
             qdd_rad_s2: vec![vec![0.0; dof]],
+            qddd_rad_s3: limits
+                .max_jerk_rad_s3
+                .as_ref()
+                .map(|_| vec![vec![0.0; dof]]),
             duration_s: 0.0,
             knots_s: vec![0.0],
             knots_rad: poly,
@@ -303,12 +336,17 @@ pub fn time_optimal(
     let (spline, piece_segment) = fit_path(&poly, options.polyline_tolerance_rad)?;
 
     // 3. The grid: every knot, each piece cut into equal intervals.
+    let grid_intervals = if limits.max_jerk_rad_s3.is_some() {
+        options.jerk_grid_intervals
+    } else {
+        options.grid_intervals
+    };
     let length = spline.length();
     let mut grid_s = vec![0.0];
     let mut interval_piece = Vec::new();
     for k in 0..spline.pieces() {
         let (s0, s1) = (spline.s[k], spline.s[k + 1]);
-        let n = ((options.grid_intervals as f64 * (s1 - s0) / length).ceil() as usize).max(4);
+        let n = ((grid_intervals as f64 * (s1 - s0) / length).ceil() as usize).max(4);
         for i in 1..=n {
             grid_s.push(if i == n {
                 s1
@@ -405,6 +443,33 @@ pub fn time_optimal(
     };
     let robot = problem.robot;
     ROBOT_CACHE.with(|c| *c.borrow_mut() = Some(robot));
+    if let Some(j_max) = &limits.max_jerk_rad_s3 {
+        // 5'. The jerk-limited profile from the TOPP-RA one, and its samples.
+        let profile = jerk::solve(
+            &spline,
+            &grid_s,
+            &interval_piece,
+            &q_g,
+            &d1_g,
+            &d2_g,
+            &x,
+            v_max,
+            a_max,
+            j_max,
+            options.jerk_rounds,
+        )?;
+        return jerk_limited_samples(
+            &spline,
+            &piece_segment,
+            &poly,
+            grid_s,
+            &interval_piece,
+            profile,
+            limits,
+            j_max,
+            options,
+        );
+    }
     let mut t = vec![0.0; n_grid];
     for i in 0..n_grid - 1 {
         let denom = x[i].sqrt() + x[i + 1].sqrt();
@@ -480,7 +545,36 @@ pub fn time_optimal(
     *traj_qd.last_mut().expect("two samples") = vec![0.0; dof];
 
     // 7. Deviation from the polyline: spline pieces, grid points, samples.
-    let mut deviation = spline_deviation(&spline, &piece_segment, &poly, 16);
+    let deviation = path_deviation(&spline, &piece_segment, &poly, &grid_s, &interval_piece)
+        .max(sample_deviation);
+
+    Ok(JointTrajectory {
+        time_s: times,
+        q_rad: traj_q,
+        qd_rad_s: traj_qd,
+        qdd_rad_s2: traj_qdd,
+        qddd_rad_s3: None,
+        duration_s: duration,
+        knots_s: spline.s.clone(),
+        knots_rad: spline.q.clone(),
+        grid_s,
+        grid_sd_squared: x,
+        limit_stretch: stretch,
+        max_deviation_from_polyline_rad: deviation,
+    })
+}
+
+/// Largest distance of the spline from the polyline at 16 points per piece and at every grid
+/// point, each compared with the segment its piece spans.
+fn path_deviation(
+    spline: &CubicSpline,
+    piece_segment: &[usize],
+    poly: &[Vec<f64>],
+    grid_s: &[f64],
+    interval_piece: &[usize],
+) -> f64 {
+    let mut q = vec![0.0; spline.dof()];
+    let mut deviation = spline_deviation(spline, piece_segment, poly, 16);
     for (i, &s) in grid_s.iter().enumerate() {
         let k = interval_piece[i.min(interval_piece.len() - 1)];
         spline.position_on_piece(k, s, &mut q);
@@ -490,18 +584,106 @@ pub fn time_optimal(
             &poly[piece_segment[k] + 1],
         ));
     }
-    deviation = deviation.max(sample_deviation);
+    deviation
+}
 
+/// Steps 6 and 7 for a jerk-limited profile: the stretch `ρ` from the sampled check of the
+/// [`jerk`] module, the samples every period in the stretched clock, and the deviation.
+#[allow(clippy::too_many_arguments)]
+fn jerk_limited_samples(
+    spline: &CubicSpline,
+    piece_segment: &[usize],
+    poly: &[Vec<f64>],
+    grid_s: Vec<f64>,
+    interval_piece: &[usize],
+    profile: jerk::Profile,
+    limits: &JointLimits,
+    j_max: &[f64],
+    options: &TimingOptions,
+) -> Result<JointTrajectory, TimingError> {
+    let dof = limits.dof();
+    let ratio = jerk::peak_ratio(
+        spline,
+        interval_piece,
+        &profile,
+        &limits.max_velocity_rad_s,
+        &limits.max_acceleration_rad_s2,
+        j_max,
+    );
+    let solver_duration = profile.duration_s();
+    if !(ratio.is_finite() && solver_duration.is_finite() && solver_duration > 0.0) {
+        return Err(TimingError::Solver(format!(
+            "jerk-limited timing: duration {solver_duration} s, limit ratio {ratio}"
+        )));
+    }
+    let stretch = ratio.max(1.0);
+    let duration = solver_duration * stretch;
+    let mut times: Vec<f64> = Vec::new();
+    let mut k = 0usize;
+    while (k as f64) * options.period_s < duration - 1e-9 {
+        times.push(k as f64 * options.period_s);
+        k += 1;
+    }
+    // Interior samples in the solver's clock; s(t) from copp's own inverse map.
+    let tau: Vec<f64> = times[1..]
+        .iter()
+        .map(|t| (t / stretch).min(solver_duration))
+        .collect();
+    let mut s_of_t = vec![0.0];
+    s_of_t.extend(profile.positions(&tau)?);
+    s_of_t.push(spline.length());
+    times.push(duration);
+    let n_intervals = grid_s.len() - 1;
+    let mut q = vec![0.0; dof];
+    let (mut qd, mut qdd, mut qddd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+    let (mut traj_q, mut traj_qd, mut traj_qdd, mut traj_qddd) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut seg = 0usize;
+    let mut sample_deviation: f64 = 0.0;
+    for &s in &s_of_t {
+        let s = s.clamp(0.0, spline.length());
+        while seg + 1 < n_intervals && grid_s[seg + 1] <= s {
+            seg += 1;
+        }
+        let piece = interval_piece[seg];
+        let (sd, sdd, sddd) = profile.state(seg, s);
+        let state = (sd / stretch, sdd / stretch.powi(2), sddd / stretch.powi(3));
+        jerk::joint_derivatives(
+            spline,
+            piece,
+            s,
+            state,
+            &mut q,
+            [&mut qd, &mut qdd, &mut qddd],
+        );
+        let seg_k = piece_segment[piece];
+        sample_deviation =
+            sample_deviation.max(segment_distance(&q, &poly[seg_k], &poly[seg_k + 1]));
+        traj_q.push(q.clone());
+        traj_qd.push(qd.clone());
+        traj_qdd.push(qdd.clone());
+        traj_qddd.push(qddd.clone());
+    }
+    // At rest at both ends, exactly.
+    traj_q[0] = poly[0].clone();
+    *traj_q.last_mut().expect("two samples") = poly.last().expect("two waypoints").clone();
+    for v in [&mut traj_qd, &mut traj_qdd] {
+        v[0] = vec![0.0; dof];
+        *v.last_mut().expect("two samples") = vec![0.0; dof];
+    }
+    let deviation =
+        path_deviation(spline, piece_segment, poly, &grid_s, interval_piece).max(sample_deviation);
     Ok(JointTrajectory {
         time_s: times,
         q_rad: traj_q,
         qd_rad_s: traj_qd,
         qdd_rad_s2: traj_qdd,
+        qddd_rad_s3: Some(traj_qddd),
         duration_s: duration,
         knots_s: spline.s.clone(),
         knots_rad: spline.q.clone(),
         grid_s,
-        grid_sd_squared: x,
+        grid_sd_squared: profile.a,
         limit_stretch: stretch,
         max_deviation_from_polyline_rad: deviation,
     })
@@ -521,16 +703,27 @@ fn validate(
             "the limits are for 0 joints".into(),
         ));
     }
-    if limits.max_acceleration_rad_s2.len() != dof {
-        return Err(TimingError::WrongDof {
-            what: "max_acceleration_rad_s2".into(),
-            got: limits.max_acceleration_rad_s2.len(),
-            expected: dof,
-        });
+    let no_jerk = Vec::new();
+    let jerk = limits.max_jerk_rad_s3.as_ref().unwrap_or(&no_jerk);
+    for (what, got) in [
+        (
+            "max_acceleration_rad_s2",
+            limits.max_acceleration_rad_s2.len(),
+        ),
+        ("max_jerk_rad_s3", jerk.len()),
+    ] {
+        if got != dof && !(what == "max_jerk_rad_s3" && limits.max_jerk_rad_s3.is_none()) {
+            return Err(TimingError::WrongDof {
+                what: what.into(),
+                got,
+                expected: dof,
+            });
+        }
     }
     for (what, values) in [
         ("max_velocity_rad_s", &limits.max_velocity_rad_s),
         ("max_acceleration_rad_s2", &limits.max_acceleration_rad_s2),
+        ("max_jerk_rad_s3", jerk),
     ] {
         for (joint, &value) in values.iter().enumerate() {
             if !(value.is_finite() && value > 0.0) {
@@ -564,6 +757,12 @@ fn validate(
     }
     if options.grid_intervals == 0 {
         return Err(TimingError::InvalidOption("grid_intervals = 0".into()));
+    }
+    if limits.max_jerk_rad_s3.is_some() && options.jerk_grid_intervals < 8 {
+        return Err(TimingError::InvalidOption(format!(
+            "jerk_grid_intervals = {} (at least 8)",
+            options.jerk_grid_intervals
+        )));
     }
     if let Some(tol) = options.polyline_tolerance_rad {
         if !(tol.is_finite() && tol > 0.0) {

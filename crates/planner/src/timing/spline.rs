@@ -114,6 +114,11 @@ impl CubicSpline {
         }
     }
 
+    /// `q'''_j` of one joint on piece `i` (constant on a piece; it jumps at the knots).
+    pub fn third_on_piece(&self, i: usize, j: usize) -> f64 {
+        6.0 * self.coef[i * self.dof() + j][3]
+    }
+
     /// `q'_j(s)` of one joint on piece `i`.
     pub fn slope_on_piece(&self, i: usize, j: usize, s: f64) -> f64 {
         let t = s - self.s[i];

@@ -1,0 +1,317 @@
+//! Jerk-limited time-optimal parametrisation (TOPP3) by copp's second-order-cone programme
+//! (`topp3_socp`, Clarabel), started from the TOPP-RA solution of the same grid.
+//!
+//! # The problem
+//!
+//! On the grid `s_0 … s_N` of [`super::time_optimal`], with the state `a = ṡ²` and `b = s̈`
+//! at every station, the joint jerk is
+//!
+//! ```text
+//! q⃛_j = q'''_j(s) ṡ³ + 3 q''_j(s) ṡ s̈ + q'_j(s) s⃛,
+//! ```
+//!
+//! and `|q⃛_j| ≤ J_j` is added to the velocity and acceleration rows. copp holds
+//! `c = s⃛ / ṡ = db/ds` constant on an interval (so `b` is linear and `a` quadratic in `s`:
+//! `a_{k+1} = a_k + (b_k + b_{k+1}) Δ_k`), and a constant `s⃛` on the first and last
+//! interval, where the motion starts and ends at rest (`a = b = 0`). The jerk rows are not
+//! convex in `a`; copp linearises them around a reference profile, which is the TOPP-RA
+//! solution `a_ref` (the fastest profile without a jerk limit); `a ≤ a_ref` is imposed too.
+//! The linearisation is an inner approximation, so a solution satisfies the rows it was
+//! given (Wang et al., *Int. J. Mach. Tools Manuf.* 215, 2026).
+//!
+//! # Between the stations
+//!
+//! As for the second-order timing, the rows hold at the stations only. The continuous
+//! trajectory is evaluated on every interval at [`CHECK_POINTS`] evenly spaced points (ends
+//! included, each on the interval's own spline piece, so both sides of a knot are seen) and
+//! the time is stretched by `ρ = max(1, |q̇_j|/v_j, √(|q̈_j|/a_j), ∛(|q⃛_j|/J_j))` (`q⃛ → q⃛/ρ³`
+//! under `t → ρ t`). Unlike the second-order check this one is sampled, not exact.
+
+use copp::robot::Robot as CoppRobot;
+use copp::solver::topp3_socp::{
+    s_to_t_topp3, t_to_s_topp3, topp3_socp, ClarabelOptionsBuilder, LinearizationModeTopp3,
+    Topp3ProblemBuilder,
+};
+use copp::InterpolationMode;
+use nalgebra::DMatrix;
+
+use super::spline::CubicSpline;
+use super::TimingError;
+
+/// Points per grid interval (ends included) at which the continuous trajectory is checked
+/// against the limits after the solve.
+pub const CHECK_POINTS: usize = 5;
+
+/// A solved third-order profile on the grid.
+pub(super) struct Profile {
+    /// The grid `s_k`.
+    pub s: Vec<f64>,
+    /// `a_k = ṡ²` at the stations.
+    pub a: Vec<f64>,
+    /// `b_k = s̈` at the stations.
+    pub b: Vec<f64>,
+    /// Stationary intervals at the start and the end (constant `s⃛`).
+    pub stationary: (usize, usize),
+    /// Station times `t(s_k)`, s, in the solver's clock.
+    pub t: Vec<f64>,
+}
+
+/// `(ṡ, s̈, s⃛)` of a profile.
+pub(super) type PathState = (f64, f64, f64);
+
+fn solver_error(e: copp::diag::CoppError) -> TimingError {
+    TimingError::Solver(format!("jerk-limited timing: {e}"))
+}
+
+fn constraint_error(e: copp::diag::ConstraintError) -> TimingError {
+    TimingError::Solver(format!("jerk-limited timing: {e}"))
+}
+
+/// Solves TOPP3 on the grid; `a_ref` is the TOPP-RA profile of the same grid and limits.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn solve(
+    spline: &CubicSpline,
+    grid_s: &[f64],
+    interval_piece: &[usize],
+    q: &DMatrix<f64>,
+    d1: &DMatrix<f64>,
+    d2: &DMatrix<f64>,
+    a_ref: &[f64],
+    v_max: &[f64],
+    a_max: &[f64],
+    j_max: &[f64],
+    rounds: usize,
+) -> Result<Profile, TimingError> {
+    let n = grid_s.len();
+    let dof = v_max.len();
+    let d3 = DMatrix::from_fn(dof, n, |j, i| {
+        spline.third_on_piece(interval_piece[i.min(interval_piece.len() - 1)], j)
+    });
+    let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<f64>>();
+    let (v_min, a_min, j_min) = (neg(v_max), neg(a_max), neg(j_max));
+    let mut robot = CoppRobot::with_capacity(dof, 2 * n);
+    robot
+        .with_s(grid_s)
+        .map_err(constraint_error)?
+        .with_q(
+            &q.as_view(),
+            &d1.as_view(),
+            &d2.as_view(),
+            Some(&d3.as_view()),
+            0,
+        )
+        .map_err(constraint_error)?
+        .with_axial_velocity((v_max, n), (v_min.as_slice(), n), 0)
+        .map_err(constraint_error)?
+        .with_axial_acceleration((a_max, n), (a_min.as_slice(), n), 0)
+        .map_err(constraint_error)?
+        .with_axial_jerk((j_max, n), (j_min.as_slice(), n), 0)
+        .map_err(constraint_error)?;
+    // q''' jumps at a knot: the axial rows above use the piece after the station, so a knot
+    // station gets the rows of the piece before it too (q' and q'' are continuous there).
+    for i in 1..n - 1 {
+        let (left, right) = (interval_piece[i - 1], interval_piece[i]);
+        if left == right {
+            continue;
+        }
+        let col = |m: &DMatrix<f64>| DMatrix::from_fn(dof, 1, |j, _| m[(j, i)]);
+        let jerk_a = DMatrix::from_fn(dof, 1, |j, _| spline.third_on_piece(left, j));
+        let jerk_b = col(d2) * 3.0;
+        let jerk_c = col(d1);
+        let jerk_d = DMatrix::<f64>::zeros(dof, 1);
+        for (bound, negative) in [(1.0, false), (-1.0, true)] {
+            let limit = DMatrix::from_fn(dof, 1, |j, _| bound * j_max[j]);
+            robot
+                .constraints
+                .with_constraint_3order(
+                    &jerk_a.as_view(),
+                    &jerk_b.as_view(),
+                    &jerk_c.as_view(),
+                    &jerk_d.as_view(),
+                    &limit.as_view(),
+                    i,
+                    negative,
+                )
+                .map_err(constraint_error)?;
+        }
+    }
+    robot
+        .constraints
+        .amax_substitute(a_ref, 0)
+        .map_err(constraint_error)?;
+    let options = ClarabelOptionsBuilder::new()
+        .allow_almost_solved(true)
+        .build()
+        .map_err(solver_error)?;
+    // Sequential convex programming: the rows linearised at the TOPP-RA profile first, then
+    // at the previous solution (a feasible point of the nonlinear rows, so each round's
+    // solution is feasible and no slower). A round that fails keeps the previous profile.
+    let mut best: Option<(Vec<f64>, Vec<f64>, (usize, usize))> = None;
+    for round in 0..rounds.max(1) {
+        let (a_lin, b_lin) = match &best {
+            Some((a, b, _)) => (a.clone(), Some(b.clone())),
+            None => (a_ref.to_vec(), None),
+        };
+        let mut builder = Topp3ProblemBuilder::new(&mut robot, 0, &a_lin, (0.0, 0.0), (0.0, 0.0));
+        if let Some(b_lin) = &b_lin {
+            builder = builder
+                .with_linearization_mode(LinearizationModeTopp3::GivenFeasibleAdaptive(b_lin));
+        }
+        let solved = builder
+            .build_with_linearization()
+            .and_then(|problem| topp3_socp(&problem, &options));
+        match solved {
+            Ok(profile) => {
+                let (a, b, stationary) = profile.into_parts();
+                if a.len() != n || b.len() != n || a.iter().chain(&b).any(|v| !v.is_finite()) {
+                    return Err(TimingError::Solver(
+                        "jerk-limited timing: the solver returned an invalid profile".into(),
+                    ));
+                }
+                best = Some((a, b, stationary));
+            }
+            Err(e) if round == 0 => return Err(solver_error(e)),
+            Err(_) => break,
+        }
+    }
+    let (a, b, stationary) = best.expect("round 0 solved or returned");
+    let (_, t) = s_to_t_topp3(grid_s, (&a, &b, stationary), 0.0).map_err(solver_error)?;
+    Ok(Profile {
+        s: grid_s.to_vec(),
+        a,
+        b,
+        stationary,
+        t,
+    })
+}
+
+impl Profile {
+    /// Duration in the solver's clock, s.
+    pub fn duration_s(&self) -> f64 {
+        *self.t.last().expect("a grid")
+    }
+
+    /// `s(τ)` at the solver times `tau` (increasing, within `[0, duration]`).
+    pub fn positions(&self, tau: &[f64]) -> Result<Vec<f64>, TimingError> {
+        if tau.is_empty() {
+            return Ok(Vec::new());
+        }
+        let s = t_to_s_topp3(
+            &self.s,
+            (&self.a, &self.b, self.stationary),
+            &self.t,
+            InterpolationMode::NonUniformTimeGrid(tau),
+        )
+        .map_err(solver_error)?;
+        if s.len() != tau.len() || s.iter().any(|v| !v.is_finite()) {
+            return Err(TimingError::Solver(
+                "jerk-limited timing: s(t) outside the profile".into(),
+            ));
+        }
+        Ok(s)
+    }
+
+    /// `(ṡ, s̈, s⃛)` at `s` on interval `k` (`s_k ≤ s ≤ s_{k+1}`), by copp's model of the
+    /// interval: constant `s⃛` in the stationary blocks at the ends, constant `db/ds`
+    /// elsewhere, anchored where copp anchors it.
+    pub fn state(&self, k: usize, s: f64) -> PathState {
+        let n = self.s.len() - 1;
+        let (head, tail) = self.stationary;
+        if k < head {
+            // s − s_0 = K t³ from rest, K fixed by the block's end (copp's `d3u_over_6`).
+            let (s0, sh) = (self.s[0], self.s[head]);
+            let ah = self.a[head];
+            let kk = ah.sqrt() * ah / (27.0 * (sh - s0).powi(2));
+            let t = ((s - s0).max(0.0) / kk).cbrt();
+            return (3.0 * kk * t * t, 6.0 * kk * t, 6.0 * kk);
+        }
+        if k >= n - tail {
+            let (st, sf) = (self.s[n - tail], self.s[n]);
+            let at = self.a[n - tail];
+            let kk = at.sqrt() * at / (27.0 * (sf - st).powi(2));
+            let tau = ((sf - s).max(0.0) / kk).cbrt();
+            return (3.0 * kk * tau * tau, -6.0 * kk * tau, 6.0 * kk);
+        }
+        let h = self.s[k + 1] - self.s[k];
+        let c = (self.b[k + 1] - self.b[k]) / h;
+        let last_ordinary = k + 1 == n - tail;
+        let right = self.a[k] > 0.0 && (self.a[k + 1] == 0.0 || last_ordinary);
+        let (a, b) = if right {
+            let r = self.s[k + 1] - s;
+            (
+                self.a[k + 1] - 2.0 * self.b[k + 1] * r + c * r * r,
+                self.b[k + 1] - c * r,
+            )
+        } else {
+            let r = s - self.s[k];
+            (
+                self.a[k] + 2.0 * self.b[k] * r + c * r * r,
+                self.b[k] + c * r,
+            )
+        };
+        let sd = a.max(0.0).sqrt();
+        (sd, b, c * sd)
+    }
+}
+
+/// Joint velocity, acceleration and jerk at `s` on spline piece `piece`, for the path state
+/// `(ṡ, s̈, s⃛)`, written into the three slices.
+pub(super) fn joint_derivatives(
+    spline: &CubicSpline,
+    piece: usize,
+    s: f64,
+    state: PathState,
+    q: &mut [f64],
+    out: [&mut [f64]; 3],
+) {
+    let dof = spline.dof();
+    let (sd, sdd, sddd) = state;
+    let mut d1 = vec![0.0; dof];
+    let mut d2 = vec![0.0; dof];
+    spline.eval_on_piece(piece, s, q, &mut d1, &mut d2);
+    let [qd, qdd, qddd] = out;
+    for j in 0..dof {
+        let d3 = spline.third_on_piece(piece, j);
+        qd[j] = d1[j] * sd;
+        qdd[j] = d2[j] * sd * sd + d1[j] * sdd;
+        qddd[j] = d3 * sd * sd * sd + 3.0 * d2[j] * sd * sdd + d1[j] * sddd;
+    }
+}
+
+/// The largest limit ratio `max(|q̇_j|/v_j, √(|q̈_j|/a_j), ∛(|q⃛_j|/J_j))` of the continuous
+/// trajectory, at [`CHECK_POINTS`] points of every interval.
+pub(super) fn peak_ratio(
+    spline: &CubicSpline,
+    interval_piece: &[usize],
+    profile: &Profile,
+    v_max: &[f64],
+    a_max: &[f64],
+    j_max: &[f64],
+) -> f64 {
+    let dof = spline.dof();
+    let mut q = vec![0.0; dof];
+    let (mut qd, mut qdd, mut qddd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+    let mut worst: f64 = 0.0;
+    for (k, &piece) in interval_piece.iter().enumerate() {
+        let (s0, s1) = (profile.s[k], profile.s[k + 1]);
+        for p in 0..CHECK_POINTS {
+            let s = s0 + (s1 - s0) * p as f64 / (CHECK_POINTS - 1) as f64;
+            let state = profile.state(k, s);
+            joint_derivatives(
+                spline,
+                piece,
+                s,
+                state,
+                &mut q,
+                [&mut qd, &mut qdd, &mut qddd],
+            );
+            for j in 0..dof {
+                worst = worst
+                    .max(qd[j].abs() / v_max[j])
+                    .max((qdd[j].abs() / a_max[j]).sqrt())
+                    .max((qddd[j].abs() / j_max[j]).cbrt());
+            }
+        }
+    }
+    worst
+}
