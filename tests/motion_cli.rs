@@ -145,6 +145,79 @@ fn motion_plan_writes_the_path_and_the_trajectory() {
     }
 }
 
+/// The joint trajectory CSV's rows: `time_s`, q (rad), qd (rad/s).
+fn trajectory_rows(out: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(out.join("joint_trajectory.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+/// Largest `|6 · third divided difference|` of the CSV's joint positions, rad/s³, over the
+/// windows whose steps are all ≥ 1 ms: a weighted mean of the jerk (the B-spline Peano kernel
+/// is ≥ 0), so at most its largest magnitude.
+fn largest_jerk(rows: &[Vec<f64>], dof: usize) -> f64 {
+    let mut worst: f64 = 0.0;
+    for w in rows.windows(4) {
+        let t: Vec<f64> = w.iter().map(|r| r[0]).collect();
+        if (0..3).any(|i| t[i + 1] - t[i] < 1e-3) {
+            continue;
+        }
+        for j in 1..=dof {
+            let d1: Vec<f64> = (0..3)
+                .map(|i| (w[i + 1][j] - w[i][j]) / (t[i + 1] - t[i]))
+                .collect();
+            let d2: Vec<f64> = (0..2)
+                .map(|i| (d1[i + 1] - d1[i]) / (t[i + 2] - t[i]))
+                .collect();
+            worst = worst.max((6.0 * (d2[1] - d2[0]) / (t[3] - t[0])).abs());
+        }
+    }
+    worst
+}
+
+#[test]
+fn motion_plan_limits_the_jerk_when_asked() {
+    let dir = scratch("jerk");
+    let (free, limited) = (dir.join("free"), dir.join("limited"));
+    let plan = |out: &Path, extra: &[&str]| -> serde_json::Value {
+        let mut e = vec!["--json", "--seed", "3"];
+        e.extend_from_slice(extra);
+        let o = run_s(&panda_args("bookshelf_small", 1, out, &e));
+        assert!(o.status.success(), "{o:?}");
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let j_free = plan(&free, &[]);
+    let j_limited = plan(&limited, &["--max-jerk", "100"]);
+    // The same path, timed more slowly, and the jerk of the written samples within the limit
+    // where the unlimited timing's is far above it.
+    assert_eq!(j_free["path_length_rad"], j_limited["path_length_rad"]);
+    assert!(j_limited["duration_s"].as_f64().unwrap() > j_free["duration_s"].as_f64().unwrap());
+    let (rows_free, rows_limited) = (trajectory_rows(&free), trajectory_rows(&limited));
+    assert!(
+        largest_jerk(&rows_free, 7) > 300.0,
+        "{}",
+        largest_jerk(&rows_free, 7)
+    );
+    let peak = largest_jerk(&rows_limited, 7);
+    assert!(peak <= 100.0 * (1.0 + 1e-6) && peak > 50.0, "{peak}");
+    // One value per joint is accepted too; a bad list is exit 2 and no file.
+    let per_joint = dir.join("per_joint");
+    let j = plan(&per_joint, &["--max-jerk", "100,100,100,100,100,100,100"]);
+    assert_eq!(j["duration_s"], j_limited["duration_s"]);
+    let bad = dir.join("bad");
+    for (value, needle) in [
+        ("-1", "not a finite positive jerk limit"),
+        ("100,100", "expected 1 value (every joint) or 7"),
+        ("fast", "`fast` is not a number"),
+    ] {
+        let args = panda_args("bookshelf_small", 1, &bad, &["--max-jerk", value]);
+        assert_fails(&args, 2, needle, &bad);
+    }
+}
+
 #[test]
 fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
     let dir = scratch("bad");

@@ -368,3 +368,77 @@ fn plan_scene_policy_timing_joint_and_simplified_are_faster_and_keep_the_joint_l
         }
     }
 }
+
+/// `plan --scene … --max-jerk J` through the binary: the policy's simplified plan and
+/// RRT-Connect's, timed under the jerk limit, keep it in the written samples (by third divided
+/// differences) and last longer than without it; with the TCP timing the flag is refused.
+#[test]
+fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
+    let dir = scratch("max-jerk");
+    let file = dir.join("table_pick0.json");
+    generate_held_out("table_pick", 0, &file);
+    let plan = |extra: &[&str], out: &str| -> serde_json::Value {
+        let out = dir.join(out);
+        let mut args = vec![
+            "plan",
+            "--scene",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let largest_jerk = |out: &str| -> f64 {
+        let rows = trajectory_rows(&dir.join(out).join("joint_trajectory.csv"));
+        let mut worst: f64 = 0.0;
+        for w in rows.windows(4) {
+            let t: Vec<f64> = w.iter().map(|r| r[0]).collect();
+            if (0..3).any(|i| t[i + 1] - t[i] < 1e-3) {
+                continue;
+            }
+            for j in 1..=7 {
+                let d1: Vec<f64> = (0..3)
+                    .map(|i| (w[i + 1][j] - w[i][j]) / (t[i + 1] - t[i]))
+                    .collect();
+                let d2: Vec<f64> = (0..2)
+                    .map(|i| (d1[i + 1] - d1[i]) / (t[i + 2] - t[i]))
+                    .collect();
+                worst = worst.max((6.0 * (d2[1] - d2[0]) / (t[3] - t[0])).abs());
+            }
+        }
+        worst
+    };
+    for (name, extra) in [
+        (
+            "policy",
+            ["--planner", "policy", "--policy-timing", "simplified"],
+        ),
+        ("rrt", ["--planner", "rrt-connect", "--seed", "0"]),
+    ] {
+        let free = plan(&extra, &format!("{name}-free"));
+        let mut limited_args = extra.to_vec();
+        limited_args.extend_from_slice(&["--max-jerk", "30"]);
+        let limited = plan(&limited_args, &format!("{name}-limited"));
+        assert_eq!(free["planner"], limited["planner"]);
+        assert!(
+            limited["duration_s"].as_f64().unwrap() > free["duration_s"].as_f64().unwrap(),
+            "{name}"
+        );
+        let (jf, jl) = (
+            largest_jerk(&format!("{name}-free")),
+            largest_jerk(&format!("{name}-limited")),
+        );
+        assert!(jf > 60.0, "{name}: {jf} rad/s³ without the limit");
+        assert!(jl <= 30.0 * (1.0 + 1e-6), "{name}: {jl} rad/s³ over 30");
+    }
+    let refused = plan_policy(&file, &dir.join("refused"), &["--max-jerk", "30"]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&refused.stderr).contains("--policy-timing joint or simplified")
+    );
+    assert!(!dir.join("refused").exists());
+}

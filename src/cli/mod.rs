@@ -99,6 +99,24 @@ pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>, CliError> {
         .collect()
 }
 
+/// Parses `--max-jerk`: one jerk limit for every joint or one per joint (rad/s³), each finite
+/// and positive.
+pub fn parse_max_jerk(text: &str, dof: usize) -> Result<Vec<f64>, CliError> {
+    let v = parse_list(text, "--max-jerk")?;
+    if let Some(bad) = v.iter().find(|j| !(j.is_finite() && **j > 0.0)) {
+        return Err(CliError::Argument(format!(
+            "--max-jerk: {bad} is not a finite positive jerk limit (rad/s³)"
+        )));
+    }
+    match v.len() {
+        1 => Ok(vec![v[0]; dof]),
+        n if n == dof => Ok(v),
+        n => Err(CliError::Argument(format!(
+            "--max-jerk: expected 1 value (every joint) or {dof} (one per joint), got {n}"
+        ))),
+    }
+}
+
 /// Parses a list of exactly `n` numbers.
 pub fn parse_fixed(text: &str, what: &str, n: usize) -> Result<Vec<f64>, CliError> {
     let v = parse_list(text, what)?;

@@ -111,6 +111,11 @@ pub struct MotionPlanArgs {
     /// Search time limit, s.
     #[arg(long, default_value_t = 1.0)]
     pub time_limit: f64,
+    /// Limit the joint jerk too, rad/s³: one value for every joint or one per joint
+    /// (`J1,..,Jn`). The timing then solves a conic programme (TOPP3, tens to hundreds of ms)
+    /// instead of TOPP-RA alone; without it the acceleration switches at once.
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_jerk: Option<String>,
     /// Output directory (`joint_path.csv`: the waypoints, rad; `joint_trajectory.csv`: the
     /// time-optimal trajectory under the joint limits, `time_s`, q (rad), qd (rad/s), every
     /// 16 ms).
@@ -205,7 +210,10 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
     options.goal.position_only = position_only;
     // The motion plan and its time-optimal timing under the joint limits, replanned with the
     // next seeds when a final check rejects the path (`motion_plan_timed`).
-    let limits = JointLimits::from_robot(&robot);
+    let mut limits = JointLimits::from_robot(&robot);
+    if let Some(text) = &args.max_jerk {
+        limits = limits.with_max_jerk(super::parse_max_jerk(text, robot.dof())?);
+    }
     let timing = TimingOptions {
         polyline_tolerance_rad: Some(0.01),
         ..TimingOptions::default()

@@ -8,6 +8,7 @@ use m2acd::plan::{replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLim
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
 use m2acd_planner::auto::{plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions};
+use m2acd_planner::timing::JointLimits;
 use m2acd_scene::{Obstacle, Scene};
 use m2acd_sim::{box_obstacles, TaskConfig};
 
@@ -123,6 +124,12 @@ pub struct PlanArgs {
     /// fastest trajectories, a few ms more planning).
     #[arg(long, default_value = "tcp")]
     pub policy_timing: String,
+    /// Limit the joint jerk of the joint-timed trajectories too (RRT-Connect's, and the
+    /// policy's under `--policy-timing joint|simplified`), rad/s³: one value for every joint
+    /// or one per joint. Planning then solves a conic programme (TOPP3) per timing, tens to
+    /// hundreds of ms.
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_jerk: Option<String>,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -377,6 +384,21 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
     options.motion.budget.time_limit_s = args.time_limit;
     options.policy_attempts = args.policy_attempts;
     options.policy_timing = policy_timing;
+    if let Some(text) = &args.max_jerk {
+        if policy_timing == PolicyTiming::Tcp && planner != PlannerChoice::RrtConnect {
+            return Err(CliError::Argument(
+                "--max-jerk limits the joint-timed trajectories; the policy's plan under \
+                 --policy-timing tcp is timed along the TCP path: add --policy-timing joint or \
+                 simplified, or --planner rrt-connect"
+                    .into(),
+            ));
+        }
+        let task = m2acd_planner::plan::task_for(&policy)?;
+        let robot = task.robot();
+        options.joint_limits = Some(
+            JointLimits::from_robot(robot).with_max_jerk(super::parse_max_jerk(text, robot.dof())?),
+        );
+    }
     let result = plan_in_scene(&policy, &request, &scene, &options)?;
     args.output.report(
         &policy,

@@ -3,7 +3,8 @@
 //! `cargo bench -p m2acd-planner --bench timing`. Panda limits, default options (1,000 grid
 //! intervals, 16 ms samples); paths drawn with ChaCha8 within the Panda joint limits: 10 random
 //! waypoints, and an RRT-like random walk of 30 steps of 0.25 rad. The durations against
-//! toppra's are `benches/compare_timing.py`.
+//! toppra's are `benches/compare_timing.py`. The jerk-limited timing on the same two paths
+//! (jerk limits 5× the acceleration limits) is the group `jerk-limited`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use m2acd_kinematics::Robot;
@@ -63,6 +64,23 @@ fn bench(c: &mut Criterion) {
     c.bench_function("time_optimal random 10 waypoints, polyline 0.02 rad", |b| {
         b.iter(|| time_optimal(black_box(&random), &limits, &tolerant).unwrap())
     });
+    // The jerk-limited timing (TOPP3, default 150 grid intervals and 3 convex programmes),
+    // jerk limits 5× the acceleration limits.
+    let jerk: Vec<f64> = limits
+        .max_acceleration_rad_s2
+        .iter()
+        .map(|a| 5.0 * a)
+        .collect();
+    let jerk_limits = limits.clone().with_max_jerk(jerk);
+    let mut group = c.benchmark_group("jerk-limited");
+    group.sample_size(10);
+    group.bench_function("time_optimal random 10 waypoints, jerk-limited", |b| {
+        b.iter(|| time_optimal(black_box(&random), &jerk_limits, &options).unwrap())
+    });
+    group.bench_function("time_optimal rrt-like 30 waypoints, jerk-limited", |b| {
+        b.iter(|| time_optimal(black_box(&rrt), &jerk_limits, &options).unwrap())
+    });
+    group.finish();
 }
 
 criterion_group!(benches, bench);

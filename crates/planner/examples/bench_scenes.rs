@@ -3,12 +3,14 @@
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
 //! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
-//! [--noise-std S] [--policy-timing joint|simplified] [--plain-rrt-connect] [--why]` (default every family and planner, the
+//! [--noise-std S] [--policy-timing joint|simplified] [--max-jerk J] [--plain-rrt-connect] [--why]` (default every family and planner, the
 //! planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count instructions —,
 //! and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes
 //! problems of the training split instead, for validation; `--policy-attempts`, `--noise-std`
 //! and `--policy-timing` override `SceneOptions`' policy rollouts, their action noise and the
-//! timing of the policy's path; `--plain-rrt-connect` turns RRT-Connect's dynamic domain and
+//! timing of the policy's path; `--max-jerk J` limits every joint's jerk to `J` rad/s³ in the
+//! joint-space timings (RRT-Connect's, the policy's under `joint` and `simplified`);
+//! `--plain-rrt-connect` turns RRT-Connect's dynamic domain and
 //! tree balance off; `--why` prints to stderr why each
 //! unsolved problem failed and which ones a later policy rollout solved)
 //!
@@ -29,8 +31,10 @@
 //! (`shape_per_spacing`: the planners' own `g1_smoothed` are
 //! taken on different samplings — the policy's curve at as many points as the rollout has,
 //! RRT-Connect's 16 ms samples — and do not compare across planners), and of the output joint
-//! trajectory resampled every 0.01 rad of its joint-space length; jerk
-//! is the largest |third difference| of the output joint samples per s³. When both run, a
+//! trajectory resampled every 0.01 rad of its joint-space length; jerk is the third divided
+//! difference of the output joint samples times 6 (`Δ³q / h³` on equal steps; windows with a
+//! step under 1 ms, at the exact end, are left out), its largest magnitude and its RMS over
+//! windows and joints. When both run, a
 //! second table compares the policy and RRT-Connect on the problems both solved. The column
 //! "re-timed in joint space" times each output joint path again as RRT-Connect's is timed
 //! (`timing::time_optimal` under the joint limits, default options; not re-checked against the
@@ -58,19 +62,37 @@ const G1_SPACING_M: f64 = 0.005;
 /// Joint-space arc-length spacing of the joint G1 column, rad.
 const G1_JOINT_SPACING_RAD: f64 = 0.01;
 
-fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
-    let mut worst = 0.0f64;
+/// The joint jerks of the output samples: `6 · q[t_k, …, t_{k+3}]` (the third divided
+/// difference, a weighted mean of `q⃛` over the four samples; `Δ³q / h³` on equal steps),
+/// every joint, over the windows whose steps are all at least 1 ms (the exact end can follow
+/// its sample by less).
+fn jerks(joints: &[m2acd_planner::plan::JointSample]) -> Vec<f64> {
+    let mut out = Vec::new();
     for w in joints.windows(4) {
-        let dt = w[1].time_s - w[0].time_s;
-        if dt <= 0.0 {
+        let t: [f64; 4] = std::array::from_fn(|i| w[i].time_s);
+        if (0..3).any(|i| t[i + 1] - t[i] < 1e-3) {
             continue;
         }
         for j in 0..w[0].q_rad.len() {
-            let d3 = w[3].q_rad[j] - 3.0 * w[2].q_rad[j] + 3.0 * w[1].q_rad[j] - w[0].q_rad[j];
-            worst = worst.max(d3.abs() / dt.powi(3));
+            let d1: [f64; 3] =
+                std::array::from_fn(|i| (w[i + 1].q_rad[j] - w[i].q_rad[j]) / (t[i + 1] - t[i]));
+            let d2: [f64; 2] = std::array::from_fn(|i| (d1[i + 1] - d1[i]) / (t[i + 2] - t[i]));
+            out.push(6.0 * (d2[1] - d2[0]) / (t[3] - t[0]));
         }
     }
-    worst
+    out
+}
+
+/// Largest |jerk| of the output samples ([`jerks`]), rad/s³.
+fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
+    jerks(joints).iter().fold(0.0, |m, j| m.max(j.abs()))
+}
+
+/// Root mean square of the jerks of the output samples over windows and joints ([`jerks`]),
+/// rad/s³.
+fn rms_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
+    let j = jerks(joints);
+    (j.iter().map(|v| v * v).sum::<f64>() / j.len().max(1) as f64).sqrt()
 }
 
 /// A path resampled every `spacing` of arc length along its polyline (the first point, then
@@ -112,8 +134,9 @@ fn shape_per_spacing<const D: usize>(points: &[[f64; D]], spacing: f64) -> (f64,
     )
 }
 
-/// TCP path length m, G1 per 5 mm and total turning rad of one solved problem.
-type Shape = (f64, f64, f64);
+/// TCP path length m, G1 per 5 mm, total turning rad, duration s and RMS jerk rad/s³ of one
+/// solved problem.
+type Shape = (f64, f64, f64, f64, f64);
 
 #[derive(Default)]
 struct Row {
@@ -127,6 +150,7 @@ struct Row {
     /// Problem index → shape of the solved ones.
     by_problem: std::collections::BTreeMap<u64, Shape>,
     jerk: Vec<f64>,
+    rms_jerk: Vec<f64>,
     duration_s: Vec<f64>,
     /// The output joint path re-timed time-optimally under the joint limits (as RRT-Connect's
     /// is), s.
@@ -182,6 +206,9 @@ fn main() {
             v.parse()
                 .expect("--policy-timing: tcp, joint or simplified")
         });
+    // A jerk limit for every joint of the joint-timed trajectories, rad/s³.
+    let max_jerk_limit: Option<f64> =
+        arg("--max-jerk").map(|v| v.parse().expect("--max-jerk: a jerk limit, rad/s³"));
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let joint_limits = JointLimits::from_robot(&m2acd_kinematics::Robot::scr3());
     let mut straight_task =
@@ -192,9 +219,9 @@ fn main() {
     })
     .expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median duration s | median duration s, re-timed in joint space | RRT-Connect replans | by a later policy rollout |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median RMS jerk rad/s³ | median duration s | median duration s, re-timed in joint space | RRT-Connect replans | by a later policy rollout |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut paired = Vec::new();
     for family in Family::ALL {
         if families
@@ -277,6 +304,9 @@ fn main() {
                 if let Some(t) = policy_timing {
                     options.policy_timing = t;
                 }
+                if let Some(j) = max_jerk_limit {
+                    options.joint_limits = Some(joint_limits.clone().with_max_jerk(vec![j; 7]));
+                }
 
                 let t = Instant::now();
                 let result = plan_in_scene(&policy, &request, &p.scene, &options);
@@ -298,7 +328,10 @@ fn main() {
                     let (g1, turning) = shape_per_spacing(&tcp, G1_SPACING_M);
                     row.g1.push(g1);
                     row.turning.push(turning);
-                    row.by_problem.insert(k, (d.path_length_m, g1, turning));
+                    let rms = rms_jerk(&sp.plan.joints);
+                    row.by_problem
+                        .insert(k, (d.path_length_m, g1, turning, d.duration_s, rms));
+                    row.rms_jerk.push(rms);
                     let q: Vec<[f64; 7]> = sp
                         .plan
                         .joints
@@ -348,12 +381,14 @@ fn main() {
                 format!("{:.3} / {:.3}", median(&mut a), median(&mut b))
             };
             paired.push(format!(
-                "| {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 family.name(),
                 both.len(),
                 col(&|m| m.0),
                 col(&|m| m.1),
-                col(&|m| m.2)
+                col(&|m| m.2),
+                col(&|m| m.3),
+                col(&|m| m.4)
             ));
         }
         for (name, mut r) in rows {
@@ -361,7 +396,7 @@ fn main() {
                 continue;
             }
             println!(
-                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.2} | {:.4} | {:.0} | {:.2} | {:.2} | {} | {} |",
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.2} | {:.4} | {:.0} | {:.1} | {:.2} | {:.2} | {} | {} |",
                 family.name(),
                 r.solved,
                 r.tried,
@@ -371,6 +406,7 @@ fn main() {
                 median(&mut r.turning),
                 median(&mut r.g1_joint),
                 median(&mut r.jerk),
+                median(&mut r.rms_jerk),
                 median(&mut r.duration_s),
                 median(&mut r.joint_timed_s),
                 r.replans,
@@ -380,8 +416,8 @@ fn main() {
     }
     if !paired.is_empty() {
         println!();
-        println!("| family | solved by both | median TCP path m, policy / RRT-Connect | median G1 per 5 mm | median TCP turning rad |");
-        println!("|---|---|---|---|---|");
+        println!("| family | solved by both | median TCP path m, policy / RRT-Connect | median G1 per 5 mm | median TCP turning rad | median duration s | median RMS jerk rad/s³ |");
+        println!("|---|---|---|---|---|---|---|");
         for line in paired {
             println!("{line}");
         }

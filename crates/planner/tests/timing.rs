@@ -732,3 +732,56 @@ fn bad_jerk_limits_are_input_errors() {
         Err(TimingError::InvalidOption(_))
     ));
 }
+
+/// A corner rounded by a blend halved many times leaves a few waypoints micro-radians apart;
+/// the jerk-limited timing merges them (`JERK_MERGE_TOLERANCE_RAD`) instead of failing on the
+/// spline's huge third derivative there, and still ends exactly at the last waypoint.
+#[test]
+fn jerk_limited_timing_survives_micro_segments_at_a_corner() {
+    use m2acd_planner::timing::JERK_MERGE_TOLERANCE_RAD;
+    let corner = [0.4, 0.2, -0.1];
+    let mut path = vec![vec![0.0, 0.0, 0.0]];
+    // A micro-arc of five points 5e-7 rad apart turning from +x to +y at the corner.
+    for k in 0..5 {
+        let a = std::f64::consts::FRAC_PI_2 * k as f64 / 4.0;
+        let r = 5e-7 / (std::f64::consts::FRAC_PI_2 / 4.0);
+        path.push(vec![
+            corner[0] + r * a.sin(),
+            corner[1] + r * (1.0 - a.cos()),
+            corner[2],
+        ]);
+    }
+    path.push(vec![0.4, 0.7, -0.1]);
+    path.push(vec![0.4, 0.7, -0.1 + 2e-6]); // the end, closer than the merge tolerance
+    let limits = JointLimits {
+        max_velocity_rad_s: vec![1.5; 3],
+        max_acceleration_rad_s2: vec![3.0; 3],
+        max_jerk_rad_s3: Some(vec![30.0; 3]),
+    };
+    let options = TimingOptions {
+        polyline_tolerance_rad: Some(0.01),
+        ..TimingOptions::default()
+    };
+    let traj = time_optimal(&path, &limits, &options).unwrap();
+    assert_eq!(traj.q_rad.last().unwrap(), path.last().unwrap());
+    assert_eq!(&traj.q_rad[0], &path[0]);
+    let (rv, ra) = finite_difference_ratios(&traj, &limits);
+    let rj = finite_difference_jerk_ratio(&traj, &[30.0; 3]);
+    assert!(
+        rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
+        "{rv} {ra} {rj}"
+    );
+    // Within the polyline tolerance of the merged polyline, itself within the merge
+    // tolerance of the given one.
+    assert!(traj.max_deviation_from_polyline_rad <= 0.01 + 1e-12);
+    assert!(traj.knots_rad.len() < path.len() + 200);
+    for w in traj.knots_rad.windows(2) {
+        let d: f64 = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(d > JERK_MERGE_TOLERANCE_RAD * 0.5, "a knot step of {d} rad");
+    }
+}

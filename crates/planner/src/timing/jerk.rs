@@ -42,14 +42,16 @@ use super::TimingError;
 /// against the limits after the solve.
 pub const CHECK_POINTS: usize = 5;
 
-/// A solved third-order profile on the grid.
+/// A solved third-order profile on the grid, in the normalised parameter `σ = s / L`.
 pub(super) struct Profile {
-    /// The grid `s_k`.
-    pub s: Vec<f64>,
-    /// `a_k = ṡ²` at the stations.
-    pub a: Vec<f64>,
-    /// `b_k = s̈` at the stations.
-    pub b: Vec<f64>,
+    /// The path length `L`.
+    length: f64,
+    /// The grid `σ_k = s_k / L`.
+    s: Vec<f64>,
+    /// `a_k = σ̇²` at the stations.
+    a: Vec<f64>,
+    /// `b_k = σ̈` at the stations.
+    b: Vec<f64>,
     /// Stationary intervals at the start and the end (constant `s⃛`).
     pub stationary: (usize, usize),
     /// Station times `t(s_k)`, s, in the solver's clock.
@@ -84,14 +86,24 @@ pub(super) fn solve(
 ) -> Result<Profile, TimingError> {
     let n = grid_s.len();
     let dof = v_max.len();
+    // The programme is posed on σ = s / L ∈ [0, 1] (q' → q' L, q'' → q'' L², q''' → q''' L³,
+    // a → a / L², b → b / L, the same clock): its numbers are then of the order of the limits
+    // whatever the path's length, which the solver's absolute tolerances need on short moves.
+    let length = grid_s[n - 1];
+    let (l2, l3) = (length * length, length * length * length);
+    let sigma: Vec<f64> = grid_s.iter().map(|s| s / length).collect();
+    let d1 = d1 * length;
+    let d2 = d2 * l2;
     let d3 = DMatrix::from_fn(dof, n, |j, i| {
-        spline.third_on_piece(interval_piece[i.min(interval_piece.len() - 1)], j)
+        spline.third_on_piece(interval_piece[i.min(interval_piece.len() - 1)], j) * l3
     });
+    let a_ref: Vec<f64> = a_ref.iter().map(|a| a / l2).collect();
+    let a_ref = a_ref.as_slice();
     let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<f64>>();
     let (v_min, a_min, j_min) = (neg(v_max), neg(a_max), neg(j_max));
     let mut robot = CoppRobot::with_capacity(dof, 2 * n);
     robot
-        .with_s(grid_s)
+        .with_s(&sigma)
         .map_err(constraint_error)?
         .with_q(
             &q.as_view(),
@@ -115,9 +127,9 @@ pub(super) fn solve(
             continue;
         }
         let col = |m: &DMatrix<f64>| DMatrix::from_fn(dof, 1, |j, _| m[(j, i)]);
-        let jerk_a = DMatrix::from_fn(dof, 1, |j, _| spline.third_on_piece(left, j));
-        let jerk_b = col(d2) * 3.0;
-        let jerk_c = col(d1);
+        let jerk_a = DMatrix::from_fn(dof, 1, |j, _| spline.third_on_piece(left, j) * l3);
+        let jerk_b = col(&d2) * 3.0;
+        let jerk_c = col(&d1);
         let jerk_d = DMatrix::<f64>::zeros(dof, 1);
         for (bound, negative) in [(1.0, false), (-1.0, true)] {
             let limit = DMatrix::from_fn(dof, 1, |j, _| bound * j_max[j]);
@@ -175,9 +187,10 @@ pub(super) fn solve(
         }
     }
     let (a, b, stationary) = best.expect("round 0 solved or returned");
-    let (_, t) = s_to_t_topp3(grid_s, (&a, &b, stationary), 0.0).map_err(solver_error)?;
+    let (_, t) = s_to_t_topp3(&sigma, (&a, &b, stationary), 0.0).map_err(solver_error)?;
     Ok(Profile {
-        s: grid_s.to_vec(),
+        length,
+        s: sigma,
         a,
         b,
         stationary,
@@ -189,6 +202,14 @@ impl Profile {
     /// Duration in the solver's clock, s.
     pub fn duration_s(&self) -> f64 {
         *self.t.last().expect("a grid")
+    }
+
+    /// `ṡ² = L² σ̇²` at the stations.
+    pub fn sd_squared(&self) -> Vec<f64> {
+        self.a
+            .iter()
+            .map(|a| a * self.length * self.length)
+            .collect()
     }
 
     /// `s(τ)` at the solver times `tau` (increasing, within `[0, duration]`).
@@ -208,13 +229,19 @@ impl Profile {
                 "jerk-limited timing: s(t) outside the profile".into(),
             ));
         }
-        Ok(s)
+        Ok(s.iter().map(|x| x * self.length).collect())
     }
 
     /// `(ṡ, s̈, s⃛)` at `s` on interval `k` (`s_k ≤ s ≤ s_{k+1}`), by copp's model of the
     /// interval: constant `s⃛` in the stationary blocks at the ends, constant `db/ds`
     /// elsewhere, anchored where copp anchors it.
     pub fn state(&self, k: usize, s: f64) -> PathState {
+        let (sd, sdd, sddd) = self.state_sigma(k, s / self.length);
+        (sd * self.length, sdd * self.length, sddd * self.length)
+    }
+
+    /// `(σ̇, σ̈, σ⃛)` at `σ` on interval `k`.
+    fn state_sigma(&self, k: usize, s: f64) -> PathState {
         let n = self.s.len() - 1;
         let (head, tail) = self.stationary;
         if k < head {
@@ -293,7 +320,10 @@ pub(super) fn peak_ratio(
     let (mut qd, mut qdd, mut qddd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
     let mut worst: f64 = 0.0;
     for (k, &piece) in interval_piece.iter().enumerate() {
-        let (s0, s1) = (profile.s[k], profile.s[k + 1]);
+        let (s0, s1) = (
+            profile.s[k] * profile.length,
+            profile.s[k + 1] * profile.length,
+        );
         for p in 0..CHECK_POINTS {
             let s = s0 + (s1 - s0) * p as f64 / (CHECK_POINTS - 1) as f64;
             let state = profile.state(k, s);

@@ -58,6 +58,16 @@
 //! its limits everywhere. [`JointTrajectory::limit_stretch`] reports `ρ` (1.0003–1.003 on the
 //! paths of `benches/compare_timing.py`, 1.0000–1.0005 after one round).
 //!
+//! # Jerk
+//!
+//! The second-order timing switches `s̈` at once, so the joint jerk is unbounded there (on the
+//! 16 ms samples, up to about `2 a_j / 0.016 s`). With [`JointLimits::max_jerk_rad_s3`] set,
+//! [`time_optimal`] also keeps `|q⃛_j| ≤ J_j`: the TOPP-RA profile of a coarser grid
+//! ([`TimingOptions::jerk_grid_intervals`]) is the start of copp's third-order programme
+//! (TOPP3-SOCP, [`TimingOptions::jerk_rounds`] rounds), the samples carry the jerk
+//! ([`JointTrajectory::qddd_rad_s3`]); see [`jerk`] for the model and its checks. On straight
+//! moves its durations are within 1 % of the analytic double-S optimum (`tests/timing.rs`).
+//!
 //! # Sampling
 //!
 //! The result is sampled every [`TimingOptions::period_s`] from `t = 0` (at rest at the first
@@ -79,6 +89,14 @@ use spline::CubicSpline;
 /// Consecutive waypoints closer than this (Euclidean norm in joint space, rad) are the same
 /// waypoint: the later one is dropped.
 pub const DUPLICATE_TOLERANCE_RAD: f64 = 1e-9;
+
+/// With a jerk limit, consecutive waypoints closer than this (rad) are merged (the later one
+/// dropped; the last waypoint replaces its predecessor, so the path still ends exactly there).
+/// A spline piece over a chord of micro-radians, such as the tiny corner arcs of a blend
+/// halved many times, has a third derivative of order `1/h²` that leaves the conic programme
+/// ill-conditioned (Clarabel: insufficient progress); the merged path stays within this
+/// distance of the given one.
+pub const JERK_MERGE_TOLERANCE_RAD: f64 = 1e-5;
 
 /// Default acceleration limit of a joint without a datasheet value, as a multiple of its
 /// velocity limit (1/s): full speed is reached in 0.5 s. URDF has no acceleration limits.
@@ -305,11 +323,24 @@ pub fn time_optimal(
     let v_max = &limits.max_velocity_rad_s;
     let a_max = &limits.max_acceleration_rad_s2;
 
-    // 1. Waypoints without consecutive duplicates: the polyline.
+    // 1. Waypoints without consecutive duplicates: the polyline. The jerk-limited timing
+    // merges waypoints closer than `JERK_MERGE_TOLERANCE_RAD` (the last one stays exact).
+    let merge = if limits.max_jerk_rad_s3.is_some() {
+        JERK_MERGE_TOLERANCE_RAD
+    } else {
+        DUPLICATE_TOLERANCE_RAD
+    };
     let mut poly: Vec<Vec<f64>> = vec![path[0].clone()];
-    for p in &path[1..] {
-        if distance(p, poly.last().expect("non-empty")) > DUPLICATE_TOLERANCE_RAD {
+    for (i, p) in path.iter().enumerate().skip(1) {
+        let gap = distance(p, poly.last().expect("non-empty"));
+        if gap > merge {
             poly.push(p.clone());
+        } else if i + 1 == path.len() && gap > DUPLICATE_TOLERANCE_RAD {
+            if poly.len() > 1 {
+                *poly.last_mut().expect("non-empty") = p.clone();
+            } else {
+                poly.push(p.clone());
+            }
         }
     }
     if poly.len() < 2 {
@@ -683,7 +714,7 @@ fn jerk_limited_samples(
         knots_s: spline.s.clone(),
         knots_rad: spline.q.clone(),
         grid_s,
-        grid_sd_squared: profile.a,
+        grid_sd_squared: profile.sd_squared(),
         limit_stretch: stretch,
         max_deviation_from_polyline_rad: deviation,
     })
