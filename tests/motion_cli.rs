@@ -158,6 +158,7 @@ fn trajectory_rows(out: &Path) -> Vec<Vec<f64>> {
 /// Largest `|6 · third divided difference|` of the CSV's joint positions, rad/s³, over the
 /// windows whose steps are all ≥ 1 ms: a weighted mean of the jerk (the B-spline Peano kernel
 /// is ≥ 0), so at most its largest magnitude.
+#[allow(clippy::needless_range_loop)] // joint j of rows i..i+3
 fn largest_jerk(rows: &[Vec<f64>], dof: usize) -> f64 {
     let mut worst: f64 = 0.0;
     for w in rows.windows(4) {

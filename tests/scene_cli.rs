@@ -373,6 +373,7 @@ fn plan_scene_policy_timing_joint_and_simplified_are_faster_and_keep_the_joint_l
 /// RRT-Connect's, timed under the jerk limit, keep it in the written samples (by third divided
 /// differences) and last longer than without it; with the TCP timing the flag is refused.
 #[test]
+#[allow(clippy::needless_range_loop)] // joint j of rows i..i+3
 fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
     let dir = scratch("max-jerk");
     let file = dir.join("table_pick0.json");

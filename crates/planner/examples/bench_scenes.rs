@@ -34,7 +34,10 @@
 //! trajectory resampled every 0.01 rad of its joint-space length; jerk is the third divided
 //! difference of the output joint samples times 6 (`Δ³q / h³` on equal steps; windows with a
 //! step under 1 ms, at the exact end, are left out), its largest magnitude and its RMS over
-//! windows and joints. When both run, a
+//! windows and joints, and the log dimensionless jerk `ln((T⁵ / L²) ∫ ‖q⃛‖² dt)` of the joint
+//! trajectory, which compares trajectories of different durations and lengths (lower is
+//! smoother; with the second-order timing the jerk is impulsive at the acceleration switches
+//! and its sampled value grows with the sampling rate, so compare it under `--max-jerk`). When both run, a
 //! second table compares the policy and RRT-Connect on the problems both solved. The column
 //! "re-timed in joint space" times each output joint path again as RRT-Connect's is timed
 //! (`timing::time_optimal` under the joint limits, default options; not re-checked against the
@@ -88,6 +91,54 @@ fn max_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
     jerks(joints).iter().fold(0.0, |m, j| m.max(j.abs()))
 }
 
+/// `ln` of the dimensionless jerk of the output joint trajectory, `(T⁵ / L²) ∫ ‖q⃛‖² dt` (`T` its
+/// duration, `L` its joint-space path length; Hogan & Sternad 2009, the log as in
+/// Balasubramanian et al. 2015): invariant to scaling the trajectory in time or in amplitude,
+/// so it compares trajectories of different lengths and durations; lower is smoother. The
+/// integral sums the squared [`jerks`] of each window over its middle step (the first and
+/// last window over the end steps too).
+fn ln_dimensionless_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
+    let (Some(first), Some(last)) = (joints.first(), joints.last()) else {
+        return f64::NAN;
+    };
+    let duration = last.time_s - first.time_s;
+    let length: f64 = joints
+        .windows(2)
+        .map(|w| {
+            w[0].q_rad
+                .iter()
+                .zip(&w[1].q_rad)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum();
+    // Each window's jerk stands for its middle step; the first and the last window's also
+    // for the steps before and after them, so the integral covers the whole duration.
+    let mut integral = 0.0;
+    let mut windows = 0;
+    let n = joints.len();
+    for (k, w) in joints.windows(4).enumerate() {
+        let t: [f64; 4] = std::array::from_fn(|i| w[i].time_s);
+        if (0..3).any(|i| t[i + 1] - t[i] < 1e-3) {
+            continue;
+        }
+        let mut span = t[2] - t[1];
+        if k == 0 {
+            span += t[1] - t[0];
+        }
+        if k + 4 == n || (k + 5 == n && joints[n - 1].time_s - joints[n - 2].time_s < 1e-3) {
+            span += t[3] - t[2];
+        }
+        integral += jerks(w).iter().map(|v| v * v).sum::<f64>() * span;
+        windows += 1;
+    }
+    if windows == 0 || length <= 0.0 {
+        return f64::NAN;
+    }
+    (duration.powi(5) / (length * length) * integral).ln()
+}
+
 /// Root mean square of the jerks of the output samples over windows and joints ([`jerks`]),
 /// rad/s³.
 fn rms_jerk(joints: &[m2acd_planner::plan::JointSample]) -> f64 {
@@ -134,9 +185,9 @@ fn shape_per_spacing<const D: usize>(points: &[[f64; D]], spacing: f64) -> (f64,
     )
 }
 
-/// TCP path length m, G1 per 5 mm, total turning rad, duration s and RMS jerk rad/s³ of one
-/// solved problem.
-type Shape = (f64, f64, f64, f64, f64);
+/// TCP path length m, G1 per 5 mm, total turning rad, duration s, RMS jerk rad/s³ and ln
+/// dimensionless jerk of one solved problem.
+type Shape = (f64, f64, f64, f64, f64, f64);
 
 #[derive(Default)]
 struct Row {
@@ -151,6 +202,7 @@ struct Row {
     by_problem: std::collections::BTreeMap<u64, Shape>,
     jerk: Vec<f64>,
     rms_jerk: Vec<f64>,
+    ln_dimensionless_jerk: Vec<f64>,
     duration_s: Vec<f64>,
     /// The output joint path re-timed time-optimally under the joint limits (as RRT-Connect's
     /// is), s.
@@ -219,9 +271,9 @@ fn main() {
     })
     .expect("task");
     println!(
-        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median RMS jerk rad/s³ | median duration s | median duration s, re-timed in joint space | RRT-Connect replans | by a later policy rollout |"
+        "| family | planner | solved | median ms | median TCP path m | median G1 per 5 mm | median TCP turning rad | median joint G1 per 0.01 rad | median max jerk rad/s³ | median RMS jerk rad/s³ | median ln dimensionless jerk | median duration s | median duration s, re-timed in joint space | RRT-Connect replans | by a later policy rollout |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut paired = Vec::new();
     for family in Family::ALL {
         if families
@@ -329,9 +381,11 @@ fn main() {
                     row.g1.push(g1);
                     row.turning.push(turning);
                     let rms = rms_jerk(&sp.plan.joints);
+                    let ldj = ln_dimensionless_jerk(&sp.plan.joints);
                     row.by_problem
-                        .insert(k, (d.path_length_m, g1, turning, d.duration_s, rms));
+                        .insert(k, (d.path_length_m, g1, turning, d.duration_s, rms, ldj));
                     row.rms_jerk.push(rms);
+                    row.ln_dimensionless_jerk.push(ldj);
                     let q: Vec<[f64; 7]> = sp
                         .plan
                         .joints
@@ -381,14 +435,15 @@ fn main() {
                 format!("{:.3} / {:.3}", median(&mut a), median(&mut b))
             };
             paired.push(format!(
-                "| {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
                 family.name(),
                 both.len(),
                 col(&|m| m.0),
                 col(&|m| m.1),
                 col(&|m| m.2),
                 col(&|m| m.3),
-                col(&|m| m.4)
+                col(&|m| m.4),
+                col(&|m| m.5)
             ));
         }
         for (name, mut r) in rows {
@@ -396,7 +451,7 @@ fn main() {
                 continue;
             }
             println!(
-                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.2} | {:.4} | {:.0} | {:.1} | {:.2} | {:.2} | {} | {} |",
+                "| {} | {name} | {}/{} | {:.1} | {:.3} | {:.4} | {:.2} | {:.4} | {:.0} | {:.1} | {:.2} | {:.2} | {:.2} | {} | {} |",
                 family.name(),
                 r.solved,
                 r.tried,
@@ -407,6 +462,7 @@ fn main() {
                 median(&mut r.g1_joint),
                 median(&mut r.jerk),
                 median(&mut r.rms_jerk),
+                median(&mut r.ln_dimensionless_jerk),
                 median(&mut r.duration_s),
                 median(&mut r.joint_timed_s),
                 r.replans,
@@ -416,8 +472,8 @@ fn main() {
     }
     if !paired.is_empty() {
         println!();
-        println!("| family | solved by both | median TCP path m, policy / RRT-Connect | median G1 per 5 mm | median TCP turning rad | median duration s | median RMS jerk rad/s³ |");
-        println!("|---|---|---|---|---|---|---|");
+        println!("| family | solved by both | median TCP path m, policy / RRT-Connect | median G1 per 5 mm | median TCP turning rad | median duration s | median RMS jerk rad/s³ | median ln dimensionless jerk |");
+        println!("|---|---|---|---|---|---|---|---|");
         for line in paired {
             println!("{line}");
         }
@@ -426,7 +482,40 @@ fn main() {
 
 #[cfg(test)]
 mod tests {
-    use super::{resample_by_length, shape_per_spacing};
+    use super::{ln_dimensionless_jerk, resample_by_length, shape_per_spacing};
+    use m2acd_planner::plan::JointSample;
+
+    /// The minimum-jerk move `q = q0 + Δ (10τ³ − 15τ⁴ + 6τ⁵)`, `τ = t/T`, has
+    /// `∫ q⃛² dt = 720 Δ² / T⁵`: its dimensionless jerk is 720 whatever `T` and `Δ`. On 16 ms
+    /// samples the estimate is within 2 % of the log for moves of 2 s and more (the planners'
+    /// durations); it reads low for short ones (ln 720 − 0.05 at 0.7 s), as the divided
+    /// differences average the jerk over 48 ms.
+    #[test]
+    fn dimensionless_jerk_of_the_minimum_jerk_move() {
+        for (duration, delta) in [(2.0, [0.5, -0.3]), (4.3, [0.05, 0.02])] {
+            let n = (duration / 0.016_f64).floor() as usize;
+            let mut times: Vec<f64> = (0..=n).map(|k| k as f64 * 0.016).collect();
+            times.push(duration);
+            let joints: Vec<JointSample> = times
+                .iter()
+                .map(|&t| {
+                    let tau: f64 = t / duration;
+                    let f = 10.0 * tau.powi(3) - 15.0 * tau.powi(4) + 6.0 * tau.powi(5);
+                    JointSample {
+                        time_s: t,
+                        q_rad: delta.iter().map(|d| d * f).collect(),
+                        qd_rad_s: vec![0.0; 2],
+                    }
+                })
+                .collect();
+            let ldj = ln_dimensionless_jerk(&joints);
+            assert!(
+                (ldj - 720f64.ln()).abs() < 0.02,
+                "T {duration}: {ldj} against ln 720 = {}",
+                720f64.ln()
+            );
+        }
+    }
 
     /// On an arc of radius `r`, chords of length `h` turn by `2·asin(h / 2r)` each: G1 is
     /// `2 sin` of that (Eq. 30's `|g_{i+1} − g_i|`), the total turning that angle times the

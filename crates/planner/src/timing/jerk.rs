@@ -30,7 +30,7 @@
 use copp::robot::Robot as CoppRobot;
 use copp::solver::topp3_socp::{
     s_to_t_topp3, t_to_s_topp3, topp3_socp, ClarabelOptionsBuilder, LinearizationModeTopp3,
-    Topp3ProblemBuilder,
+    Topp3ProblemBuilder, Topp3Profile,
 };
 use copp::InterpolationMode;
 use nalgebra::DMatrix;
@@ -151,17 +151,22 @@ pub(super) fn solve(
         .constraints
         .amax_substitute(a_ref, 0)
         .map_err(constraint_error)?;
+    // Clarabel's "insufficient progress" (it stalls short of its optimality tolerances, seen on
+    // paths whose segments differ in length by 100× or more) is accepted when the profile
+    // keeps copp's interval dynamics (below): the rows are then at most slightly violated, and
+    // the check after the solve stretches the time for whatever is.
     let options = ClarabelOptionsBuilder::new()
         .allow_almost_solved(true)
+        .allow_insufficient_progress(true)
         .build()
         .map_err(solver_error)?;
     // Sequential convex programming: the rows linearised at the TOPP-RA profile first, then
     // at the previous solution (a feasible point of the nonlinear rows, so each round's
     // solution is feasible and no slower). A round that fails keeps the previous profile.
-    let mut best: Option<(Vec<f64>, Vec<f64>, (usize, usize))> = None;
+    let mut best: Option<Topp3Profile> = None;
     for round in 0..rounds.max(1) {
         let (a_lin, b_lin) = match &best {
-            Some((a, b, _)) => (a.clone(), Some(b.clone())),
+            Some(p) => (p.a.clone(), Some(p.b.clone())),
             None => (a_ref.to_vec(), None),
         };
         let mut builder = Topp3ProblemBuilder::new(&mut robot, 0, &a_lin, (0.0, 0.0), (0.0, 0.0));
@@ -174,19 +179,19 @@ pub(super) fn solve(
             .and_then(|problem| topp3_socp(&problem, &options));
         match solved {
             Ok(profile) => {
-                let (a, b, stationary) = profile.into_parts();
-                if a.len() != n || b.len() != n || a.iter().chain(&b).any(|v| !v.is_finite()) {
-                    return Err(TimingError::Solver(
-                        "jerk-limited timing: the solver returned an invalid profile".into(),
-                    ));
+                match profile_defect(&sigma, &profile.a, &profile.b, profile.num_stationary) {
+                    None => best = Some(profile),
+                    Some(why) if round == 0 => {
+                        return Err(TimingError::Solver(format!("jerk-limited timing: {why}")))
+                    }
+                    Some(_) => break,
                 }
-                best = Some((a, b, stationary));
             }
             Err(e) if round == 0 => return Err(solver_error(e)),
             Err(_) => break,
         }
     }
-    let (a, b, stationary) = best.expect("round 0 solved or returned");
+    let (a, b, stationary) = best.expect("round 0 solved or returned").into_parts();
     let (_, t) = s_to_t_topp3(&sigma, (&a, &b, stationary), 0.0).map_err(solver_error)?;
     Ok(Profile {
         length,
@@ -195,6 +200,36 @@ pub(super) fn solve(
         b,
         stationary,
         t,
+    })
+}
+
+/// Largest relative defect of copp's interval dynamics `a_{k+1} = a_k + (b_k + b_{k+1}) Δ_k`
+/// that a profile may have (solved ones show 1e-11).
+pub const MAX_DYNAMICS_DEFECT: f64 = 1e-8;
+
+/// Why a returned profile is unusable: wrong length, not finite, a negative `a`, or ordinary
+/// intervals whose ends break the interval dynamics by more than [`MAX_DYNAMICS_DEFECT`]
+/// (relative to the largest `a`); `None` when usable.
+fn profile_defect(
+    sigma: &[f64],
+    a: &[f64],
+    b: &[f64],
+    stationary: (usize, usize),
+) -> Option<String> {
+    let n = sigma.len();
+    if a.len() != n || b.len() != n || a.iter().chain(b).any(|v| !v.is_finite()) {
+        return Some("the solver returned an invalid profile".into());
+    }
+    let a_max = a.iter().cloned().fold(0.0, f64::max);
+    if a_max <= 0.0 || a.iter().any(|&v| v < 0.0) {
+        return Some("the solver returned a profile with ṡ² < 0 or no motion".into());
+    }
+    let worst = (stationary.0..(n - 1).saturating_sub(stationary.1))
+        .map(|k| (a[k + 1] - a[k] - (b[k] + b[k + 1]) * (sigma[k + 1] - sigma[k])).abs())
+        .fold(0.0, f64::max)
+        / a_max;
+    (worst > MAX_DYNAMICS_DEFECT).then(|| {
+        format!("the solver's profile breaks the interval dynamics by {worst:.1e} (relative)")
     })
 }
 
@@ -344,4 +379,34 @@ pub(super) fn peak_ratio(
         }
     }
     worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::profile_defect;
+
+    #[test]
+    fn profiles_that_break_the_interval_dynamics_are_refused() {
+        // a_{k+1} = a_k + (b_k + b_{k+1}) Δ on a uniform grid of 4 intervals, Δ = 0.25.
+        let sigma = [0.0, 0.25, 0.5, 0.75, 1.0];
+        let b = [0.0, 0.4, 0.0, -0.4, 0.0];
+        let mut a = vec![0.0];
+        for k in 0..4 {
+            a.push(a[k] + (b[k] + b[k + 1]) * 0.25);
+        }
+        // One stationary interval at each end, as copp returns from rest to rest.
+        assert_eq!(profile_defect(&sigma, &a, &b, (1, 1)), None);
+        let mut broken = a.clone();
+        broken[2] *= 1.0 + 1e-6;
+        assert!(profile_defect(&sigma, &broken, &b, (1, 1))
+            .unwrap()
+            .contains("interval dynamics"));
+        let mut negative = a.clone();
+        negative[2] = -1e-9;
+        assert!(profile_defect(&sigma, &negative, &b, (1, 1)).is_some());
+        assert!(profile_defect(&sigma, &a[..4], &b, (1, 1)).is_some());
+        let mut nan = a;
+        nan[1] = f64::NAN;
+        assert!(profile_defect(&sigma, &nan, &b, (1, 1)).is_some());
+    }
 }
