@@ -436,6 +436,18 @@ fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
         assert!(jf > 60.0, "{name}: {jf} rad/s³ without the limit");
         assert!(jl <= 30.0 * (1.0 + 1e-6), "{name}: {jl} rad/s³ over 30");
     }
+    // A jerk limit the joint timing cannot meet: the policy's plan is refused, not returned
+    // TCP-timed without the limit.
+    let unmet = plan_policy(
+        &file,
+        &dir.join("unmet"),
+        &["--policy-timing", "simplified", "--max-jerk", "0.0001"],
+    );
+    assert_eq!(unmet.status.code(), Some(3));
+    assert!(
+        String::from_utf8_lossy(&unmet.stderr).contains("could not be timed under the jerk limit")
+    );
+    assert!(!dir.join("unmet").exists());
     let refused = plan_policy(&file, &dir.join("refused"), &["--max-jerk", "30"]);
     assert_eq!(refused.status.code(), Some(2));
     assert!(

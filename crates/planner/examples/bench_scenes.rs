@@ -3,13 +3,14 @@
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
 //! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
-//! [--noise-std S] [--policy-timing joint|simplified] [--max-jerk J] [--plain-rrt-connect] [--why]` (default every family and planner, the
+//! [--noise-std S] [--policy-timing joint|simplified] [--max-jerk J] [--shortcut-attempts N] [--plain-rrt-connect] [--why]` (default every family and planner, the
 //! planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count instructions —,
 //! and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes
 //! problems of the training split instead, for validation; `--policy-attempts`, `--noise-std`
 //! and `--policy-timing` override `SceneOptions`' policy rollouts, their action noise and the
 //! timing of the policy's path; `--max-jerk J` limits every joint's jerk to `J` rad/s³ in the
 //! joint-space timings (RRT-Connect's, the policy's under `joint` and `simplified`);
+//! `--shortcut-attempts N` sets the simplification's random shortcuts (default 100);
 //! `--plain-rrt-connect` turns RRT-Connect's dynamic domain and
 //! tree balance off; `--why` prints to stderr why each
 //! unsolved problem failed and which ones a later policy rollout solved)
@@ -261,6 +262,10 @@ fn main() {
     // A jerk limit for every joint of the joint-timed trajectories, rad/s³.
     let max_jerk_limit: Option<f64> =
         arg("--max-jerk").map(|v| v.parse().expect("--max-jerk: a jerk limit, rad/s³"));
+    // Shortcut attempts of the simplification (RRT-Connect's, and the policy's under
+    // `simplified`).
+    let shortcut_attempts: Option<usize> =
+        arg("--shortcut-attempts").map(|v| v.parse().expect("--shortcut-attempts: an integer"));
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let joint_limits = JointLimits::from_robot(&m2acd_kinematics::Robot::scr3());
     let mut straight_task =
@@ -355,6 +360,9 @@ fn main() {
                 }
                 if let Some(t) = policy_timing {
                     options.policy_timing = t;
+                }
+                if let Some(n) = shortcut_attempts {
+                    options.motion.shortcut_attempts = n;
                 }
                 if let Some(j) = max_jerk_limit {
                     options.joint_limits = Some(joint_limits.clone().with_max_jerk(vec![j; 7]));

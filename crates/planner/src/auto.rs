@@ -618,14 +618,14 @@ fn retime_in_joint_space(
     p: Plan,
     limits: &JointLimits,
     timing: &TimingOptions,
-) -> Result<Plan, ScenePlanError> {
+) -> Result<Result<Plan, Plan>, ScenePlanError> {
     let path: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
     // A path the timing refuses (or whose re-timed samples still touch) keeps its TCP timing,
-    // which passed every check.
+    // which passed every check: `Err(p)`.
     let Ok(Some(traj)) = time_checked(model, &path, limits, timing) else {
-        return Ok(p);
+        return Ok(Err(p));
     };
-    retimed(model.robot(), p, &traj)
+    Ok(Ok(retimed(model.robot(), p, &traj)?))
 }
 
 /// `p` with the samples of the joint trajectory `traj`: its joint and TCP samples, their path
@@ -672,15 +672,31 @@ fn finish_policy_plan(
         }
         _ => p,
     };
+    // The TCP-timed plan has no jerk limit: with one, a policy plan that is not timed in joint
+    // space is refused (`auto` falls back to RRT-Connect) rather than returned without it.
+    let jerk_limited = limits.max_jerk_rad_s3.is_some();
     Ok(
         match usable_policy_plan(model, policy, request, scene, p, rule)? {
             Ok(p) if options.policy_timing == PolicyTiming::Joint => {
-                Ok(retime_in_joint_space(model, p, limits, &options.timing)?)
+                match retime_in_joint_space(model, p, limits, &options.timing)? {
+                    Ok(p) => Ok(p),
+                    Err(p) if !jerk_limited => Ok(p),
+                    Err(_) => Err(NO_JERK_LIMITED_TIMING.to_owned()),
+                }
+            }
+            Ok(_) if options.policy_timing == PolicyTiming::Simplified && jerk_limited => {
+                Err(NO_JERK_LIMITED_TIMING.to_owned())
             }
             other => other,
         },
     )
 }
+
+/// Why a policy plan is refused under a jerk limit when its path could not be timed in joint
+/// space (the TCP-timed fallback has no jerk limit).
+const NO_JERK_LIMITED_TIMING: &str = "the policy's path could not be timed under the jerk limit \
+     in joint space (the timing failed, or its samples touch the scene), and the TCP-timed \
+     plan has no jerk limit";
 
 /// [`PolicyTiming::Simplified`]: the policy plan `p`'s rollout (free) simplified and smoothed
 /// as RRT-Connect's path is, then timed (see there); the rollout and the raw TCP path stay, the

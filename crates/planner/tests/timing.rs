@@ -595,12 +595,20 @@ fn finite_difference_jerk_ratio(traj: &JointTrajectory, max_jerk: &[f64]) -> f64
 #[test]
 fn jerk_limited_straight_moves_match_the_double_s_profile() {
     // (distance rad, v, a, j): cruise with a constant-acceleration phase, cruise with
-    // jerk-only ramps (a not reached), no cruise, and a move too short for full acceleration.
+    // jerk-only ramps (a not reached), no cruise, a move too short for full acceleration, the
+    // Panda's datasheet limits of joint 1 and a tenth of its jerk, a jerk limit 500× the
+    // acceleration limit, and long moves (the grid grows with the length).
     for (h, v, a, j) in [
         (2.0, 1.0, 2.0, 10.0),
         (2.0, 1.0, 4.0, 4.0),
         (0.3, 2.0, 2.0, 10.0),
         (0.05, 2.0, 2.0, 10.0),
+        (1.0, 2.6, 15.0, 7500.0),
+        (1.0, 2.6, 15.0, 750.0),
+        (1.0, 1.0, 2.0, 1e3),
+        (5.0, 1.0, 2.0, 10.0),
+        (10.0, 1.0, 2.0, 10.0),
+        (30.0, 1.0, 2.0, 10.0),
     ] {
         // The second joint moves a tenth as far under ten times the limits: joint 0 rules.
         let limits = JointLimits {
@@ -625,8 +633,8 @@ fn jerk_limited_straight_moves_match_the_double_s_profile() {
             rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
             "{rv} {ra} {rj}"
         );
-        // The reported jerk is the samples' own: a weighted mean of it over four samples is
-        // the divided difference (equal where the jerk is constant over them).
+        // The reported jerk reaches the limit (it is the model's, checked against the
+        // positions in `jerk_limited_samples_agree_with_their_finite_differences`).
         let qddd = traj.qddd_rad_s3.as_ref().expect("jerk-limited");
         let peak = qddd.iter().map(|r| r[0].abs()).fold(0.0, f64::max);
         assert!(
@@ -752,7 +760,9 @@ fn jerk_limited_timing_survives_micro_segments_at_a_corner() {
         ]);
     }
     path.push(vec![0.4, 0.7, -0.1]);
-    path.push(vec![0.4, 0.7, -0.1 + 2e-6]); // the end, closer than the merge tolerance
+    path.push(vec![0.4, 0.7, -0.1 + 8e-6]);
+    // The end, within the merge tolerance of the last two waypoints.
+    path.push(vec![0.4, 0.7, -0.1 + 1e-6]);
     let limits = JointLimits {
         max_velocity_rad_s: vec![1.5; 3],
         max_acceleration_rad_s2: vec![3.0; 3],
@@ -772,9 +782,52 @@ fn jerk_limited_timing_survives_micro_segments_at_a_corner() {
         "{rv} {ra} {rj}"
     );
     // Within the polyline tolerance of the merged polyline, itself within the merge
-    // tolerance of the given one.
+    // tolerance of the given one: every sample against the given polyline.
     assert!(traj.max_deviation_from_polyline_rad <= 0.01 + 1e-12);
-    assert!(traj.knots_rad.len() < path.len() + 200);
+    let to_polyline = |q: &[f64]| -> f64 {
+        path.windows(2)
+            .map(|w| {
+                let d: Vec<f64> = w[1].iter().zip(&w[0]).map(|(b, a)| b - a).collect();
+                let dd: f64 = d.iter().map(|x| x * x).sum();
+                let t = if dd > 0.0 {
+                    (q.iter()
+                        .zip(&w[0])
+                        .zip(&d)
+                        .map(|((q, a), d)| (q - a) * d)
+                        .sum::<f64>()
+                        / dd)
+                        .clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                q.iter()
+                    .zip(&w[0])
+                    .zip(&d)
+                    .map(|((q, a), d)| (q - a - t * d).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    for q in &traj.q_rad {
+        assert!(to_polyline(q) <= 0.01 + JERK_MERGE_TOLERANCE_RAD, "{q:?}");
+    }
+    // Not slowed down by a sliver of a last segment: about the jerk-free duration's order.
+    let free = time_optimal(
+        &path,
+        &JointLimits {
+            max_jerk_rad_s3: None,
+            ..limits.clone()
+        },
+        &options,
+    )
+    .unwrap();
+    assert!(
+        traj.duration_s < 2.0 * free.duration_s,
+        "{} s against {} s",
+        traj.duration_s,
+        free.duration_s
+    );
     for w in traj.knots_rad.windows(2) {
         let d: f64 = w[0]
             .iter()
@@ -784,4 +837,43 @@ fn jerk_limited_timing_survives_micro_segments_at_a_corner() {
             .sqrt();
         assert!(d > JERK_MERGE_TOLERANCE_RAD * 0.5, "a knot step of {d} rad");
     }
+}
+
+/// The positions come from copp's inverse map `s(t)`, the velocities, accelerations and jerks
+/// from our model of copp's intervals (`jerk::Profile::state`): at a 0.5 ms period their
+/// central differences agree, which they would not if the two disagreed on the time law.
+#[test]
+fn jerk_limited_samples_agree_with_their_finite_differences() {
+    let base = panda_limits();
+    let jerk: Vec<f64> = base
+        .max_acceleration_rad_s2
+        .iter()
+        .map(|a| 5.0 * a)
+        .collect();
+    let limits = base.with_max_jerk(jerk.clone());
+    let options = TimingOptions {
+        period_s: 0.0005,
+        polyline_tolerance_rad: Some(0.05),
+        ..TimingOptions::default()
+    };
+    let traj = time_optimal(&random_path(7, 4), &limits, &options).unwrap();
+    let qd = &traj.qd_rad_s;
+    let qdd = &traj.qdd_rad_s2;
+    let h = options.period_s;
+    let (mut worst_v, mut worst_a) = (0.0f64, 0.0f64);
+    for k in 1..traj.time_s.len() - 2 {
+        for j in 0..7 {
+            let v = (traj.q_rad[k + 1][j] - traj.q_rad[k - 1][j]) / (2.0 * h);
+            worst_v = worst_v.max((v - qd[k][j]).abs() / limits.max_velocity_rad_s[j]);
+            let a = (qd[k + 1][j] - qd[k - 1][j]) / (2.0 * h);
+            worst_a = worst_a.max((a - qdd[k][j]).abs() / limits.max_acceleration_rad_s2[j]);
+        }
+    }
+    // Central differences err by h²/6 · max|q⃛| (velocity) and h²/6 · max|q⁗| (acceleration,
+    // up to the jumps of the jerk at the stations: h · J).
+    assert!(worst_v < 1e-5, "velocity against positions: {worst_v}");
+    assert!(
+        worst_a < 0.005,
+        "acceleration against velocities: {worst_a}"
+    );
 }

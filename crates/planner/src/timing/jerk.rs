@@ -38,6 +38,65 @@ use nalgebra::DMatrix;
 use super::spline::CubicSpline;
 use super::TimingError;
 
+/// Longest grid interval of the jerk-limited timing, rad of path parameter: longer paths get
+/// more than [`super::TimingOptions::jerk_grid_intervals`] intervals.
+pub const MAX_INTERVAL_RAD: f64 = 0.05;
+
+/// Most stations [`grade_ends`] adds at each end.
+const MAX_GRADED_STATIONS: usize = 20;
+
+/// Refines the grid at both ends, where the motion starts and ends at rest.
+///
+/// copp models the first and the last interval as one constant-`s⃛` block from rest, so the
+/// whole acceleration ramp of the start has to fit into the first interval of length `Δ`:
+/// there `b = 2a / (3Δ)`, and `b ≤ a_j`-like bounds then cap `ṡ` at the block's end at
+/// `√(1.5 Δ a)`, as if the jerk limit were `≈ a^{3/2} / √Δ`, whatever the given one. The
+/// fastest ramp of joint `j` from rest to its acceleration limit covers `a_j³ / (6 J_j²)`
+/// (jerk `J_j` for `a_j / J_j` s); the first interval is halved (the station at its middle, then
+/// at the middle of the new first, …) until it is no longer than the smallest such distance
+/// (path parameter and joint displacement agree within the chord-length parametrisation's
+/// `‖q'‖ ≈ 1`), at most [`MAX_GRADED_STATIONS`] times; the same at the end.
+pub(super) fn grade_ends(
+    grid_s: &mut Vec<f64>,
+    interval_piece: &mut Vec<usize>,
+    a_max: &[f64],
+    j_max: &[f64],
+) {
+    let target = a_max
+        .iter()
+        .zip(j_max)
+        .map(|(a, j)| a.powi(3) / (6.0 * j * j))
+        .fold(f64::INFINITY, f64::min);
+    let n = grid_s.len();
+    let (first, last) = (grid_s[1], grid_s[n - 1] - grid_s[n - 2]);
+    let halvings = |h: f64| {
+        let mut k = 0;
+        while k < MAX_GRADED_STATIONS && h / 2f64.powi(k as i32) > target {
+            k += 1;
+        }
+        k
+    };
+    let (head, tail) = (halvings(first), halvings(last));
+    let length = grid_s[n - 1];
+    let mut s = Vec::with_capacity(n + head + tail);
+    let mut pieces = Vec::with_capacity(n - 1 + head + tail);
+    s.push(0.0);
+    for k in (1..=head).rev() {
+        s.push(first / 2f64.powi(k as i32));
+        pieces.push(interval_piece[0]);
+    }
+    s.extend_from_slice(&grid_s[1..n - 1]);
+    pieces.extend_from_slice(&interval_piece[..n - 2]);
+    for k in 1..=tail {
+        s.push(length - last / 2f64.powi(k as i32));
+        pieces.push(interval_piece[n - 2]);
+    }
+    s.push(length);
+    pieces.push(interval_piece[n - 2]);
+    *grid_s = s;
+    *interval_piece = pieces;
+}
+
 /// Points per grid interval (ends included) at which the continuous trajectory is checked
 /// against the limits after the solve.
 pub const CHECK_POINTS: usize = 5;
@@ -87,8 +146,9 @@ pub(super) fn solve(
     let n = grid_s.len();
     let dof = v_max.len();
     // The programme is posed on σ = s / L ∈ [0, 1] (q' → q' L, q'' → q'' L², q''' → q''' L³,
-    // a → a / L², b → b / L, the same clock): its numbers are then of the order of the limits
-    // whatever the path's length, which the solver's absolute tolerances need on short moves.
+    // a → a / L², b → b / L, the same clock): the path's own scale then leaves the
+    // programme's numbers, which the solver's absolute tolerances need on short moves (σ̇²
+    // still grows as 1 / L²).
     let length = grid_s[n - 1];
     let (l2, l3) = (length * length, length * length * length);
     let sigma: Vec<f64> = grid_s.iter().map(|s| s / length).collect();
@@ -161,12 +221,13 @@ pub(super) fn solve(
         .build()
         .map_err(solver_error)?;
     // Sequential convex programming: the rows linearised at the TOPP-RA profile first, then
-    // at the previous solution (a feasible point of the nonlinear rows, so each round's
-    // solution is feasible and no slower). A round that fails keeps the previous profile.
-    let mut best: Option<Topp3Profile> = None;
+    // at the best solution so far (a feasible point of the nonlinear rows, so each round's
+    // programme is feasible). A round's profile is kept when it is faster; a round that fails
+    // ends the rounds with the best profile so far.
+    let mut best: Option<(Topp3Profile, f64)> = None;
     for round in 0..rounds.max(1) {
         let (a_lin, b_lin) = match &best {
-            Some(p) => (p.a.clone(), Some(p.b.clone())),
+            Some((p, _)) => (p.a.clone(), Some(p.b.clone())),
             None => (a_ref.to_vec(), None),
         };
         let mut builder = Topp3ProblemBuilder::new(&mut robot, 0, &a_lin, (0.0, 0.0), (0.0, 0.0));
@@ -180,7 +241,15 @@ pub(super) fn solve(
         match solved {
             Ok(profile) => {
                 match profile_defect(&sigma, &profile.a, &profile.b, profile.num_stationary) {
-                    None => best = Some(profile),
+                    None => {
+                        // Kept only when faster than the previous round's.
+                        let t = s_to_t_topp3(&sigma, profile.as_parts(), 0.0)
+                            .map(|(t, _)| t)
+                            .unwrap_or(f64::INFINITY);
+                        if best.as_ref().is_none_or(|(_, tb)| t < *tb) {
+                            best = Some((profile, t));
+                        }
+                    }
                     Some(why) if round == 0 => {
                         return Err(TimingError::Solver(format!("jerk-limited timing: {why}")))
                     }
@@ -191,7 +260,7 @@ pub(super) fn solve(
             Err(_) => break,
         }
     }
-    let (a, b, stationary) = best.expect("round 0 solved or returned").into_parts();
+    let (a, b, stationary) = best.expect("round 0 solved or returned").0.into_parts();
     let (_, t) = s_to_t_topp3(&sigma, (&a, &b, stationary), 0.0).map_err(solver_error)?;
     Ok(Profile {
         length,
@@ -224,10 +293,25 @@ fn profile_defect(
     if a_max <= 0.0 || a.iter().any(|&v| v < 0.0) {
         return Some("the solver returned a profile with ṡ² < 0 or no motion".into());
     }
-    let worst = (stationary.0..(n - 1).saturating_sub(stationary.1))
+    let mut worst = (stationary.0..(n - 1).saturating_sub(stationary.1))
         .map(|k| (a[k + 1] - a[k] - (b[k] + b[k + 1]) * (sigma[k + 1] - sigma[k])).abs())
-        .fold(0.0, f64::max)
-        / a_max;
+        .fold(0.0, f64::max);
+    // At rest at both ends, and the constant-s⃛ blocks from and to rest: `s = K t³` gives
+    // `3 Δ b = 2 a` at the head block's end and `3 Δ b = −2 a` at the tail block's start.
+    worst = worst
+        .max(a[0].abs())
+        .max(b[0].abs())
+        .max(a[n - 1].abs())
+        .max(b[n - 1].abs());
+    let (head, tail) = stationary;
+    if head > 0 {
+        worst = worst.max((3.0 * (sigma[head] - sigma[0]) * b[head] - 2.0 * a[head]).abs());
+    }
+    if tail > 0 {
+        let k = n - 1 - tail;
+        worst = worst.max((3.0 * (sigma[n - 1] - sigma[k]) * b[k] + 2.0 * a[k]).abs());
+    }
+    let worst = worst / a_max;
     (worst > MAX_DYNAMICS_DEFECT).then(|| {
         format!("the solver's profile breaks the interval dynamics by {worst:.1e} (relative)")
     })
@@ -387,13 +471,12 @@ mod tests {
 
     #[test]
     fn profiles_that_break_the_interval_dynamics_are_refused() {
-        // a_{k+1} = a_k + (b_k + b_{k+1}) Δ on a uniform grid of 4 intervals, Δ = 0.25.
+        // On a uniform grid of 4 intervals (Δ = 0.25) from rest to rest: the head block's
+        // `3 Δ b_1 = 2 a_1`, the ordinary intervals' `a_{k+1} = a_k + (b_k + b_{k+1}) Δ`, and
+        // the tail block's `3 Δ b_3 = −2 a_3`.
         let sigma = [0.0, 0.25, 0.5, 0.75, 1.0];
-        let b = [0.0, 0.4, 0.0, -0.4, 0.0];
-        let mut a = vec![0.0];
-        for k in 0..4 {
-            a.push(a[k] + (b[k] + b[k + 1]) * 0.25);
-        }
+        let b = [0.0, 0.8, 0.0, -0.8, 0.0];
+        let a = vec![0.0, 0.3, 0.5, 0.3, 0.0];
         // One stationary interval at each end, as copp returns from rest to rest.
         assert_eq!(profile_defect(&sigma, &a, &b, (1, 1)), None);
         let mut broken = a.clone();
@@ -401,6 +484,12 @@ mod tests {
         assert!(profile_defect(&sigma, &broken, &b, (1, 1))
             .unwrap()
             .contains("interval dynamics"));
+        // The end blocks' equalities broken, the ordinary intervals' kept.
+        let blocks = [0.0, 0.9, -0.1, -0.7, 0.0];
+        assert!(profile_defect(&sigma, &a, &blocks, (1, 1)).is_some());
+        let mut moving_end = a.clone();
+        moving_end[4] = 1e-3;
+        assert!(profile_defect(&sigma, &moving_end, &b, (1, 1)).is_some());
         let mut negative = a.clone();
         negative[2] = -1e-9;
         assert!(profile_defect(&sigma, &negative, &b, (1, 1)).is_some());

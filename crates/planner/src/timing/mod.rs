@@ -230,8 +230,9 @@ pub struct JointTrajectory {
     pub q_rad: Vec<Vec<f64>>,
     /// Joint velocities `q'(s) ṡ`, rad/s; zero at the first and last sample.
     pub qd_rad_s: Vec<Vec<f64>>,
-    /// Joint accelerations `q''(s) ṡ² + q'(s) s̈`, rad/s² (`s̈` is piecewise constant, the
-    /// value of the grid interval the sample falls in; at the end, the last interval's).
+    /// Joint accelerations `q''(s) ṡ² + q'(s) s̈`, rad/s² (second-order timing: `s̈` is
+    /// piecewise constant, the value of the grid interval the sample falls in, at the end the
+    /// last interval's; jerk-limited: `s̈` continuous, 0 at both ends).
     pub qdd_rad_s2: Vec<Vec<f64>>,
     /// Joint jerks `q''' ṡ³ + 3 q'' ṡ s̈ + q' s⃛`, rad/s³, when the timing limited them
     /// ([`JointLimits::max_jerk_rad_s3`]); `None` otherwise (the jerk of the second-order
@@ -336,9 +337,12 @@ pub fn time_optimal(
         if gap > merge {
             poly.push(p.clone());
         } else if i + 1 == path.len() && gap > DUPLICATE_TOLERANCE_RAD {
-            if poly.len() > 1 {
-                *poly.last_mut().expect("non-empty") = p.clone();
-            } else {
+            // The last waypoint replaces the kept ones it is within the tolerance of (never
+            // the first).
+            while poly.len() > 1 && distance(p, poly.last().expect("non-empty")) <= merge {
+                poly.pop();
+            }
+            if distance(p, poly.last().expect("non-empty")) > DUPLICATE_TOLERANCE_RAD {
                 poly.push(p.clone());
             }
         }
@@ -367,12 +371,14 @@ pub fn time_optimal(
     let (spline, piece_segment) = fit_path(&poly, options.polyline_tolerance_rad)?;
 
     // 3. The grid: every knot, each piece cut into equal intervals.
+    let length = spline.length();
     let grid_intervals = if limits.max_jerk_rad_s3.is_some() {
-        options.jerk_grid_intervals
+        options
+            .jerk_grid_intervals
+            .max((length / jerk::MAX_INTERVAL_RAD).ceil() as usize)
     } else {
         options.grid_intervals
     };
-    let length = spline.length();
     let mut grid_s = vec![0.0];
     let mut interval_piece = Vec::new();
     for k in 0..spline.pieces() {
@@ -386,6 +392,9 @@ pub fn time_optimal(
             });
             interval_piece.push(k);
         }
+    }
+    if let Some(j_max) = &limits.max_jerk_rad_s3 {
+        jerk::grade_ends(&mut grid_s, &mut interval_piece, a_max, j_max);
     }
     let n_grid = grid_s.len();
 
@@ -649,8 +658,9 @@ fn jerk_limited_samples(
     }
     let stretch = ratio.max(1.0);
     let duration = solver_duration * stretch;
-    let mut times: Vec<f64> = Vec::new();
-    let mut k = 0usize;
+    // t = 0 always, the later multiples of the period before the end, then the end.
+    let mut times: Vec<f64> = vec![0.0];
+    let mut k = 1usize;
     while (k as f64) * options.period_s < duration - 1e-9 {
         times.push(k as f64 * options.period_s);
         k += 1;
