@@ -441,7 +441,14 @@ fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
     let unmet = plan_policy(
         &file,
         &dir.join("unmet"),
-        &["--policy-timing", "simplified", "--max-jerk", "0.0001"],
+        &[
+            "--policy-timing",
+            "simplified",
+            "--max-jerk",
+            "0.0001",
+            "--policy-attempts",
+            "1",
+        ],
     );
     assert_eq!(unmet.status.code(), Some(3));
     assert!(

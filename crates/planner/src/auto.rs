@@ -31,7 +31,10 @@
 //! [`SceneOptions::policy_timing`] = [`PolicyTiming::Joint`], again time-optimally under the
 //! joint limits as RRT-Connect's is, and its samples checked again; with
 //! [`PolicyTiming::Simplified`] its rollout is first simplified and corner-rounded as
-//! RRT-Connect's path is.
+//! RRT-Connect's path is. With a jerk limit ([`JointLimits::max_jerk_rad_s3`] in
+//! [`SceneOptions::joint_limits`]) a policy plan is only returned timed in joint space: one
+//! whose joint-space timing fails is refused (`auto` then plans with RRT-Connect), never
+//! returned TCP-timed without the limit.
 //!
 //! The collision model is the simulator's (the table, with the base and first link allowed on
 //! it, and the task's own box obstacles) plus every obstacle of the scene.
@@ -102,7 +105,8 @@ pub enum PolicyTiming {
     /// and checked again; the TCP speed limit no longer holds. Held-out, this makes the policy's
     /// trajectories 30–40 % shorter in time (BENCHMARKS, "Duration, timed alike"). Where the
     /// re-timed trajectory still touches the scene after the timing's tolerance is tightened,
-    /// or the timing refuses the path, the TCP-timed one (which passed its check) is returned.
+    /// or the timing refuses the path, the TCP-timed one (which passed its check) is returned
+    /// (with a jerk limit: the policy's plan is refused instead).
     Joint,
     /// The policy's rollout (its joint configurations, then the smoothed plan's last, at the
     /// target; every segment checked) simplified and smoothed exactly as RRT-Connect's path is
@@ -110,8 +114,9 @@ pub enum PolicyTiming {
     /// corner rounding), then timed as under [`PolicyTiming::Joint`] and checked again. The
     /// paper's NURBS curve is not used; both planners' paths get the same smoothing. Where the
     /// last step to the target is not free, the validation rejects its own path, the timing's
-    /// solver fails or the timed samples still touch, the checked TCP-timed plan is returned;
-    /// bad motion or timing options are errors. Held-out, this makes the policy's paths turn
+    /// solver fails or the timed samples still touch, the checked TCP-timed plan is returned
+    /// (with a jerk limit: that plan's joint path timed as under [`PolicyTiming::Joint`], or
+    /// the policy's plan refused); bad motion or timing options are errors. Held-out, this makes the policy's paths turn
     /// 1.45–2.6× less in all than RRT-Connect's, at a few ms more planning (BENCHMARKS, "The
     /// policy's path smoothed as RRT-Connect's").
     Simplified,
@@ -676,16 +681,18 @@ fn finish_policy_plan(
     // space is refused (`auto` falls back to RRT-Connect) rather than returned without it.
     let jerk_limited = limits.max_jerk_rad_s3.is_some();
     Ok(
+        // Under `Simplified` with a jerk limit, a usable NURBS plan (its rollout could not be
+        // simplified) is timed in joint space as under `Joint`.
         match usable_policy_plan(model, policy, request, scene, p, rule)? {
-            Ok(p) if options.policy_timing == PolicyTiming::Joint => {
+            Ok(p)
+                if options.policy_timing == PolicyTiming::Joint
+                    || (options.policy_timing == PolicyTiming::Simplified && jerk_limited) =>
+            {
                 match retime_in_joint_space(model, p, limits, &options.timing)? {
                     Ok(p) => Ok(p),
                     Err(p) if !jerk_limited => Ok(p),
                     Err(_) => Err(NO_JERK_LIMITED_TIMING.to_owned()),
                 }
-            }
-            Ok(_) if options.policy_timing == PolicyTiming::Simplified && jerk_limited => {
-                Err(NO_JERK_LIMITED_TIMING.to_owned())
             }
             other => other,
         },
