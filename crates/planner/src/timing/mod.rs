@@ -107,6 +107,12 @@ pub const DEFAULT_ACCELERATION_PER_VELOCITY_PER_S: f64 = 2.0;
 /// your own with [`JointLimits::with_max_acceleration`].
 pub const PANDA_MAX_ACCELERATION_RAD_S2: [f64; 7] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
 
+/// Franka Emika Panda joint jerk limits, rad/s³, from the same datasheet (`q⃛_max`). Not applied
+/// by [`JointLimits::from_robot`] (jerk limiting is opt-in, it costs a conic programme): pass
+/// them with [`JointLimits::with_max_jerk`].
+pub const PANDA_MAX_JERK_RAD_S3: [f64; 7] =
+    [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0];
+
 /// Relative excess over a limit that counts as within it (rounding).
 const LIMIT_SLACK: f64 = 1e-9;
 
@@ -133,7 +139,8 @@ impl JointLimits {
     /// carry, are [`PANDA_MAX_ACCELERATION_RAD_S2`] for the
     /// 7-joint robot named `panda` and [`DEFAULT_ACCELERATION_PER_VELOCITY_PER_S`] times the
     /// velocity limit for any other robot. Override them with
-    /// [`JointLimits::with_max_acceleration`] (or by setting the field).
+    /// [`JointLimits::with_max_acceleration`] (or by setting the field). No jerk limit
+    /// ([`JointLimits::with_max_jerk`] adds one; [`PANDA_MAX_JERK_RAD_S3`] for the Panda).
     pub fn from_robot(robot: &m2acd_kinematics::Robot) -> JointLimits {
         let v = robot.velocity_limits_rad_s().to_vec();
         let a = if robot.name() == "panda" && robot.dof() == PANDA_MAX_ACCELERATION_RAD_S2.len() {
