@@ -26,6 +26,17 @@
 //! included, each on the interval's own spline piece, so both sides of a knot are seen) and
 //! the time is stretched by `ρ = max(1, |q̇_j|/v_j, √(|q̈_j|/a_j), ∛(|q⃛_j|/J_j))` (`q⃛ → q⃛/ρ³`
 //! under `t → ρ t`). Unlike the second-order check this one is sampled, not exact.
+//!
+//! # The grid and the solver
+//!
+//! - `q'''` of the cubic spline jumps at its knots: a knot station gets the jerk rows of the
+//!   pieces on both sides.
+//! - Both ends are refined (`grade_ends`), and long paths get intervals of at most
+//!   [`MAX_INTERVAL_RAD`].
+//! - The programme is posed on `σ = s / L`, so short moves do not meet the solver's absolute
+//!   tolerances; waypoints closer than [`super::JERK_MERGE_TOLERANCE_RAD`] are merged before.
+//! - Clarabel's "insufficient progress" is accepted when the profile keeps the interval
+//!   dynamics ([`MAX_DYNAMICS_DEFECT`]).
 
 use copp::robot::Robot as CoppRobot;
 use copp::solver::topp3_socp::{
