@@ -4,6 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+use common::{largest_jerk, trajectory_rows};
+
 const BIN: &str = env!("CARGO_BIN_EXE_m2acd");
 
 fn data() -> PathBuf {
@@ -145,40 +148,6 @@ fn motion_plan_writes_the_path_and_the_trajectory() {
     }
 }
 
-/// The joint trajectory CSV's rows: `time_s`, q (rad), qd (rad/s).
-fn trajectory_rows(out: &Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(out.join("joint_trajectory.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect()
-}
-
-/// Largest `|6 · third divided difference|` of the CSV's joint positions, rad/s³, over the
-/// windows whose steps are all ≥ 1 ms: a weighted mean of the jerk (the B-spline Peano kernel
-/// is ≥ 0), so at most its largest magnitude.
-#[allow(clippy::needless_range_loop)] // joint j of rows i..i+3
-fn largest_jerk(rows: &[Vec<f64>], dof: usize) -> f64 {
-    let mut worst: f64 = 0.0;
-    for w in rows.windows(4) {
-        let t: Vec<f64> = w.iter().map(|r| r[0]).collect();
-        if (0..3).any(|i| t[i + 1] - t[i] < 1e-3) {
-            continue;
-        }
-        for j in 1..=dof {
-            let d1: Vec<f64> = (0..3)
-                .map(|i| (w[i + 1][j] - w[i][j]) / (t[i + 1] - t[i]))
-                .collect();
-            let d2: Vec<f64> = (0..2)
-                .map(|i| (d1[i + 1] - d1[i]) / (t[i + 2] - t[i]))
-                .collect();
-            worst = worst.max((6.0 * (d2[1] - d2[0]) / (t[3] - t[0])).abs());
-        }
-    }
-    worst
-}
-
 #[test]
 fn motion_plan_limits_the_jerk_when_asked() {
     let dir = scratch("jerk");
@@ -196,7 +165,10 @@ fn motion_plan_limits_the_jerk_when_asked() {
     // where the unlimited timing's is far above it.
     assert_eq!(j_free["path_length_rad"], j_limited["path_length_rad"]);
     assert!(j_limited["duration_s"].as_f64().unwrap() > j_free["duration_s"].as_f64().unwrap());
-    let (rows_free, rows_limited) = (trajectory_rows(&free), trajectory_rows(&limited));
+    let (rows_free, rows_limited) = (
+        trajectory_rows(&free.join("joint_trajectory.csv")),
+        trajectory_rows(&limited.join("joint_trajectory.csv")),
+    );
     assert!(
         largest_jerk(&rows_free, 7) > 300.0,
         "{}",

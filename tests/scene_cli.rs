@@ -4,6 +4,9 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+mod common;
+use common::{largest_jerk, trajectory_rows};
+
 const BIN: &str = env!("CARGO_BIN_EXE_m2acd");
 
 fn scratch(name: &str) -> PathBuf {
@@ -30,17 +33,6 @@ fn plan_policy(file: &std::path::Path, out: &std::path::Path, extra: &[&str]) ->
     ];
     args.extend_from_slice(extra);
     run(&args)
-}
-
-/// The rows of a written `joint_trajectory.csv` (`time_s`, the joints' q, then their qd), its
-/// header skipped.
-fn trajectory_rows(file: &std::path::Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(file)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect()
 }
 
 /// `m2acd scene generate --family FAMILY --seed SEED --test --out FILE` (a held-out problem),
@@ -373,7 +365,6 @@ fn plan_scene_policy_timing_joint_and_simplified_are_faster_and_keep_the_joint_l
 /// RRT-Connect's, timed under the jerk limit, keep it in the written samples (by third divided
 /// differences) and last longer than without it; with the TCP timing the flag is refused.
 #[test]
-#[allow(clippy::needless_range_loop)] // joint j of rows i..i+3
 fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
     let dir = scratch("max-jerk");
     let file = dir.join("table_pick0.json");
@@ -394,24 +385,10 @@ fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
         serde_json::from_slice(&o.stdout).unwrap()
     };
     let largest_jerk = |out: &str| -> f64 {
-        let rows = trajectory_rows(&dir.join(out).join("joint_trajectory.csv"));
-        let mut worst: f64 = 0.0;
-        for w in rows.windows(4) {
-            let t: Vec<f64> = w.iter().map(|r| r[0]).collect();
-            if (0..3).any(|i| t[i + 1] - t[i] < 1e-3) {
-                continue;
-            }
-            for j in 1..=7 {
-                let d1: Vec<f64> = (0..3)
-                    .map(|i| (w[i + 1][j] - w[i][j]) / (t[i + 1] - t[i]))
-                    .collect();
-                let d2: Vec<f64> = (0..2)
-                    .map(|i| (d1[i + 1] - d1[i]) / (t[i + 2] - t[i]))
-                    .collect();
-                worst = worst.max((6.0 * (d2[1] - d2[0]) / (t[3] - t[0])).abs());
-            }
-        }
-        worst
+        largest_jerk(
+            &trajectory_rows(&dir.join(out).join("joint_trajectory.csv")),
+            7,
+        )
     };
     for (name, extra) in [
         (

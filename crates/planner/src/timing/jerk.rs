@@ -422,17 +422,15 @@ pub(super) fn joint_derivatives(
     q: &mut [f64],
     out: [&mut [f64]; 3],
 ) {
-    let dof = spline.dof();
     let (sd, sdd, sddd) = state;
-    let mut d1 = vec![0.0; dof];
-    let mut d2 = vec![0.0; dof];
-    spline.eval_on_piece(piece, s, q, &mut d1, &mut d2);
     let [qd, qdd, qddd] = out;
-    for j in 0..dof {
-        let d3 = spline.third_on_piece(piece, j);
-        qd[j] = d1[j] * sd;
-        qdd[j] = d2[j] * sd * sd + d1[j] * sdd;
-        qddd[j] = d3 * sd * sd * sd + 3.0 * d2[j] * sd * sdd + d1[j] * sddd;
+    // q' and q'' into the velocity and acceleration slices first, then scaled in place.
+    spline.eval_on_piece(piece, s, q, qd, qdd);
+    for j in 0..spline.dof() {
+        let (d1, d2, d3) = (qd[j], qdd[j], spline.third_on_piece(piece, j));
+        qd[j] = d1 * sd;
+        qdd[j] = d2 * sd * sd + d1 * sdd;
+        qddd[j] = d3 * sd * sd * sd + 3.0 * d2 * sd * sdd + d1 * sddd;
     }
 }
 

@@ -751,28 +751,24 @@ fn validate(
             "the limits are for 0 joints".into(),
         ));
     }
-    let no_jerk = Vec::new();
-    let jerk = limits.max_jerk_rad_s3.as_ref().unwrap_or(&no_jerk);
-    for (what, got) in [
-        (
-            "max_acceleration_rad_s2",
-            limits.max_acceleration_rad_s2.len(),
-        ),
-        ("max_jerk_rad_s3", jerk.len()),
-    ] {
-        if got != dof && !(what == "max_jerk_rad_s3" && limits.max_jerk_rad_s3.is_none()) {
+    // The limits given: velocity (its length is the dof), acceleration, and the jerk if any.
+    let mut given = vec![
+        ("max_velocity_rad_s", &limits.max_velocity_rad_s),
+        ("max_acceleration_rad_s2", &limits.max_acceleration_rad_s2),
+    ];
+    if let Some(jerk) = &limits.max_jerk_rad_s3 {
+        given.push(("max_jerk_rad_s3", jerk));
+    }
+    for &(what, values) in &given {
+        if values.len() != dof {
             return Err(TimingError::WrongDof {
                 what: what.into(),
-                got,
+                got: values.len(),
                 expected: dof,
             });
         }
     }
-    for (what, values) in [
-        ("max_velocity_rad_s", &limits.max_velocity_rad_s),
-        ("max_acceleration_rad_s2", &limits.max_acceleration_rad_s2),
-        ("max_jerk_rad_s3", jerk),
-    ] {
+    for (what, values) in given {
         for (joint, &value) in values.iter().enumerate() {
             if !(value.is_finite() && value > 0.0) {
                 return Err(TimingError::InvalidLimit { what, joint, value });
