@@ -334,6 +334,40 @@ fn bench_mbm_reports_every_problem_and_a_summary_per_family() {
     }
 }
 
+/// A reader that closes the pipe after the first line (`bench-mbm … | head -1`) ends the
+/// program quietly with exit code 0: no panic, no backtrace on stderr.
+#[test]
+fn bench_mbm_ends_quietly_when_the_reader_closes_the_pipe() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let d = data();
+    let mut child = Command::new(BIN)
+        .args([
+            "bench-mbm",
+            d.join("problems/box_panda").to_str().unwrap(),
+            "--robot",
+            d.join("robot/panda_spherized.urdf").to_str().unwrap(),
+            "--srdf",
+            d.join("robot/panda.srdf").to_str().unwrap(),
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("binary runs");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    // The reader is dropped here: the next line the program prints meets a closed pipe.
+    let o = child.wait_with_output().unwrap();
+    let line: serde_json::Value = serde_json::from_str(&first).unwrap();
+    assert_eq!(line["family"], "box", "{first}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(o.status.code(), Some(0), "{err}");
+}
+
 #[test]
 fn plan_with_a_scene_says_which_planner_made_the_trajectory() {
     let dir = scratch("scene");

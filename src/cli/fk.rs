@@ -39,6 +39,6 @@ pub fn run(args: &FkArgs) -> Result<(), CliError> {
             .collect();
         out["links"] = serde_json::Value::Object(links);
     }
-    println!("{out}");
+    outln!("{out}");
     Ok(())
 }

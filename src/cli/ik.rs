@@ -88,6 +88,6 @@ pub fn run(args: &IkArgs) -> Result<(), CliError> {
         "iterations": sol.iterations,
         "restarts": sol.restarts,
     });
-    println!("{out}");
+    outln!("{out}");
     Ok(())
 }

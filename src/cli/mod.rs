@@ -1,10 +1,27 @@
 //! Subcommands of the `m2acd` binary, one module each, and what they share.
 
+/// `println!` for the subcommands' standard output, through [`write_stdout`]: a reader that
+/// closes the pipe early (`m2acd bench-mbm … | head`) ends the program quietly instead of
+/// panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+/// `print!` through [`write_stdout`] (see [`outln!`]).
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cli::write_stdout(format_args!($($arg)*))
+    };
+}
+
 pub mod fk;
 pub mod ik;
 pub mod motion;
 pub mod plan;
 pub mod scene;
+
+use std::io::Write;
 
 use clap::Args;
 use m2acd_kinematics::{KinematicsError, Robot};
@@ -174,4 +191,20 @@ pub fn pose_from(
         Translation3::new(p[0], p[1], p[2]),
         rotation,
     ))
+}
+
+/// Writes to standard output and flushes it. A closed pipe (the reader has all it wants, as
+/// `head` does) ends the program with exit code 0, as Unix tools end on `SIGPIPE`, whose
+/// default the Rust runtime ignores; any other failure to write is reported on stderr with
+/// exit code 1. Files the subcommand wrote are complete either way (they are renamed into
+/// place whole).
+pub fn write_stdout(args: std::fmt::Arguments<'_>) {
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(args).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("m2acd: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
 }

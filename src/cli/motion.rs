@@ -228,7 +228,7 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
         Ok(p) => p,
         Err(e) => {
             if args.json {
-                println!(
+                outln!(
                     "{}",
                     serde_json::json!({"success": false, "error": e.to_string()})
                 );
@@ -282,7 +282,7 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
     };
     let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::json!({
                 "success": true,
@@ -299,20 +299,20 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
             })
         );
     } else {
-        println!(
+        outln!(
             "planned by {}: {} waypoints, path length {:.3} rad, min clearance {:.4} m",
             plan.planner,
             plan.path_rad.len(),
             plan.path_length_rad(),
             plan.min_clearance_m.unwrap_or(f64::NAN)
         );
-        println!(
+        outln!(
             "trajectory {:.3} s, {} samples every {} s",
             traj.duration_s,
             traj.time_s.len(),
             timing.period_s
         );
-        println!(
+        outln!(
             "planning {:.2} ms, simplification {:.2} ms, timing {:.2} ms{}",
             plan.planning_time_s * 1e3,
             plan.simplify_time_s * 1e3,
@@ -324,7 +324,7 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
             }
         );
         for f in &files {
-            println!("wrote {f}");
+            outln!("wrote {f}");
         }
     }
     Ok(())
@@ -584,9 +584,9 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
             }
         }
         if args.json {
-            println!("{line}");
+            outln!("{line}");
         } else if line["success"] != true || line["recheck_free"] == false {
-            println!(
+            outln!(
                 "{} {}: {}",
                 p.family,
                 p.index,
@@ -597,7 +597,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
         }
     }
     if !args.json {
-        println!(
+        outln!(
             "{:<18} {:>8} {:>8} {:>8} {:>12} {:>12} {:>12} {:>12} {:>9}",
             "family",
             "problems",
@@ -619,7 +619,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
             f64::NAN
         };
         if args.json {
-            println!(
+            outln!(
                 "{}",
                 serde_json::json!({
                     "summary": true,
@@ -634,7 +634,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
                 })
             );
         } else {
-            println!(
+            outln!(
                 "{:<18} {:>8} {:>8} {:>8.1} {:>12.3} {:>12.3} {:>12.3} {:>12.3} {:>9}",
                 name,
                 n,

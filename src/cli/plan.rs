@@ -255,7 +255,7 @@ impl OutputArgs {
                 out["policy_rejected"] = r.policy_rejected.into();
                 out["policy_attempts"] = r.policy_attempts.into();
             }
-            println!("{out}");
+            outln!("{out}");
         } else {
             let verdict = if d.success {
                 "reached"
@@ -265,15 +265,15 @@ impl OutputArgs {
             match scene {
                 Some(r) if r.planner != "policy" => {
                     if let Some(why) = r.policy_rejected {
-                        println!("policy not used: {why}");
+                        outln!("policy not used: {why}");
                     }
-                    println!(
+                    outln!(
                         "planned by {} (final error {:.2} mm)",
                         r.planner,
                         d.final_error_m * 1e3
                     );
                 }
-                Some(r) if r.policy_attempts > 1 => println!(
+                Some(r) if r.policy_attempts > 1 => outln!(
                     "{verdict} the target in {} policy steps (final error {:.2} mm) on rollout {}, with action noise ({} did not do)",
                     d.steps,
                     d.final_error_m * 1e3,
@@ -283,24 +283,27 @@ impl OutputArgs {
                         k => format!("the first {} rollouts", k - 1),
                     }
                 ),
-                _ => println!(
+                _ => outln!(
                     "{verdict} the target in {} policy steps (final error {:.2} mm)",
                     d.steps,
                     d.final_error_m * 1e3
                 ),
             }
             if let Some(r) = scene {
-                println!(
+                outln!(
                     "planner {}, min clearance {:.1} mm",
                     r.planner,
                     r.min_clearance_m * 1e3
                 );
             }
-            println!(
+            outln!(
                 "path {:.3} m (raw {:.3} m), G1 variation raw {:.4} -> smoothed {:.4}",
-                d.path_length_m, d.raw_path_length_m, d.g1_raw, d.g1_smoothed
+                d.path_length_m,
+                d.raw_path_length_m,
+                d.g1_raw,
+                d.g1_smoothed
             );
-            println!(
+            outln!(
                 "trajectory {:.3} s, {} samples, max joint speed {:.3} rad/s; planned in {:.1} ms",
                 d.duration_s,
                 plan.joints.len(),
@@ -308,7 +311,7 @@ impl OutputArgs {
                 d.planning_time_s * 1e3
             );
             for n in &names {
-                println!("wrote {n}");
+                outln!("wrote {n}");
             }
         }
         Ok(())

@@ -78,7 +78,7 @@ fn generate(args: &GenerateArgs) -> Result<(), CliError> {
         Some(path) => {
             m2acd::output::write_text_file(path, &text)?;
             let p = &problem;
-            println!(
+            outln!(
                 "{} seed {}: {} obstacles, start {:?} m, target {:?} m -> {}",
                 family.name(),
                 p.seed,
@@ -88,7 +88,7 @@ fn generate(args: &GenerateArgs) -> Result<(), CliError> {
                 path.display()
             );
         }
-        None => print!("{text}"),
+        None => out!("{text}"),
     }
     Ok(())
 }
