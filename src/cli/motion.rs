@@ -562,6 +562,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
                 line["rejected_samples"] = plan.stats.rejected_samples.into();
                 line["nodes"] = plan.stats.nodes.into();
                 line["waypoints"] = plan.path_rad.len().into();
+                line["stages_dropped"] = plan.stages_dropped.into();
                 line["path_length_rad"] = plan.path_length_rad().into();
                 line["recheck_free"] = free.into();
                 line["joint_path"] = file;

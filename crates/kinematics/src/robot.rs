@@ -581,6 +581,19 @@ impl Robot {
             .collect()
     }
 
+    /// The unit axis of each movable joint, base first, in its child link's frame (the frame
+    /// of [`Robot::joint_child_links`]; the joint turns or slides that frame about or along
+    /// it, so the axis has the same coordinates before and after the joint's motion).
+    pub fn joint_axes_in_child(&self) -> Vec<[f64; 3]> {
+        let mut axes = vec![[0.0; 3]; self.dof()];
+        for mj in &self.matrix_chain {
+            if let Some((i, _, _, a)) = &mj.movable {
+                axes[*i] = *a;
+            }
+        }
+        axes
+    }
+
     /// The kind of each movable joint, base first.
     pub fn joint_kinds(&self) -> Vec<JointKind> {
         self.segments.iter().map(|s| s.kind).collect()

@@ -315,3 +315,31 @@ fn fk_is_deterministic() {
             .collect::<Vec<_>>()
     );
 }
+
+/// `joint_axes_in_child`: turned into the base frame by each joint's child link pose, the
+/// axes are the angular columns of the Jacobian (`ω = Σ zᵢ q̇ᵢ`), an independent code path.
+#[test]
+fn joint_axes_in_child_frames_are_the_jacobians_axes() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for robot in [Robot::scr3(), Robot::panda()] {
+        let axes = robot.joint_axes_in_child();
+        let child = robot.joint_child_links();
+        assert_eq!(axes.len(), robot.dof());
+        for _ in 0..20 {
+            let q = random_q(&robot, &mut rng);
+            let poses = robot.link_poses(&q).unwrap();
+            let jac = robot.jacobian(&q).unwrap();
+            for (i, a) in axes.iter().enumerate() {
+                let a = Vector3::from(*a);
+                assert!((a.norm() - 1.0).abs() < 1e-12);
+                let world = poses[child[i]].rotation * a;
+                let column = Vector3::new(jac[(3, i)], jac[(4, i)], jac[(5, i)]);
+                assert!(
+                    (world - column).norm() < 1e-12,
+                    "{} joint {i}: {world:?} vs {column:?}",
+                    robot.name()
+                );
+            }
+        }
+    }
+}

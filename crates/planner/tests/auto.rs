@@ -234,7 +234,7 @@ fn scene_family_problems_that_broke_conservative_advancement_plan() {
 /// 59, whose segment 8 the final certification does not cover although the search accepted it
 /// (the path passes 0.8 mm from an obstacle, where a cylinder's bound can be a little short).
 /// `plan_in_scene` plans them again with the next seed, and the trajectory it returns is free
-/// when re-checked here every 0.005 rad. Without the retry each of these is an internal error.
+/// when re-checked here every 0.005 rad. Without the retry each of these was an internal error.
 #[test]
 fn a_path_the_final_check_rejects_is_planned_again_with_the_next_seed() {
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
@@ -242,7 +242,11 @@ fn a_path_the_final_check_rejects_is_planned_again_with_the_next_seed() {
     let policy = default_policy().unwrap();
     for (family, seed) in [(Family::Cage, 93), (Family::Clutter, 59)] {
         let (p, sp) = rrt_on_held_out(&gen, &policy, family, seed);
-        assert_eq!(sp.rrt_attempts, 2, "{} {seed}", family.name());
+        // Clutter 59's first attempt passes its validation since the certification's steps
+        // rest on the levers of the configuration (`m2acd_scene`'s `model/lever.rs`): it
+        // visits other configurations. Cage 93 still needs the retry.
+        let attempts = if family == Family::Cage { 2 } else { 1 };
+        assert_eq!(sp.rrt_attempts, attempts, "{} {seed}", family.name());
         let model = scene_model(&policy, &p.scene).unwrap();
         assert!(
             trajectory_free(&model, &sp.plan),

@@ -389,3 +389,53 @@ fn simplify_path_is_the_planners_simplification_and_refuses_colliding_paths() {
         Err(MotionError::InvalidInput(_))
     ));
 }
+
+/// The validation's fallback: with a coarse motion resolution (3 cm instead of 3 mm), the
+/// pieces of checked segments that the shortcuts and the corner rounding keep often graze an
+/// obstacle between the configurations their parents' checks visited. Every problem is still
+/// solved — the stage before is validated instead (`stages_dropped`) — and every segment of
+/// every returned path passes the segment check on its own.
+#[test]
+fn a_path_the_validation_rejects_falls_back_to_the_stage_before() {
+    let (robot, _) = panda();
+    let mut dropped = 0;
+    let mut plans = 0;
+    for (family, k) in [
+        ("bookshelf_thin", 5),
+        ("bookshelf_tall", 3),
+        ("table_pick", 6),
+        ("cage", 2),
+    ] {
+        let (_, request) = problem(family, k);
+        let dir = mbm().join("problems").join(format!("{family}_panda"));
+        let scene = Scene::from_file(dir.join(format!("scene{k:04}.yaml"))).unwrap();
+        let srdf = std::fs::read_to_string(mbm().join("robot/panda.srdf")).unwrap();
+        let options = CollisionOptions {
+            motion_resolution_m: 0.03,
+            ..CollisionOptions::default().with_srdf(&srdf).unwrap()
+        };
+        let coarse = CollisionModel::new(&robot, &scene, &options).unwrap();
+        for seed in 0..6 {
+            let plan = motion::motion_plan(
+                &coarse,
+                &request,
+                &MotionOptions {
+                    seed,
+                    ..MotionOptions::default()
+                },
+            )
+            .unwrap_or_else(|e| panic!("{family} {k} seed {seed}: {e}"));
+            plans += 1;
+            dropped += plan.stages_dropped;
+            let mut ws = coarse.workspace();
+            for w in plan.path_rad.windows(2) {
+                assert!(motion::segment_free(&coarse, &mut ws, &w[0], &w[1]).unwrap());
+            }
+        }
+    }
+    // 5 of 24 plans when this was written.
+    assert!(
+        plans == 24 && dropped > 0,
+        "no validation fell back: the test does not reach the fallback"
+    );
+}

@@ -50,6 +50,7 @@
 //! spherized robot among primitives, a visited configuration's clearance proves its
 //! neighbours free (see [`CollisionModel::motion_valid`]).
 
+mod lever;
 mod nearest;
 mod pair_table;
 pub use nearest::NearestObstacle;
@@ -451,6 +452,18 @@ pub struct CollisionWorkspace {
     /// cull bound; then the order the pairs are visited in can change the step's last digits
     /// (it stays conservative, and a fixed sequence of queries gives the same steps).
     step_hint: Option<(usize, usize)>,
+    /// `(A_l, B_l)` of link `l`'s displacement bound in [`CollisionModel::safe_step`], valid
+    /// for the current call when `lever_ok[l]`.
+    lever: Vec<(f64, f64)>,
+    lever_ok: Vec<bool>,
+}
+
+/// The positive root `t` of `B t² + A t = c` (the step a displacement bound `A t + B t²`
+/// allows at clearance `c`; [`CollisionModel::link_lever`]), in the form without
+/// cancellation.
+#[inline]
+fn lever_step((a, b): (f64, f64), c: f64) -> f64 {
+    2.0 * c / (a + (a * a + 4.0 * b * c).sqrt())
 }
 
 /// The collision model of a robot in a scene; see the module docs.
@@ -483,6 +496,11 @@ pub struct CollisionModel {
     closed_form: bool,
     /// The chain link each joint moves (its child).
     joint_child: Vec<usize>,
+    /// Each joint's unit axis in its child link's frame.
+    joint_axis: Vec<[f64; 3]>,
+    /// Every joint is revolute: [`CollisionModel::safe_step`] can use the levers of the
+    /// configuration (see there).
+    all_revolute: bool,
 }
 
 fn to_parry_pose(iso: &Isometry3<f64>) -> parry3d::math::Pose {
@@ -751,6 +769,10 @@ impl CollisionModel {
             joint_reach_m,
             closed_form: false,
             joint_child: child,
+            joint_axis: robot.joint_axes_in_child(),
+            all_revolute: kinds
+                .iter()
+                .all(|k| *k == m2acd_kinematics::JointKind::Revolute),
         }
         .with_closed_form())
     }
@@ -778,6 +800,8 @@ impl CollisionModel {
             sweep: vec![0.0; n],
             lower_bounds_only: false,
             step_hint: None,
+            lever: vec![(0.0, 0.0); nl],
+            lever_ok: vec![false; nl],
         }
     }
 
@@ -1656,6 +1680,7 @@ impl CollisionModel {
         for c in 1..ws.sweep.len() {
             ws.sweep[c] += ws.sweep[c - 1];
         }
+        ws.lever_ok.iter_mut().for_each(|v| *v = false);
         let pad = self.padding_m;
         // The distance below which a pair of sweep `s` lowers `best` or touches.
         let limit = |best: f64, s: f64| -> f64 {
@@ -1686,7 +1711,7 @@ impl CollisionModel {
             if d <= pad {
                 return Ok(0.0);
             }
-            best = (d - pad) / sl;
+            best = self.obstacle_step(ws, l, d - pad, sl, dq, f64::INFINITY);
             limiting = hint;
         }
         for l in 0..self.links.len() {
@@ -1713,8 +1738,9 @@ impl CollisionModel {
                     ws.step_hint = Some((l, o));
                     return Ok(0.0);
                 }
-                if (d - pad) / sl < best {
-                    best = (d - pad) / sl;
+                let t = self.obstacle_step(ws, l, d - pad, sl, dq, best);
+                if t < best {
+                    best = t;
                     limiting = Some((l, o));
                 }
             }
@@ -1741,6 +1767,8 @@ impl CollisionModel {
             self.place_link(ws, a);
             self.place_link(ws, b);
             let cbv = self.link_center(ws, b);
+            // The pair's lever, once it is needed.
+            let mut lever = None;
             for i in la.shapes.clone() {
                 let (ci, ri) = (self.shape_center(ws, i), self.shape_r[i]);
                 if (ci - cbv).norm() - ri - lb.radius - CULL_EPS_M > limit(best, s) {
@@ -1761,11 +1789,63 @@ impl CollisionModel {
                     if d <= pad {
                         return Ok(0.0);
                     }
-                    best = best.min((d - pad) / s);
+                    let linear = (d - pad) / s;
+                    if linear < best {
+                        let t = linear.max(self.pair_step(ws, (a, b), d - pad, dq, &mut lever));
+                        best = best.min(t);
+                    }
                 }
             }
         }
         Ok(best)
+    }
+
+    /// The step of [`Self::safe_step`] that link `l`, at clearance `c > 0` from an obstacle,
+    /// allows along `dq`: `max(c / S_l, t_q)`, where `t_q` solves `A_l t + B_l t² = c`
+    /// ([`Self::link_lever`]; revolute chains only). Both bounds hold, so the larger step does;
+    /// it is at least `c / S_l`, so a pair culled against `c / S_l` stays culled. A linear
+    /// step of at least `best` (the running minimum) cannot lower it and is returned as it is,
+    /// without the lever.
+    #[inline]
+    fn obstacle_step(
+        &self,
+        ws: &mut CollisionWorkspace,
+        l: usize,
+        c: f64,
+        sl: f64,
+        dq: &[f64],
+        best: f64,
+    ) -> f64 {
+        let linear = c / sl;
+        if !self.all_revolute || linear >= best {
+            return linear;
+        }
+        if !ws.lever_ok[l] {
+            ws.lever[l] = self.link_lever(ws, l, 0, dq);
+            ws.lever_ok[l] = true;
+        }
+        linear.max(lever_step(ws.lever[l], c))
+    }
+
+    /// The step `t_q` of [`lever_step`] that the robot–robot pair `(a, b)` at clearance `c`
+    /// allows along `dq` (`0` for chains with a prismatic joint: the caller's linear step
+    /// stands): the far link's lever over the joints between the two ([`Self::link_lever`];
+    /// the joints above both move them rigidly together). `lever` caches it for the pair.
+    fn pair_step(
+        &self,
+        ws: &CollisionWorkspace,
+        (a, b): (usize, usize),
+        c: f64,
+        dq: &[f64],
+        lever: &mut Option<(f64, f64)>,
+    ) -> f64 {
+        if !self.all_revolute {
+            return 0.0;
+        }
+        let (ca, cb) = (self.links[a].chain_link, self.links[b].chain_link);
+        let (far, near) = if ca >= cb { (a, cb) } else { (b, ca) };
+        let ab = *lever.get_or_insert_with(|| self.link_lever(ws, far, near, dq));
+        lever_step(ab, c)
     }
 
     /// The number of intervals [`Self::motion_valid`] splits `q0 → q1` into (≥ 1).

@@ -557,6 +557,66 @@ fn safe_steps_are_free_all_the_way_and_zero_in_contact() {
         .is_infinite());
 }
 
+/// Along the ray from a free configuration towards one in contact, the safe step stops short
+/// of the first contact (found by 4,000 contact tests over the ray; the far end collides, so
+/// there is one): the spherized Panda in the cage and the thin bookshelf (robot–scene and
+/// robot–robot contacts), and the SCR3's cylinders among primitives. A step that rests on a
+/// bound too long for one pair — robot–scene or robot–robot — overshoots here.
+#[test]
+fn safe_steps_stop_short_of_the_first_contact_on_a_ray() {
+    let dir = mbm().join("problems");
+    let models = [
+        panda_model(&Scene::from_file(dir.join("cage_panda/scene0001.yaml")).unwrap()),
+        panda_model(&Scene::from_file(dir.join("bookshelf_thin_panda/scene0005.yaml")).unwrap()),
+        scr3_among_primitives(),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    for model in &models {
+        let mut ws = model.workspace();
+        let robot = model.robot().clone();
+        let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+        let n = robot.dof();
+        let random_q = |rng: &mut ChaCha8Rng| -> Vec<f64> {
+            (0..n).map(|i| rng.random_range(lo[i]..hi[i])).collect()
+        };
+        let (mut rays, mut self_first) = (0, 0);
+        while rays < 150 {
+            let q = random_q(&mut rng);
+            let q_c = random_q(&mut rng);
+            if !model.is_valid(&mut ws, &q).unwrap() || model.is_valid(&mut ws, &q_c).unwrap() {
+                continue;
+            }
+            let dq: Vec<f64> = q.iter().zip(&q_c).map(|(a, b)| b - a).collect();
+            let step = model.safe_step(&mut ws, &q, &dq).unwrap();
+            let samples = 4000;
+            let first = (1..=samples)
+                .map(|k| k as f64 / samples as f64)
+                .find(|&s| {
+                    let qs: Vec<f64> = q.iter().zip(&dq).map(|(a, d)| a + d * s).collect();
+                    !model.is_valid(&mut ws, &qs).unwrap()
+                })
+                .expect("the far end is in contact");
+            assert!(
+                step < first,
+                "{}: safe step {step} reaches the contact at {first} (q {q:?}, dq {dq:?})",
+                robot.name()
+            );
+            let qs: Vec<f64> = q.iter().zip(&dq).map(|(a, d)| a + d * first).collect();
+            let contact = model.contacts(&mut ws, &qs).unwrap();
+            if contact.self_collision && !contact.obstacle && !contact.table {
+                self_first += 1;
+            }
+            rays += 1;
+        }
+        // Not vacuous: the robot's own links are the first contact on some rays.
+        assert!(
+            self_first > 0,
+            "{}: no ray met a self contact first",
+            robot.name()
+        );
+    }
+}
+
 /// The SCR3 among a box, a cylinder and a sphere: pairs of cylinders against each primitive.
 fn scr3_among_primitives() -> CollisionModel {
     let mut scr3_scene = Scene::new();

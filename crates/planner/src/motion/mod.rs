@@ -11,9 +11,12 @@
 //!    free, RRT-Connect searches within `time_limit_s` and `max_iterations`.
 //! 4. **Simplification** ([`simplify`]) — greedy vertex reduction, then random shortcuts.
 //! 5. **Smoothing** ([`smooth`]) — corner rounding (degree-2 NURBS arcs), each arc re-checked.
-//! 6. **Validation** — every segment of the returned path is checked once more with
-//!    segment check (a failure here is a bug: [`MotionError::Internal`]),
-//!    and optionally the minimum clearance along it is measured.
+//! 6. **Validation** — every segment of the returned path is checked once more with the
+//!    segment check, and optionally the minimum clearance along it is measured. The shortcuts
+//!    and the rounding keep pieces of checked segments, which the check (exact up to its
+//!    resolution) does not cover on their own; where one grazes an obstacle, the path of the
+//!    stage before is validated instead ([`MotionPlan::stages_dropped`]). A raw path that
+//!    fails too is a bug: [`MotionError::Internal`].
 //!
 //! Every randomised step draws from its own ChaCha8 stream derived from `seed`: the same
 //! model, request and options give a bit-identical path (when the search finishes within its
@@ -153,6 +156,10 @@ pub struct MotionPlan {
     pub stats: SearchStats,
     /// Corners rounded by the smoothing.
     pub corners_rounded: usize,
+    /// Simplification stages (corner rounding, shortcuts, vertex reduction, last first) whose
+    /// path the final validation rejected, so that the path is the one before them: 0 nearly
+    /// always (see step 6 of [`motion_plan`]).
+    pub stages_dropped: usize,
     /// Smallest signed distance over the configurations the validation checked, m (`None`
     /// unless [`MotionOptions::measure_clearance`]).
     pub min_clearance_m: Option<f64>,
@@ -399,47 +406,67 @@ fn finish(
     options: &MotionOptions,
 ) -> Result<MotionPlan, MotionError> {
     let model = sp.model;
-    // 4–5. Simplification and smoothing.
+    // 4–5. Simplification and smoothing; each stage's path is kept for the validation.
     let t1 = Instant::now();
     let mut path = raw.clone();
     simplify::dedup(&mut path);
+    // `(path, corners rounded)` of each stage, the last one's first.
+    let mut stages = vec![(path.clone(), 0)];
     if path.len() > 2 {
         path = simplify::reduce_vertices(sp, &path)?;
+        stages.push((path.clone(), 0));
         path = simplify::shortcut(
             sp,
             path,
             options.shortcut_attempts,
             stream_seed(options.seed, 3),
         )?;
+        stages.push((path.clone(), 0));
     }
-    let mut corners_rounded = 0;
     if let Some(s) = &options.smooth {
         let (p, n) = smooth::round_corners(sp, &path, s)?;
-        path = p;
-        corners_rounded = n;
+        stages.push((p, n));
     }
     let simplify_time_s = t1.elapsed().as_secs_f64();
 
-    // 6. Validation.
+    // 6. Validation. The segment check is exact up to its motion resolution only, and the
+    // shortcuts and the corner rounding keep pieces of checked segments without checking them
+    // as segments of their own (doing so doubled the simplification's cost): in rare cases
+    // (about 1 problem in 400 of MotionBenchMaker) such a piece grazes an obstacle between
+    // the configurations its parent's check visited. Then the previous stage's path is
+    // validated instead (`MotionPlan::stages_dropped`); the raw path's segments are the
+    // search's certified edges.
     let t2 = Instant::now();
-    if path.first().map(Vec::as_slice) != Some(start) {
-        return Err(MotionError::Internal(
-            "the path does not begin at the start".into(),
-        ));
-    }
-    let goal_rad = path.last().cloned().unwrap_or_default();
-    if !goals.contains(&goal_rad) {
-        return Err(MotionError::Internal(
-            "the path does not end at a goal".into(),
-        ));
-    }
-    for (k, w) in path.windows(2).enumerate() {
-        if !sp.free(&w[0], &w[1])? {
-            return Err(MotionError::Internal(format!(
-                "segment {k} of the final path collides"
-            )));
+    let mut stages_dropped = 0;
+    let (path, corners_rounded) = loop {
+        let Some((path, corners)) = stages.pop() else {
+            return Err(MotionError::Internal(
+                "every stage of the path collides, the search's own too".into(),
+            ));
+        };
+        if path.first().map(Vec::as_slice) != Some(start) {
+            return Err(MotionError::Internal(
+                "the path does not begin at the start".into(),
+            ));
         }
-    }
+        if !path.last().is_some_and(|g| goals.contains(g)) {
+            return Err(MotionError::Internal(
+                "the path does not end at a goal".into(),
+            ));
+        }
+        let mut free = true;
+        for w in path.windows(2) {
+            if !sp.free(&w[0], &w[1])? {
+                free = false;
+                break;
+            }
+        }
+        if free {
+            break (path, corners);
+        }
+        stages_dropped += 1;
+    };
+    let goal_rad = path.last().cloned().unwrap_or_default();
     let min_clearance_m = if options.measure_clearance {
         Some(min_clearance(model, sp.ws, &path)?)
     } else {
@@ -457,6 +484,7 @@ fn finish(
         validate_time_s,
         stats: found.stats,
         corners_rounded,
+        stages_dropped,
         min_clearance_m,
     })
 }
