@@ -466,6 +466,22 @@ fn lever_step((a, b): (f64, f64), c: f64) -> f64 {
     2.0 * c / (a + (a * a + 4.0 * b * c).sqrt())
 }
 
+/// The distance below which a pair of sweep `s` and lever `(A, B)` (if known) lowers the
+/// running minimum step `best` of [`CollisionModel::safe_step`] or touches: the pair's
+/// clearance `c` gives the step `max(c / s, t_q(c))` (`t_q` of [`lever_step`]), which is below
+/// `best` only if `c < s · best` and `c < A best + B best²`.
+#[inline]
+fn lever_limit(pad: f64, best: f64, s: f64, lever: Option<(f64, f64)>) -> f64 {
+    if s <= 0.0 {
+        return pad;
+    }
+    let linear = s * best;
+    match lever {
+        Some((a, b)) if best.is_finite() => pad + linear.min(a * best + b * best * best),
+        _ => pad + linear,
+    }
+}
+
 /// The collision model of a robot in a scene; see the module docs.
 #[derive(Debug, Clone)]
 pub struct CollisionModel {
@@ -1711,7 +1727,10 @@ impl CollisionModel {
             if d <= pad {
                 return Ok(0.0);
             }
-            best = self.obstacle_step(ws, l, d - pad, sl, dq, f64::INFINITY);
+            let linear = (d - pad) / sl;
+            best = self
+                .cached_lever(ws, l, dq)
+                .map_or(linear, |ab| linear.max(lever_step(ab, d - pad)));
             limiting = hint;
         }
         for l in 0..self.links.len() {
@@ -1721,6 +1740,7 @@ impl CollisionModel {
             if !self.link_aabb_row(ws, l, limit(best, sl) + CULL_EPS_M) {
                 continue;
             }
+            let mut lever = None;
             for o in 0..self.obstacles.len() {
                 if (self.obstacles[o].support && self.links[l].support_exempt)
                     || hint == Some((l, o))
@@ -1728,9 +1748,22 @@ impl CollisionModel {
                     continue;
                 }
                 let lim = limit(best, sl);
-                if self.aabb_bound(ws, l, o) - CULL_EPS_M > lim
-                    || self.link_ball_bound(ws, l, o) - CULL_EPS_M > lim
-                {
+                let aabb = self.aabb_bound(ws, l, o) - CULL_EPS_M;
+                if aabb > lim {
+                    continue;
+                }
+                let ball = self.link_ball_bound(ws, l, o) - CULL_EPS_M;
+                if ball > lim {
+                    continue;
+                }
+                // A candidate: the link's lever (computed once per call) gives the tighter
+                // limit (`lever_limit`) before the distance is measured.
+                if lever.is_none() {
+                    lever = Some(self.cached_lever(ws, l, dq));
+                }
+                let lever = lever.flatten();
+                let lim = lever_limit(pad, best, sl, lever);
+                if aabb.max(ball) > lim {
                     continue;
                 }
                 let d = self.link_obstacle_distance(ws, l, o, lim + CULL_EPS_M);
@@ -1738,7 +1771,9 @@ impl CollisionModel {
                     ws.step_hint = Some((l, o));
                     return Ok(0.0);
                 }
-                let t = self.obstacle_step(ws, l, d - pad, sl, dq, best);
+                // Both bounds hold, so the larger step does.
+                let linear = (d - pad) / sl;
+                let t = lever.map_or(linear, |ab| linear.max(lever_step(ab, d - pad)));
                 if t < best {
                     best = t;
                     limiting = Some((l, o));
@@ -1767,16 +1802,27 @@ impl CollisionModel {
             self.place_link(ws, a);
             self.place_link(ws, b);
             let cbv = self.link_center(ws, b);
-            // The pair's lever, once it is needed.
-            let mut lever = None;
+            // A candidate: the pair's lever gives the tighter limit from here (`lever_limit`).
+            let lever = self.pair_lever(ws, (a, b), dq);
+            if self.self_pair_bound(ws, k).max(
+                (self.link_center(ws, a) - self.link_center(ws, b)).norm()
+                    - la.radius
+                    - lb.radius
+                    - CULL_EPS_M,
+            ) > lever_limit(pad, best, s, lever)
+            {
+                continue;
+            }
             for i in la.shapes.clone() {
                 let (ci, ri) = (self.shape_center(ws, i), self.shape_r[i]);
-                if (ci - cbv).norm() - ri - lb.radius - CULL_EPS_M > limit(best, s) {
+                if (ci - cbv).norm() - ri - lb.radius - CULL_EPS_M
+                    > lever_limit(pad, best, s, lever)
+                {
                     continue;
                 }
                 let i_sphere = matches!(self.shapes[i].shape, Shape::Sphere { .. });
                 for j in lb.shapes.clone() {
-                    let lim = limit(best, s);
+                    let lim = lever_limit(pad, best, s, lever);
                     let ball = (ci - self.shape_center(ws, j)).norm() - ri - self.shape_r[j];
                     if ball - CULL_EPS_M > lim {
                         continue;
@@ -1791,7 +1837,7 @@ impl CollisionModel {
                     }
                     let linear = (d - pad) / s;
                     if linear < best {
-                        let t = linear.max(self.pair_step(ws, (a, b), d - pad, dq, &mut lever));
+                        let t = lever.map_or(linear, |ab| linear.max(lever_step(ab, d - pad)));
                         best = best.min(t);
                     }
                 }
@@ -1800,52 +1846,42 @@ impl CollisionModel {
         Ok(best)
     }
 
-    /// The step of [`Self::safe_step`] that link `l`, at clearance `c > 0` from an obstacle,
-    /// allows along `dq`: `max(c / S_l, t_q)`, where `t_q` solves `A_l t + B_l t² = c`
-    /// ([`Self::link_lever`]; revolute chains only). Both bounds hold, so the larger step does;
-    /// it is at least `c / S_l`, so a pair culled against `c / S_l` stays culled. A linear
-    /// step of at least `best` (the running minimum) cannot lower it and is returned as it is,
-    /// without the lever.
+    /// Link `l`'s lever along `dq` for the current [`Self::safe_step`] call
+    /// ([`Self::link_lever`] over every joint, cached in the workspace); `None` for chains with
+    /// a prismatic joint (the linear bound alone).
     #[inline]
-    fn obstacle_step(
+    fn cached_lever(
         &self,
         ws: &mut CollisionWorkspace,
         l: usize,
-        c: f64,
-        sl: f64,
         dq: &[f64],
-        best: f64,
-    ) -> f64 {
-        let linear = c / sl;
-        if !self.all_revolute || linear >= best {
-            return linear;
+    ) -> Option<(f64, f64)> {
+        if !self.all_revolute {
+            return None;
         }
         if !ws.lever_ok[l] {
             ws.lever[l] = self.link_lever(ws, l, 0, dq);
             ws.lever_ok[l] = true;
         }
-        linear.max(lever_step(ws.lever[l], c))
+        Some(ws.lever[l])
     }
 
-    /// The step `t_q` of [`lever_step`] that the robot–robot pair `(a, b)` at clearance `c`
-    /// allows along `dq` (`0` for chains with a prismatic joint: the caller's linear step
-    /// stands): the far link's lever over the joints between the two ([`Self::link_lever`];
-    /// the joints above both move them rigidly together). `lever` caches it for the pair.
-    fn pair_step(
+    /// The lever of the robot–robot pair `(a, b)` along `dq`: the far link's over the joints
+    /// between the two ([`Self::link_lever`]; the joints above both move them rigidly
+    /// together, and the far link's motion relative to the near one is what counts); `None`
+    /// for chains with a prismatic joint.
+    fn pair_lever(
         &self,
         ws: &CollisionWorkspace,
         (a, b): (usize, usize),
-        c: f64,
         dq: &[f64],
-        lever: &mut Option<(f64, f64)>,
-    ) -> f64 {
+    ) -> Option<(f64, f64)> {
         if !self.all_revolute {
-            return 0.0;
+            return None;
         }
         let (ca, cb) = (self.links[a].chain_link, self.links[b].chain_link);
         let (far, near) = if ca >= cb { (a, cb) } else { (b, ca) };
-        let ab = *lever.get_or_insert_with(|| self.link_lever(ws, far, near, dq));
-        lever_step(ab, c)
+        Some(self.link_lever(ws, far, near, dq))
     }
 
     /// The number of intervals [`Self::motion_valid`] splits `q0 → q1` into (≥ 1).
