@@ -292,6 +292,7 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
                 "timing_time_s": timing_time_s,
                 "attempts": attempts,
                 "waypoints": plan.path_rad.len(),
+                "stages_dropped": plan.stages_dropped,
                 "path_length_rad": plan.path_length_rad(),
                 "duration_s": traj.duration_s,
                 "min_clearance_m": plan.min_clearance_m,
