@@ -540,7 +540,9 @@ pub struct TimedMotion {
 /// (every consecutive pair's joint motion); where they touch, the spline is pulled closer to
 /// the polyline (`polyline_tolerance_rad` from `timing`, 0.04 rad if unset, divided by 4 each
 /// time, 3 times). A path that a final check still rejects — that one, or the planner's own
-/// validation of its simplified path ([`MotionError::Internal`]) — is planned again with the
+/// validation when even the search's raw path fails it ([`MotionError::Internal`]; a rejected
+/// simplified path falls back to the stage before, `MotionPlan::stages_dropped`) — is planned
+/// again with the
 /// next seeds (`options.seed + 1`, `+ 2`), each with the full search budget: both happen on
 /// paths that pass within a millimetre of an obstacle (BENCHMARKS, "Sound bounds for the
 /// cylinder pairs"). The first attempt is the seed's plan as without retries; nothing that
@@ -733,8 +735,9 @@ fn simplify_policy_path(
     let simplified =
         match motion::simplify_checked_path(model, &mut ws, &path, "policy", &motion_options) {
             Ok(s) => s,
-            // The validation rejected its own simplified path (a bug of the certification; the
-            // RRT-Connect branch plans again instead): the checked TCP-timed plan.
+            // The validation rejected every stage of the simplification, the rollout's own
+            // path too (a bug of the certification; the RRT-Connect branch plans again
+            // instead): the checked TCP-timed plan.
             Err(MotionError::Internal(_)) => return Ok(Err(p)),
             Err(e) => return Err(e.into()),
         };

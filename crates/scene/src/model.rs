@@ -463,6 +463,10 @@ pub struct CollisionWorkspace {
 /// cancellation.
 #[inline]
 fn lever_step((a, b): (f64, f64), c: f64) -> f64 {
+    if c == f64::INFINITY {
+        // Nothing within reach (a distance capped at +∞): no limit, and no `0 · ∞` below.
+        return f64::INFINITY;
+    }
     2.0 * c / (a + (a * a + 4.0 * b * c).sqrt())
 }
 
@@ -1659,7 +1663,9 @@ impl CollisionModel {
     /// of the module docs), so its pair with an obstacle, at clearance `c = d − padding`,
     /// stays apart while `t < c / S_l`. A robot–robot pair `(a, b)` changes only through the
     /// joints between its links (the joints above both move them rigidly together):
-    /// `S_ab = Σ_{i between a and b} rᵢ |dqᵢ|`. `t* = min over pairs of c / S`; the pairs are
+    /// `S_ab = Σ_{i between a and b} rᵢ |dqᵢ|`. The levers of the configuration bound the same
+    /// motion by `A t + B t²` too (`model/lever.rs`), so a pair allows `max(c / S, t_q)`, `t_q`
+    /// the root of `A t + B t² = c`. `t* = min over pairs of that step`; the pairs are
     /// culled by their bounds against the running minimum. The pairs that parry answers in
     /// other queries rest here on their closed-form lower bounds alone (cylinders and capsules
     /// against each other and against boxes: the refined bounds of `bounds`, within a

@@ -9,7 +9,9 @@
 //! `c` while every point moves less than `c / 2` (a robot–robot pair moves at both ends), so
 //! the whole interval `[t − c / (2S), t + c / (2S)]` is free (the bound does not depend on the
 //! direction of travel). [`CollisionModel::safe_step`] gives a larger radius where it can: per
-//! pair, `c / S_pair` with only the joints that move the pair. Where the radius is below half
+//! pair, `c / S_pair` with only the joints that move the pair, or longer where the pair's
+//! points lie near the joint axes at `q(t)` (the levers of the configuration,
+//! `m2acd_scene`'s `model/lever.rs`). Where the radius is below half
 //! the model's `motion_resolution_m` (in swept distance) it is that half instead, exactly the
 //! guarantee of [`CollisionModel::motion_valid`] (no point moves more than the resolution
 //! between two checked configurations). The ends are certified first, then the middle of each

@@ -158,7 +158,7 @@ pub struct MotionPlan {
     pub corners_rounded: usize,
     /// Simplification stages (corner rounding, shortcuts, vertex reduction, last first) whose
     /// path the final validation rejected, so that the path is the one before them: 0 nearly
-    /// always (see step 6 of [`motion_plan`]).
+    /// always (see step 6 of the module docs).
     pub stages_dropped: usize,
     /// Smallest signed distance over the configurations the validation checked, m (`None`
     /// unless [`MotionOptions::measure_clearance`]).
@@ -438,6 +438,7 @@ fn finish(
     // search's certified edges.
     let t2 = Instant::now();
     let mut stages_dropped = 0;
+    let mut rejected: Option<Vec<Vec<f64>>> = None;
     let (path, corners_rounded) = loop {
         let Some((path, corners)) = stages.pop() else {
             return Err(MotionError::Internal(
@@ -454,17 +455,19 @@ fn finish(
                 "the path does not end at a goal".into(),
             ));
         }
-        let mut free = true;
+        // A stage that changed nothing fails as the one after it did.
+        let mut free = rejected.as_ref() != Some(&path);
         for w in path.windows(2) {
-            if !sp.free(&w[0], &w[1])? {
-                free = false;
+            if !free {
                 break;
             }
+            free = sp.free(&w[0], &w[1])?;
         }
         if free {
             break (path, corners);
         }
         stages_dropped += 1;
+        rejected = Some(path);
     };
     let goal_rad = path.last().cloned().unwrap_or_default();
     let min_clearance_m = if options.measure_clearance {

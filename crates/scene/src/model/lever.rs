@@ -132,7 +132,7 @@ mod tests {
     /// of every link stays within `A t + B t²` of where it started, in the base frame and, for
     /// the lever over the joints below a random chain link, in that link's frame (the
     /// motion a robot–robot pair sees; the largest displacement
-    /// sampled at 100 parameters up to steps of 0.05–1 rad of the largest joint); and the
+    /// sampled at 100 parameters up to steps of 0.05–3 rad of the largest joint); and the
     /// lever is tighter than the linear bound `S_l` on most links, the point of it. (These
     /// random motions never needed the quadratic term: the ball radius in `ρ_j(0)` covers
     /// what the joints below add; it is there for the motions that carry a link away from an
