@@ -283,6 +283,12 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     let mut no_scene = plan_args(&PAPER_START, &PAPER_TARGET, o);
     no_scene.extend(["--scene", "/no/such/scene.json"]);
     assert_clean_failure(&no_scene, &out, "/no/such/scene.json");
+    // Start and target the same point: nothing to plan, with either planner.
+    for planner in ["auto", "policy", "rrt-connect"] {
+        let mut same = plan_args(&PAPER_START, &PAPER_START, o);
+        same.extend(["--planner", planner]);
+        assert_clean_failure(&same, &out, "the same point");
+    }
     // Inside the workspace box but out of the arm's reach.
     assert_clean_failure(
         &plan_args(&PAPER_START, &["0.85", "0.85", "0.05"], o),

@@ -43,6 +43,12 @@ fn finite3(name: &str, v: [f64; 3]) -> Result<(), PlanError> {
 pub(super) fn validate(request: &PlanRequest) -> Result<(), PlanError> {
     finite3("start", request.start_m)?;
     finite3("target", request.target_m)?;
+    if request.start_m == request.target_m {
+        return Err(PlanError::InvalidRequest(format!(
+            "start and target are the same point {:?} m: there is nothing to plan",
+            request.start_m
+        )));
+    }
     if let Some(rpy) = request.start_rpy_rad {
         finite3("start orientation", rpy)?;
     }
