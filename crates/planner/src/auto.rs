@@ -393,6 +393,7 @@ pub fn plan_in_scene(
     options: &SceneOptions,
 ) -> Result<ScenePlan, ScenePlanError> {
     let clock = Instant::now();
+    crate::plan::check_distinct(request)?;
     if !(options.policy_noise_std.is_finite() && options.policy_noise_std >= 0.0) {
         return Err(PlanError::InvalidRequest(format!(
             "policy_noise_std must be finite and >= 0, got {}",

@@ -172,6 +172,9 @@ fn auto_gives_a_valid_trajectory_for_every_reachable_pair_in_front_of_the_robot_
         };
         if !reachable(req.start_m) || !reachable(req.target_m) {
             refused += 1;
+            // A bounded loop: a reachability check that refuses everything fails here
+            // instead of hanging (about 1 draw in 5 is refused).
+            assert!(refused < 2_000, "{refused} draws refused for {pairs} pairs");
             continue;
         }
         pairs += 1;

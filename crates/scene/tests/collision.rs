@@ -579,8 +579,14 @@ fn safe_steps_stop_short_of_the_first_contact_on_a_ray() {
         let random_q = |rng: &mut ChaCha8Rng| -> Vec<f64> {
             (0..n).map(|i| rng.random_range(lo[i]..hi[i])).collect()
         };
-        let (mut rays, mut self_first) = (0, 0);
+        let (mut rays, mut self_first, mut draws) = (0, 0, 0);
         while rays < 150 {
+            draws += 1;
+            assert!(
+                draws < 100_000,
+                "{}: too few free/colliding draws",
+                robot.name()
+            );
             let q = random_q(&mut rng);
             let q_c = random_q(&mut rng);
             if !model.is_valid(&mut ws, &q).unwrap() || model.is_valid(&mut ws, &q_c).unwrap() {

@@ -40,15 +40,21 @@ fn finite3(name: &str, v: [f64; 3]) -> Result<(), PlanError> {
     }
 }
 
-pub(super) fn validate(request: &PlanRequest) -> Result<(), PlanError> {
-    finite3("start", request.start_m)?;
-    finite3("target", request.target_m)?;
+/// A motion from a point to itself is refused (the planners' entry points call this; the
+/// request checks of [`start_joints`] do not, as a pose's IK is asked for with any target).
+pub(crate) fn check_distinct(request: &PlanRequest) -> Result<(), PlanError> {
     if request.start_m == request.target_m {
         return Err(PlanError::InvalidRequest(format!(
             "start and target are the same point {:?} m: there is nothing to plan",
             request.start_m
         )));
     }
+    Ok(())
+}
+
+pub(super) fn validate(request: &PlanRequest) -> Result<(), PlanError> {
+    finite3("start", request.start_m)?;
+    finite3("target", request.target_m)?;
     if let Some(rpy) = request.start_rpy_rad {
         finite3("start orientation", rpy)?;
     }
@@ -103,6 +109,7 @@ pub fn start_episode_in(
     scene: Option<&Scene>,
 ) -> Result<Episode, PlanError> {
     validate(request)?;
+    check_distinct(request)?;
     let mut task = task_for(policy)?;
     if let Some(scene) = scene {
         task.set_scene(scene)?;

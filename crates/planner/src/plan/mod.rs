@@ -34,6 +34,7 @@ use m2acd_nurbs::NurbsError;
 use m2acd_sim::{ReachTask, SimError, StepFrame};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
+pub(crate) use episode::check_distinct;
 pub use episode::{start_episode, start_episode_in, start_joints, task_for, Episode};
 pub use rollout::{ActionNoise, RolloutRule};
 
