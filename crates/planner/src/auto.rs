@@ -116,9 +116,9 @@ pub enum PolicyTiming {
     /// last step to the target is not free, the validation rejects its own path, the timing's
     /// solver fails or the timed samples still touch, the checked TCP-timed plan is returned
     /// (with a jerk limit: that plan's joint path timed as under [`PolicyTiming::Joint`], or
-    /// the policy's plan refused); bad motion or timing options are errors. Held-out, this makes the policy's paths turn
-    /// 1.45–2.6× less in all than RRT-Connect's, at a few ms more planning (BENCHMARKS, "The
-    /// policy's path smoothed as RRT-Connect's").
+    /// the policy's plan refused); bad motion or timing options are errors. Held-out, this
+    /// makes the policy's paths turn 1.45–2.6× less in all than RRT-Connect's, at a few ms
+    /// more planning (BENCHMARKS, "The policy's path smoothed as RRT-Connect's").
     Simplified,
 }
 
@@ -543,10 +543,9 @@ pub struct TimedMotion {
 /// time, 3 times). A path that a final check still rejects — that one, or the planner's own
 /// validation when even the search's raw path fails it ([`MotionError::Internal`]; a rejected
 /// simplified path falls back to the stage before, `MotionPlan::stages_dropped`) — is planned
-/// again with the
-/// next seeds (`options.seed + 1`, `+ 2`), each with the full search budget: both happen on
-/// paths that pass within a millimetre of an obstacle (BENCHMARKS, "Sound bounds for the
-/// cylinder pairs"). The first attempt is the seed's plan as without retries; nothing that
+/// again with the next seeds (`options.seed + 1`, `+ 2`), each with the full search budget:
+/// both happen on paths that pass within a millimetre of an obstacle (BENCHMARKS, "Sound
+/// bounds for the cylinder pairs"). The first attempt is the seed's plan as without retries; nothing that
 /// collides is returned.
 pub fn motion_plan_timed(
     model: &CollisionModel,

@@ -544,6 +544,14 @@ fn awkward_but_valid_paths_are_timed() {
     assert!(traj.duration_s > 2.0);
 }
 
+/// `limits` without their jerk limit (the second-order timing of the same path).
+fn jerk_free(limits: &JointLimits) -> JointLimits {
+    JointLimits {
+        max_jerk_rad_s3: None,
+        ..limits.clone()
+    }
+}
+
 /// Fastest rest-to-rest move over `h` under speed `v`, acceleration `a` and jerk `j` limits:
 /// the seven-phase double-S profile (Biagiotti & Melchiorri, *Trajectory Planning for Automatic
 /// Machines and Robots*, 2008, §3.4).
@@ -642,15 +650,7 @@ fn jerk_limited_straight_moves_match_the_double_s_profile() {
             "peak jerk {peak} of {j}"
         );
         // Without the jerk limit the same move is faster (the trapezoid).
-        let free = time_optimal(
-            &path,
-            &JointLimits {
-                max_jerk_rad_s3: None,
-                ..limits.clone()
-            },
-            &options,
-        )
-        .unwrap();
+        let free = time_optimal(&path, &jerk_free(&limits), &options).unwrap();
         assert!(free.duration_s < traj.duration_s && free.qddd_rad_s3.is_none());
     }
 }
@@ -813,15 +813,7 @@ fn jerk_limited_timing_survives_micro_segments_at_a_corner() {
         assert!(to_polyline(q) <= 0.01 + JERK_MERGE_TOLERANCE_RAD, "{q:?}");
     }
     // Not slowed down by a sliver of a last segment: about the jerk-free duration's order.
-    let free = time_optimal(
-        &path,
-        &JointLimits {
-            max_jerk_rad_s3: None,
-            ..limits.clone()
-        },
-        &options,
-    )
-    .unwrap();
+    let free = time_optimal(&path, &jerk_free(&limits), &options).unwrap();
     assert!(
         traj.duration_s < 2.0 * free.duration_s,
         "{} s against {} s",

@@ -452,10 +452,9 @@ pub struct CollisionWorkspace {
     /// cull bound; then the order the pairs are visited in can change the step's last digits
     /// (it stays conservative, and a fixed sequence of queries gives the same steps).
     step_hint: Option<(usize, usize)>,
-    /// `(A_l, B_l)` of link `l`'s displacement bound in [`CollisionModel::safe_step`], valid
-    /// for the current call when `lever_ok[l]`.
-    lever: Vec<(f64, f64)>,
-    lever_ok: Vec<bool>,
+    /// `(A_l, B_l)` of link `l`'s displacement bound in [`CollisionModel::safe_step`], once
+    /// the current call has computed it.
+    lever: Vec<Option<(f64, f64)>>,
 }
 
 /// The positive root `t` of `B t² + A t = c` (the step a displacement bound `A t + B t²`
@@ -468,6 +467,14 @@ fn lever_step((a, b): (f64, f64), c: f64) -> f64 {
         return f64::INFINITY;
     }
     2.0 * c / (a + (a * a + 4.0 * b * c).sqrt())
+}
+
+/// The step of [`CollisionModel::safe_step`] that a pair of sweep `s` and lever `(A, B)` (if
+/// known) allows at clearance `c`: both bounds hold, so the larger step does.
+#[inline]
+fn pair_step(c: f64, s: f64, lever: Option<(f64, f64)>) -> f64 {
+    let linear = c / s;
+    lever.map_or(linear, |ab| linear.max(lever_step(ab, c)))
 }
 
 /// The distance below which a pair of sweep `s` and lever `(A, B)` (if known) lowers the
@@ -820,8 +827,7 @@ impl CollisionModel {
             sweep: vec![0.0; n],
             lower_bounds_only: false,
             step_hint: None,
-            lever: vec![(0.0, 0.0); nl],
-            lever_ok: vec![false; nl],
+            lever: vec![None; nl],
         }
     }
 
@@ -1702,7 +1708,7 @@ impl CollisionModel {
         for c in 1..ws.sweep.len() {
             ws.sweep[c] += ws.sweep[c - 1];
         }
-        ws.lever_ok.iter_mut().for_each(|v| *v = false);
+        ws.lever.iter_mut().for_each(|v| *v = None);
         let pad = self.padding_m;
         // The distance below which a pair of sweep `s` lowers `best` or touches.
         let limit = |best: f64, s: f64| -> f64 {
@@ -1733,10 +1739,7 @@ impl CollisionModel {
             if d <= pad {
                 return Ok(0.0);
             }
-            let linear = (d - pad) / sl;
-            best = self
-                .cached_lever(ws, l, dq)
-                .map_or(linear, |ab| linear.max(lever_step(ab, d - pad)));
+            best = pair_step(d - pad, sl, self.cached_lever(ws, l, dq));
             limiting = hint;
         }
         for l in 0..self.links.len() {
@@ -1746,7 +1749,6 @@ impl CollisionModel {
             if !self.link_aabb_row(ws, l, limit(best, sl) + CULL_EPS_M) {
                 continue;
             }
-            let mut lever = None;
             for o in 0..self.obstacles.len() {
                 if (self.obstacles[o].support && self.links[l].support_exempt)
                     || hint == Some((l, o))
@@ -1764,10 +1766,7 @@ impl CollisionModel {
                 }
                 // A candidate: the link's lever (computed once per call) gives the tighter
                 // limit (`lever_limit`) before the distance is measured.
-                if lever.is_none() {
-                    lever = Some(self.cached_lever(ws, l, dq));
-                }
-                let lever = lever.flatten();
+                let lever = self.cached_lever(ws, l, dq);
                 let lim = lever_limit(pad, best, sl, lever);
                 if aabb.max(ball) > lim {
                     continue;
@@ -1777,9 +1776,7 @@ impl CollisionModel {
                     ws.step_hint = Some((l, o));
                     return Ok(0.0);
                 }
-                // Both bounds hold, so the larger step does.
-                let linear = (d - pad) / sl;
-                let t = lever.map_or(linear, |ab| linear.max(lever_step(ab, d - pad)));
+                let t = pair_step(d - pad, sl, lever);
                 if t < best {
                     best = t;
                     limiting = Some((l, o));
@@ -1794,15 +1791,15 @@ impl CollisionModel {
             let (ca, cb) = (la.chain_link, lb.chain_link);
             let s = (ws.sweep[ca.max(cb)] - ws.sweep[ca.min(cb)]).max(0.0);
             let lim = limit(best, s);
-            if self.self_pair_bound(ws, k) > lim {
+            let table = self.self_pair_bound(ws, k);
+            if table > lim {
                 continue;
             }
-            if (self.link_center(ws, a) - self.link_center(ws, b)).norm()
+            let balls = (self.link_center(ws, a) - self.link_center(ws, b)).norm()
                 - la.radius
                 - lb.radius
-                - CULL_EPS_M
-                > lim
-            {
+                - CULL_EPS_M;
+            if balls > lim {
                 continue;
             }
             self.place_link(ws, a);
@@ -1810,13 +1807,7 @@ impl CollisionModel {
             let cbv = self.link_center(ws, b);
             // A candidate: the pair's lever gives the tighter limit from here (`lever_limit`).
             let lever = self.pair_lever(ws, (a, b), dq);
-            if self.self_pair_bound(ws, k).max(
-                (self.link_center(ws, a) - self.link_center(ws, b)).norm()
-                    - la.radius
-                    - lb.radius
-                    - CULL_EPS_M,
-            ) > lever_limit(pad, best, s, lever)
-            {
+            if table.max(balls) > lever_limit(pad, best, s, lever) {
                 continue;
             }
             for i in la.shapes.clone() {
@@ -1841,10 +1832,9 @@ impl CollisionModel {
                     if d <= pad {
                         return Ok(0.0);
                     }
-                    let linear = (d - pad) / s;
-                    if linear < best {
-                        let t = lever.map_or(linear, |ab| linear.max(lever_step(ab, d - pad)));
-                        best = best.min(t);
+                    // A linear step of at least `best` cannot lower it (no square root then).
+                    if (d - pad) / s < best {
+                        best = best.min(pair_step(d - pad, s, lever));
                     }
                 }
             }
@@ -1865,11 +1855,10 @@ impl CollisionModel {
         if !self.all_revolute {
             return None;
         }
-        if !ws.lever_ok[l] {
-            ws.lever[l] = self.link_lever(ws, l, 0, dq);
-            ws.lever_ok[l] = true;
+        if ws.lever[l].is_none() {
+            ws.lever[l] = Some(self.link_lever(ws, l, 0, dq));
         }
-        Some(ws.lever[l])
+        ws.lever[l]
     }
 
     /// The lever of the robot–robot pair `(a, b)` along `dq`: the far link's over the joints

@@ -198,4 +198,17 @@ impl<'a> Space<'a> {
     pub(crate) fn free(&mut self, q0: &[f64], q1: &[f64]) -> Result<bool, MotionError> {
         self.ck.segment_free(self.model, self.ws, q0, q1)
     }
+
+    /// The index of the first segment of `path` that [`Self::free`] does not accept.
+    pub(crate) fn first_blocked(
+        &mut self,
+        path: &[Vec<f64>],
+    ) -> Result<Option<usize>, MotionError> {
+        for (k, w) in path.windows(2).enumerate() {
+            if !self.free(&w[0], &w[1])? {
+                return Ok(Some(k));
+            }
+        }
+        Ok(None)
+    }
 }

@@ -456,14 +456,7 @@ fn finish(
             ));
         }
         // A stage that changed nothing fails as the one after it did.
-        let mut free = rejected.as_ref() != Some(&path);
-        for w in path.windows(2) {
-            if !free {
-                break;
-            }
-            free = sp.free(&w[0], &w[1])?;
-        }
-        if free {
+        if rejected.as_ref() != Some(&path) && sp.first_blocked(&path)?.is_none() {
             break (path, corners);
         }
         stages_dropped += 1;
@@ -542,12 +535,10 @@ fn simplify_with(
                 "the path's first waypoint is in collision".into(),
             ));
         }
-        for (k, w) in path.windows(2).enumerate() {
-            if !sp.free(&w[0], &w[1])? {
-                return Err(MotionError::InvalidInput(format!(
-                    "segment {k} of the given path is not free"
-                )));
-            }
+        if let Some(k) = sp.first_blocked(path)? {
+            return Err(MotionError::InvalidInput(format!(
+                "segment {k} of the given path is not free"
+            )));
         }
     }
     let goals = [last.clone()];
