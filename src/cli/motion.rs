@@ -363,6 +363,9 @@ pub struct BenchMbmArgs {
     /// Let RRT-Connect's trees strictly take turns instead of growing the smaller one.
     #[arg(long)]
     pub no_balance: bool,
+    /// The least a random shortcut must shorten the path by, rad (0: any shortening).
+    #[arg(long, default_value_t = MotionOptions::default().shortcut_min_gain_rad)]
+    pub shortcut_min_gain: f64,
     /// Joint step of the independent re-check of every returned path, rad.
     #[arg(long, default_value_t = 0.005)]
     pub recheck_step: f64,
@@ -502,8 +505,15 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
             }),
             balance: !args.no_balance,
         },
+        shortcut_min_gain_rad: args.shortcut_min_gain,
         ..MotionOptions::default()
     };
+    let g = args.shortcut_min_gain;
+    if !(g.is_finite() && g >= 0.0) {
+        return Err(CliError::Argument(format!(
+            "--shortcut-min-gain must be finite and >= 0, got {g}"
+        )));
+    }
     // Bad search parameters are the command's fault, not each problem's.
     plan_options
         .planner

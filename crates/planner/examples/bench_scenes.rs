@@ -3,14 +3,16 @@
 //!
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
 //! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
-//! [--noise-std S] [--policy-timing joint|simplified] [--max-jerk J] [--shortcut-attempts N] [--plain-rrt-connect] [--why]` (default every family and planner, the
+//! [--noise-std S] [--policy-timing joint|simplified] [--max-jerk J] [--shortcut-attempts N]
+//! [--shortcut-min-gain RAD] [--plain-rrt-connect] [--why]` (default every family and planner, the
 //! planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count instructions —,
 //! and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes
 //! problems of the training split instead, for validation; `--policy-attempts`, `--noise-std`
 //! and `--policy-timing` override `SceneOptions`' policy rollouts, their action noise and the
 //! timing of the policy's path; `--max-jerk J` limits every joint's jerk to `J` rad/s³ in the
 //! joint-space timings (RRT-Connect's, the policy's under `joint` and `simplified`);
-//! `--shortcut-attempts N` sets the simplification's random shortcuts (default 100);
+//! `--shortcut-attempts N` sets the simplification's random shortcuts (default 100) and
+//! `--shortcut-min-gain RAD` the least a shortcut must gain (default 0.01 rad);
 //! `--plain-rrt-connect` turns RRT-Connect's dynamic domain and
 //! tree balance off; `--why` prints to stderr why each
 //! unsolved problem failed and which ones a later policy rollout solved)
@@ -266,6 +268,8 @@ fn main() {
     // `simplified`).
     let shortcut_attempts: Option<usize> =
         arg("--shortcut-attempts").map(|v| v.parse().expect("--shortcut-attempts: an integer"));
+    let shortcut_min_gain: Option<f64> =
+        arg("--shortcut-min-gain").map(|v| v.parse().expect("--shortcut-min-gain: a length, rad"));
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let joint_limits = JointLimits::from_robot(&m2acd_kinematics::Robot::scr3());
     let mut straight_task =
@@ -363,6 +367,9 @@ fn main() {
                 }
                 if let Some(n) = shortcut_attempts {
                     options.motion.shortcut_attempts = n;
+                }
+                if let Some(g) = shortcut_min_gain {
+                    options.motion.shortcut_min_gain_rad = g;
                 }
                 if let Some(j) = max_jerk_limit {
                     options.joint_limits = Some(joint_limits.clone().with_max_jerk(vec![j; 7]));

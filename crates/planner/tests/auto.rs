@@ -70,6 +70,17 @@ fn rrt_on_held_out(
     family: m2acd_sim::Family,
     seed: u64,
 ) -> (m2acd_sim::Problem, m2acd_planner::auto::ScenePlan) {
+    rrt_on_held_out_with(gen, policy, family, seed, true)
+}
+
+/// [`rrt_on_held_out`], with the plain RRT-Connect or (`plain` false) the default one.
+fn rrt_on_held_out_with(
+    gen: &m2acd_sim::ProblemGenerator,
+    policy: &m2acd_planner::Policy,
+    family: m2acd_sim::Family,
+    seed: u64,
+    plain: bool,
+) -> (m2acd_sim::Problem, m2acd_planner::auto::ScenePlan) {
     let p = gen
         .generate(family, m2acd_sim::families::TEST_SEED_OFFSET + seed)
         .unwrap();
@@ -77,10 +88,12 @@ fn rrt_on_held_out(
         planner: PlannerChoice::RrtConnect,
         ..SceneOptions::default()
     };
-    // The plain RRT-Connect (uniform sampling, trees taking turns) on which these problems
-    // were found.
-    options.motion.planner.dynamic_domain = None;
-    options.motion.planner.balance = false;
+    if plain {
+        // The plain RRT-Connect (uniform sampling, trees taking turns) on which most of
+        // these problems were found.
+        options.motion.planner.dynamic_domain = None;
+        options.motion.planner.balance = false;
+    }
     let sp = plan_in_scene(policy, &request(p.start_m, p.target_m), &p.scene, &options)
         .unwrap_or_else(|e| panic!("{} {seed}: {e}", family.name()));
     (p, sp)
@@ -231,11 +244,11 @@ fn scene_family_problems_that_broke_conservative_advancement_plan() {
     }
 }
 
-/// Held-out problems where RRT-Connect's first attempt (seed 0) returns a path that its own
-/// final check rejects: cage 93, whose timed spline still touches an obstacle after the
-/// polyline tolerance is tightened three times (the path passes 0.3 mm from it), and clutter
-/// 59, whose segment 8 the final certification does not cover although the search accepted it
-/// (the path passes 0.8 mm from an obstacle, where a cylinder's bound can be a little short).
+/// Held-out problems where RRT-Connect's first attempt (seed 0) returned a path that its own
+/// final check rejects: cage 93, whose timed spline still touched an obstacle after the
+/// polyline tolerance was tightened three times (the path passed 0.3 mm from it), and clutter
+/// 59, whose segment 8 the final certification did not cover although the search accepted it
+/// (the path passed 0.8 mm from an obstacle, where a cylinder's bound can be a little short).
 /// `plan_in_scene` plans them again with the next seed, and the trajectory it returns is free
 /// when re-checked here every 0.005 rad. Without the retry each of these was an internal error.
 #[test]
@@ -243,12 +256,17 @@ fn a_path_the_final_check_rejects_is_planned_again_with_the_next_seed() {
     use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
     let gen = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
     let policy = default_policy().unwrap();
-    for (family, seed) in [(Family::Cage, 93), (Family::Clutter, 59)] {
-        let (p, sp) = rrt_on_held_out(&gen, &policy, family, seed);
-        // Clutter 59's first attempt passes its validation since the certification's steps
-        // rest on the levers of the configuration (`m2acd_scene`'s `model/lever.rs`): it
-        // visits other configurations. Cage 93 still needs the retry.
-        let attempts = if family == Family::Cage { 2 } else { 1 };
+    // Clutter 59's first attempt passes its validation since the certification's steps rest
+    // on the levers of the configuration (`m2acd_scene`'s `model/lever.rs`), and cage 93's
+    // since the shortcuts must gain 0.01 rad (`MotionOptions::shortcut_min_gain_rad`): both
+    // visit other configurations. The plain search no longer needs a retry on any of the 600
+    // held-out problems; the default one (dynamic domain, balance) does on shelf 58.
+    for (family, seed, plain, attempts) in [
+        (Family::Cage, 93, true, 1),
+        (Family::Clutter, 59, true, 1),
+        (Family::Shelf, 58, false, 2),
+    ] {
+        let (p, sp) = rrt_on_held_out_with(&gen, &policy, family, seed, plain);
         assert_eq!(sp.rrt_attempts, attempts, "{} {seed}", family.name());
         let model = scene_model(&policy, &p.scene).unwrap();
         assert!(

@@ -421,6 +421,10 @@ fn a_path_the_validation_rejects_falls_back_to_the_stage_before() {
                 &request,
                 &MotionOptions {
                     seed,
+                    // Every shortening taken: the shortcuts of a few milliradians that the
+                    // default minimum gain refuses are the ones whose pieces graze here (with
+                    // the default, none of these 24 plans falls back).
+                    shortcut_min_gain_rad: 0.0,
                     ..MotionOptions::default()
                 },
             )
@@ -438,4 +442,77 @@ fn a_path_the_validation_rejects_falls_back_to_the_stage_before() {
         plans == 24 && dropped > 0,
         "no validation fell back: the test does not reach the fallback"
     );
+}
+
+/// `MotionOptions::shortcut_min_gain_rad`: a minimum no shortcut can meet takes none (the
+/// path of no shortcut attempts, bit for bit); the default leaves fewer waypoints than taking
+/// every shortening, on paths as short and as free; a negative or NaN minimum is bad input.
+#[test]
+fn shortcuts_that_gain_less_than_the_minimum_are_not_taken() {
+    let base = MotionOptions {
+        budget: motion::Budget {
+            time_limit_s: 100.0,
+            ..Default::default()
+        },
+        smooth: None,
+        measure_clearance: false,
+        ..Default::default()
+    };
+    assert_eq!(base.shortcut_min_gain_rad, 0.01);
+    let (mut waypoints, mut waypoints_any) = (0, 0);
+    let (mut length, mut length_any) = (0.0, 0.0);
+    for (family, k) in [
+        ("bookshelf_small", 1),
+        ("bookshelf_tall", 2),
+        ("cage", 1),
+        ("cage", 2),
+        ("table_under_pick", 3),
+    ] {
+        let (model, request) = problem(family, k);
+        let plan = |o: MotionOptions| motion::motion_plan(&model, &request, &o).unwrap();
+        let none = plan(MotionOptions {
+            shortcut_min_gain_rad: 1e6,
+            ..base
+        });
+        let no_attempts = plan(MotionOptions {
+            shortcut_attempts: 0,
+            ..base
+        });
+        assert_eq!(none.path_rad, no_attempts.path_rad, "{family} {k}");
+        let default = plan(base);
+        let any = plan(MotionOptions {
+            shortcut_min_gain_rad: 0.0,
+            ..base
+        });
+        assert_eq!(
+            default.raw_path_rad, any.raw_path_rad,
+            "{family} {k}: the same search"
+        );
+        for p in [&default, &any] {
+            assert!(dense_free(&model, &p.path_rad, 0.005), "{family} {k}");
+        }
+        waypoints += default.path_rad.len();
+        waypoints_any += any.path_rad.len();
+        length += motion::path_length_rad(&default.path_rad);
+        length_any += motion::path_length_rad(&any.path_rad);
+    }
+    assert!(
+        waypoints < waypoints_any,
+        "{waypoints} waypoints with the minimum gain, {waypoints_any} without"
+    );
+    assert!(
+        length < 1.01 * length_any,
+        "{length} rad with the minimum gain, {length_any} without"
+    );
+    let (model, request) = problem("cage", 1);
+    for g in [-0.01, f64::NAN, f64::INFINITY] {
+        let bad = MotionOptions {
+            shortcut_min_gain_rad: g,
+            ..base
+        };
+        assert!(matches!(
+            motion::motion_plan(&model, &request, &bad),
+            Err(MotionError::InvalidInput(_))
+        ));
+    }
 }

@@ -94,6 +94,13 @@ pub struct MotionOptions {
     pub goal: GoalOptions,
     /// Random shortcut attempts after vertex reduction (default 100; 0: none).
     pub shortcut_attempts: usize,
+    /// The least a shortcut must shorten the path by, rad of joint-space length (default
+    /// 0.01; 0: any shortening). Shortcuts that gain less cut corners of a few milliradians
+    /// next to a waypoint: where the path bends round an obstacle, so they cost as much to
+    /// certify as any, and they leave near-duplicate waypoints. On MotionBenchMaker (three
+    /// seeds) the default left the paths as short (−0.03 %) with 24 % fewer waypoints and 44 %
+    /// fewer collision queries in the simplification and validation than 0 (BENCHMARKS).
+    pub shortcut_min_gain_rad: f64,
     /// Corner rounding; `None`: the simplified polyline is returned as it is.
     pub smooth: Option<SmoothOptions>,
     /// Measure the minimum clearance along the returned path (default true).
@@ -108,6 +115,7 @@ impl Default for MotionOptions {
             planner: RrtConnect::default(),
             goal: GoalOptions::default(),
             shortcut_attempts: 100,
+            shortcut_min_gain_rad: 0.01,
             smooth: Some(SmoothOptions::default()),
             measure_clearance: true,
         }
@@ -296,6 +304,12 @@ fn check_budget(options: &MotionOptions) -> Result<(), MotionError> {
             "max_iterations must be >= 1".into(),
         ));
     }
+    let g = options.shortcut_min_gain_rad;
+    if !(g.is_finite() && g >= 0.0) {
+        return Err(MotionError::InvalidInput(format!(
+            "shortcut_min_gain_rad must be finite and >= 0, got {g}"
+        )));
+    }
     if let Some(s) = &options.smooth {
         s.validate()?;
     }
@@ -419,6 +433,7 @@ fn finish(
             sp,
             path,
             options.shortcut_attempts,
+            options.shortcut_min_gain_rad,
             stream_seed(options.seed, 3),
         )?;
         stages.push((path.clone(), 0));

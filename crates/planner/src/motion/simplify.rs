@@ -3,8 +3,9 @@
 //! 1. **Vertex reduction** (greedy): from each kept waypoint, jump to the farthest later
 //!    waypoint that a free straight motion reaches.
 //! 2. **Shortcuts** (random, continuous): two points drawn uniformly by arc length on
-//!    different segments are joined directly when that motion is free and shorter; the
-//!    waypoints between them are dropped. `shortcut_attempts` draws from a seeded stream.
+//!    different segments are joined directly when that motion is free and shorter by at
+//!    least `shortcut_min_gain_rad`; the waypoints between them are dropped.
+//!    `shortcut_attempts` draws from a seeded stream.
 //!
 //! Both steps only ever replace a piece of the path by a straight motion that
 //! the segment check (`super::checker`) accepted, so the path stays free.
@@ -85,6 +86,7 @@ pub(crate) fn shortcut(
     sp: &mut Space<'_>,
     mut path: Vec<Vec<f64>>,
     attempts: usize,
+    min_gain_rad: f64,
     seed: u64,
 ) -> Result<Vec<Vec<f64>>, MotionError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -110,7 +112,9 @@ pub(crate) fn shortcut(
         }
         let p0 = point_on(&path, k0, t0);
         let p1 = point_on(&path, k1, t1);
-        if dist(&p0, &p1) >= s1 - s0 {
+        // Shorter by at least `min_gain_rad` (and shorter at all when it is 0).
+        let gain = (s1 - s0) - dist(&p0, &p1);
+        if gain <= 0.0 || gain < min_gain_rad {
             continue;
         }
         if !sp.free(&p0, &p1)? {
