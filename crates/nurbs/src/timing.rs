@@ -172,6 +172,10 @@ fn frame<const D: usize>(
     Some((t, kn))
 }
 
+/// The most samples [`resample`] returns (10⁶: 4.4 h at 16 ms); a longer trajectory is an
+/// error, not an allocation of its size.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
 /// Re-times `curve` from rest to rest, sampled every `period_s` (the last sample is at the exact
 /// end time, so the final interval may be shorter).
 ///
@@ -180,7 +184,8 @@ fn frame<const D: usize>(
 /// cells ×1.25, `a_n = a_t = a_max/√2`; forward and backward passes bound the tangential
 /// acceleration by `a_t` (constant per cell, `v² ` linear in `s`: the trapezoidal profile,
 /// generalised to curvature). Hence `|ṡ| <= v_max` and `|a| <= sqrt(a_t² + a_n²) = a_max`.
-/// Errors: non-finite or non-positive limits, a zero-length curve, a vanishing tangent.
+/// Errors: non-finite or non-positive limits, a zero-length curve, a vanishing tangent, more
+/// than [`MAX_SAMPLES`] samples.
 pub fn resample<const D: usize>(
     curve: &NurbsCurve<D>,
     limits: &TimingLimits,
@@ -255,7 +260,15 @@ pub fn resample<const D: usize>(
         t[i + 1] = t[i] + dt;
     }
     let t_end = t[nn - 1];
-    let steps = (t_end / limits.period_s).ceil() as usize;
+    let steps_f = (t_end / limits.period_s).ceil();
+    if !(steps_f <= MAX_SAMPLES as f64) {
+        return Err(NurbsError::InvalidOption(format!(
+            "the timed curve would take {t_end:.3e} s, {steps_f:.3e} samples of {} s (at most \
+             {MAX_SAMPLES}): raise max_speed ({}) or max_accel ({}), or the period",
+            limits.period_s, limits.max_speed, limits.max_accel
+        )));
+    }
+    let steps = steps_f as usize;
     let mut out = Vec::with_capacity(steps + 1);
     let mut cell = 0usize;
     for k in 0..=steps {

@@ -2137,6 +2137,21 @@ impl CollisionModel {
 fn compile_obstacles(scene: &Scene) -> Result<Vec<StaticObstacle>, CollisionError> {
     let mut obstacles = Vec::with_capacity(scene.obstacles.len());
     for o in &scene.obstacles {
+        let t = o.pose.translation.vector;
+        if t.iter().any(|v| !(v.abs() <= crate::shape::MAX_EXTENT_M)) {
+            return Err(crate::SceneError::field(
+                format!("obstacle `{}`", o.name),
+                format!(
+                    "position {:?} m is not finite or beyond {} m of the origin",
+                    [t.x, t.y, t.z],
+                    crate::shape::MAX_EXTENT_M
+                ),
+            )
+            .into());
+        }
+        o.shape
+            .validate()
+            .map_err(|m| crate::SceneError::field(format!("obstacle `{}`", o.name), m))?;
         let (parry, r) = o
             .shape
             .to_parry(false)

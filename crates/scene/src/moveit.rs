@@ -16,6 +16,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use nalgebra::Isometry3;
+use yaml_rust2::parser::{Event, EventReceiver, Parser};
 use yaml_rust2::{Yaml, YamlLoader};
 
 use crate::error::SceneError;
@@ -23,7 +24,67 @@ use crate::json::pose_from;
 use crate::scene::{Obstacle, Scene};
 use crate::shape::{Shape, TriangleMesh};
 
+/// The most nodes a YAML text may expand to, an alias counting as a copy of its anchor's
+/// nodes. A planning scene has thousands; an alias bomb ("billion laughs") of a few hundred
+/// bytes has billions, which the loader would build (minutes, gigabytes).
+const MAX_YAML_NODES: u64 = 1_000_000;
+
+/// The number of nodes of a YAML text with its aliases expanded, from the parser's events
+/// (which do not expand them).
+#[derive(Debug, Default)]
+struct ExpandedSize {
+    /// Expanded size of each anchor's node.
+    anchors: std::collections::HashMap<usize, u64>,
+    /// Open collections: anchor id (0: none) and nodes so far.
+    open: Vec<(usize, u64)>,
+    total: u64,
+}
+
+impl ExpandedSize {
+    fn node(&mut self, anchor: usize, n: u64) {
+        if anchor != 0 {
+            self.anchors.insert(anchor, n);
+        }
+        match self.open.last_mut() {
+            Some((_, count)) => *count = count.saturating_add(n),
+            None => self.total = self.total.saturating_add(n),
+        }
+    }
+}
+
+impl EventReceiver for ExpandedSize {
+    fn on_event(&mut self, ev: Event) {
+        match ev {
+            Event::Scalar(_, _, anchor, _) => self.node(anchor, 1),
+            Event::Alias(id) => {
+                let n = self.anchors.get(&id).copied().unwrap_or(1);
+                self.node(0, n);
+            }
+            Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) => {
+                self.open.push((anchor, 1));
+            }
+            Event::SequenceEnd | Event::MappingEnd => {
+                if let Some((anchor, n)) = self.open.pop() {
+                    self.node(anchor, n);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
 fn load(text: &str, what: &str) -> Result<Yaml, SceneError> {
+    // A syntax error is left to the loader below, which reports it the same way.
+    let mut size = ExpandedSize::default();
+    if Parser::new_from_str(text).load(&mut size, true).is_ok() && size.total > MAX_YAML_NODES {
+        return Err(SceneError::Syntax {
+            what: what.into(),
+            message: format!(
+                "the text expands to more than {MAX_YAML_NODES} nodes through its aliases \
+                 (`&anchor` … `*anchor`)"
+            ),
+        });
+    }
     let docs = YamlLoader::load_from_str(text).map_err(|e| SceneError::Syntax {
         what: what.into(),
         message: e.to_string(),

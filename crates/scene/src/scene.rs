@@ -39,6 +39,16 @@ impl Obstacle {
         if !t.iter().chain(q.iter()).all(|v| v.is_finite()) {
             return Err(SceneError::field(name, "pose is not finite"));
         }
+        if t.iter().any(|v| v.abs() > crate::shape::MAX_EXTENT_M) {
+            return Err(SceneError::field(
+                name,
+                format!(
+                    "position {:?} m is beyond {} m of the origin",
+                    [t.x, t.y, t.z],
+                    crate::shape::MAX_EXTENT_M
+                ),
+            ));
+        }
         Ok(Self {
             name,
             shape,

@@ -10,6 +10,11 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use parry3d::shape::SharedShape;
 
+/// The largest dimension, vertex coordinate or position a scene may hold, m (10 km). Larger
+/// values are no robot cell, and the collision library computes in `f32`, whose range and
+/// precision they exceed (a vertex at 1e39 m is infinite there).
+pub const MAX_EXTENT_M: f64 = 1e4;
+
 /// A triangle mesh: vertices in its own frame (metres, scale applied) and triangles as vertex
 /// indices.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,10 +62,12 @@ impl Shape {
     /// Checks the dimensions (positive, finite); `what` names the shape in the message.
     pub fn validate(&self) -> Result<(), String> {
         let positive = |v: f64, name: &str| {
-            if v.is_finite() && v > 0.0 {
+            if v.is_finite() && v > 0.0 && v <= MAX_EXTENT_M {
                 Ok(())
             } else {
-                Err(format!("{name} must be finite and > 0, got {v}"))
+                Err(format!(
+                    "{name} must be finite, > 0 and <= {MAX_EXTENT_M} m, got {v}"
+                ))
             }
         };
         match self {
@@ -83,11 +90,11 @@ impl Shape {
                 half_height_m,
             } => {
                 positive(*radius_m, "radius")?;
-                if half_height_m.is_finite() && *half_height_m >= 0.0 {
+                if half_height_m.is_finite() && (0.0..=MAX_EXTENT_M).contains(half_height_m) {
                     Ok(())
                 } else {
                     Err(format!(
-                        "capsule height must be finite and >= 0, got {half_height_m}"
+                        "capsule height must be finite, >= 0 and <= {MAX_EXTENT_M} m, got {half_height_m}"
                     ))
                 }
             }
@@ -97,6 +104,15 @@ impl Shape {
                 }
                 if m.vertices_m.iter().flatten().any(|v| !v.is_finite()) {
                     return Err("mesh has a non-finite vertex".into());
+                }
+                if m.vertices_m
+                    .iter()
+                    .flatten()
+                    .any(|v| v.abs() > MAX_EXTENT_M)
+                {
+                    return Err(format!(
+                        "mesh has a vertex coordinate beyond {MAX_EXTENT_M} m"
+                    ));
                 }
                 let n = m.vertices_m.len() as u32;
                 if m.triangles.iter().flatten().any(|&i| i >= n) {

@@ -237,3 +237,30 @@ fn stl_and_obj_meshes_load() {
     ));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Aliases load as the copies they stand for, but a text that expands to millions of nodes
+/// (an alias bomb of a few hundred bytes) is a syntax error, found before the loader builds it.
+#[test]
+fn moveit_aliases_load_and_an_alias_bomb_is_refused() {
+    let aliased = "world:\n  collision_objects:\n    - id: a\n      primitives: [{type: box, dimensions: &d [0.1, 0.2, 0.3]}]\n      primitive_poses: [&p {position: [0.5, 0, 0.2]}]\n    - id: b\n      primitives: [{type: box, dimensions: *d}]\n      primitive_poses: [*p]\n";
+    let expanded = "world:\n  collision_objects:\n    - id: a\n      primitives: [{type: box, dimensions: [0.1, 0.2, 0.3]}]\n      primitive_poses: [{position: [0.5, 0, 0.2]}]\n    - id: b\n      primitives: [{type: box, dimensions: [0.1, 0.2, 0.3]}]\n      primitive_poses: [{position: [0.5, 0, 0.2]}]\n";
+    let a = Scene::from_moveit_yaml_str(aliased, ".").unwrap();
+    let e = Scene::from_moveit_yaml_str(expanded, ".").unwrap();
+    assert_eq!(a.obstacles.len(), 2);
+    for (x, y) in a.obstacles.iter().zip(&e.obstacles) {
+        assert_eq!((&x.name, &x.shape, x.pose), (&y.name, &y.shape, y.pose));
+    }
+    // Ten copies of the level below, eight levels: 10⁸ scalars from 400 bytes.
+    let mut bomb = String::from("a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n");
+    for k in 1..8 {
+        let p = format!("*a{}", k - 1);
+        bomb += &format!("a{k}: &a{k} [{}]\n", vec![p; 10].join(", "));
+    }
+    bomb += "world: {}\n";
+    match Scene::from_moveit_yaml_str(&bomb, ".") {
+        Err(SceneError::Syntax { message, .. }) => {
+            assert!(message.contains("aliases"), "{message}")
+        }
+        other => panic!("{other:?}"),
+    }
+}

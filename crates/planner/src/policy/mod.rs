@@ -194,6 +194,12 @@ impl Policy {
             }
         };
         check("actor1", &actor1, obs_dim, act_dim)?;
+        let (low, high) = (meta.action.low, meta.action.high);
+        if !(low.is_finite() && high.is_finite() && low < high) {
+            return Err(PolicyError::Structure(format!(
+                "action bounds must be finite with low < high, got low {low}, high {high}"
+            )));
+        }
         if rule != ActingRule::Actor {
             for (name, n, inputs, outputs) in [
                 ("actor2", &actor2, obs_dim, act_dim),
