@@ -81,6 +81,16 @@ pub enum OutputError {
         /// What failed.
         message: String,
     },
+    /// An output path that may not be written: it names another output of the same command,
+    /// or something other than a regular file (a directory, a device such as `/dev/null`, a
+    /// FIFO, a symbolic link), which renaming onto it would replace.
+    #[error("will not write {path}: {message}")]
+    Refused {
+        /// The path.
+        path: String,
+        /// Why.
+        message: String,
+    },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -194,6 +204,41 @@ struct Staged {
     committed: bool,
 }
 
+impl Staged {
+    /// Renames every temporary onto its final path, after checking them all: the final paths
+    /// are distinct, and none is anything but a regular file where it exists (a rename would
+    /// replace a device node or a FIFO with a file, and the check keeps a later rename from
+    /// failing after earlier ones succeeded). Returns the final paths in order.
+    fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
+        let refuse = |path: &Path, message: &str| OutputError::Refused {
+            path: path.display().to_string(),
+            message: message.into(),
+        };
+        for (k, (_, path)) in self.files.iter().enumerate() {
+            if self.files[..k].iter().any(|(_, p)| p == path) {
+                return Err(refuse(path, "it is also another output of this command"));
+            }
+            match std::fs::symlink_metadata(path) {
+                Ok(m) if !m.file_type().is_file() => {
+                    return Err(refuse(
+                        path,
+                        "it exists and is not a regular file (a directory, device, FIFO or \
+                         symbolic link)",
+                    ))
+                }
+                _ => {}
+            }
+        }
+        let mut finals = Vec::with_capacity(self.files.len());
+        for (tmp, path) in &self.files {
+            std::fs::rename(tmp, path).map_err(io_err(path))?;
+            finals.push(path.clone());
+        }
+        self.committed = true;
+        Ok(finals)
+    }
+}
+
 impl Drop for Staged {
     fn drop(&mut self) {
         if !self.committed {
@@ -297,13 +342,7 @@ pub fn write_plan(
             }
         })?;
     }
-    let mut finals = Vec::with_capacity(staged.files.len());
-    for (tmp, path) in &staged.files {
-        std::fs::rename(tmp, path).map_err(io_err(path))?;
-        finals.push(path.clone());
-    }
-    staged.committed = true;
-    Ok(finals)
+    staged.commit()
 }
 
 /// A CSV file to write with [`write_csv_files`]: its name, header and rows.
@@ -361,20 +400,14 @@ pub fn write_csv_files_and_mcap(
     if let Some((path, record)) = mcap {
         stage_mcap(&mut staged, path, record)?;
     }
-    let mut finals = Vec::with_capacity(staged.files.len());
-    for (tmp, path) in &staged.files {
-        std::fs::rename(tmp, path).map_err(io_err(path))?;
-        finals.push(path.clone());
-    }
-    staged.committed = true;
-    Ok(finals)
+    staged.commit()
 }
 
 /// Writes `text` to `path` all or nothing: to `NAME.tmp` first (synced), renamed onto `path`
 /// when complete, the temporary removed on failure.
 pub fn write_text_file(path: &Path, text: &str) -> Result<PathBuf, OutputError> {
     let tmp = tmp_path(path);
-    let mut staged = Staged {
+    let staged = Staged {
         files: vec![(tmp.clone(), path.to_path_buf())],
         committed: false,
     };
@@ -382,8 +415,6 @@ pub fn write_text_file(path: &Path, text: &str) -> Result<PathBuf, OutputError> 
     file.write_all(text.as_bytes())
         .and_then(|_| file.sync_all())
         .map_err(io_err(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io_err(path))?;
-    staged.committed = true;
-    drop(staged);
+    staged.commit()?;
     Ok(path.to_path_buf())
 }

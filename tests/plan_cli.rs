@@ -416,6 +416,42 @@ fn unwritable_mcap_path_is_a_clean_error() {
     assert!(files_in(&existing_dir).is_empty());
 }
 
+/// An output that cannot be renamed into place is refused before any file is: one of the
+/// output names taken by a directory left the other files behind, an `--mcap` naming one of
+/// the CSV files wrote MCAP bytes into it, and a symbolic link (or, as root, a device such
+/// as `/dev/null`) was replaced by a regular file.
+#[test]
+fn outputs_that_cannot_be_renamed_into_place_leave_nothing() {
+    let dir = scratch("refused");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    std::fs::create_dir_all(out.join("tcp_smoothed.csv").join("x")).unwrap();
+    let args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    let r = run(&args);
+    assert_eq!(r.status.code(), Some(2), "{r:?}");
+    assert!(String::from_utf8_lossy(&r.stderr).contains("is not a regular file"));
+    assert_eq!(files_in(&out), ["tcp_smoothed.csv"]);
+    std::fs::remove_dir_all(&out).unwrap();
+
+    let csv = out.join("joint_trajectory.csv");
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    args.extend(["--mcap", csv.to_str().unwrap()]);
+    assert_clean_failure(&args, &out, "also another output");
+
+    let target = dir.join("target.txt");
+    std::fs::write(&target, "keep").unwrap();
+    let link = dir.join("link.mcap");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    args.extend(["--mcap", link.to_str().unwrap()]);
+    assert_clean_failure(&args, &out, "is not a regular file");
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
+}
+
 /// The JSON channels stay available behind `--mcap-profile json`, deterministic as well.
 #[test]
 fn json_profile_still_records_the_foxglove_channels() {
