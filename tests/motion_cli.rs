@@ -256,6 +256,19 @@ fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
     // An unreachable goal pose.
     let args = panda_args("box", 1, &out, &["--goal-pose", "3,0,0.5"]);
     assert_fails(&args, 2, "unreachable", &out);
+    // Start and goal the same configuration: nothing to plan.
+    let args = panda_args(
+        "box",
+        1,
+        &out,
+        &[
+            "--start",
+            "0,0,0,-1.5,0,1.5,0",
+            "--goal",
+            "0,0,0,-1.5,0,1.5,0",
+        ],
+    );
+    assert_fails(&args, 2, "nothing to plan", &out);
     // No plan within a very short time limit: exit 3.
     let args = panda_args("cage", 1, &out, &["--time-limit", "0.000001"]);
     assert_fails(&args, 3, "no plan found", &out);
@@ -332,6 +345,49 @@ fn bench_mbm_reports_every_problem_and_a_summary_per_family() {
         assert!(o.stdout.is_empty(), "{radius}: a line was printed");
         assert!(!bad_out.exists(), "{radius}: files were written");
     }
+    // So are a time limit and a re-check step that cannot work (a 0 limit failed every
+    // problem, a 1e-12 rad step ran for minutes).
+    for (flag, needle) in [
+        ("--time-limit=0", "--time-limit"),
+        ("--time-limit=nan", "--time-limit"),
+        ("--recheck-step=1e-12", "--recheck-step"),
+        ("--shortcut-min-gain=nan", "--shortcut-min-gain"),
+    ] {
+        let o = run(&[
+            "bench-mbm",
+            dir.join("problems").to_str().unwrap(),
+            "--robot",
+            d.join("robot/panda_spherized.urdf").to_str().unwrap(),
+            "--out",
+            bad_out.to_str().unwrap(),
+            flag,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{flag}: {err}");
+        assert!(o.stdout.is_empty(), "{flag}: a line was printed");
+        assert!(!bad_out.exists(), "{flag}: files were written");
+    }
+    // A family with nothing solved prints `-` for its times, not NaN.
+    let o = run(&[
+        "bench-mbm",
+        dir.join("problems").to_str().unwrap(),
+        "--robot",
+        d.join("robot/panda_spherized.urdf").to_str().unwrap(),
+        "--time-limit",
+        "1e-9",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(!text.contains("NaN"), "{text}");
+    let summary = text
+        .lines()
+        .find(|l| {
+            let mut w = l.split_whitespace();
+            w.next() == Some("box") && w.next().is_some_and(|n| n.parse::<usize>().is_ok())
+        })
+        .unwrap_or_else(|| panic!("no summary line for box: {text}"));
+    assert_eq!(summary.split_whitespace().nth(4), Some("-"), "{summary}");
 }
 
 /// A reader that closes the pipe after the first line (`bench-mbm … | head -1`) ends the

@@ -344,6 +344,33 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
     args.extend(["--policy", other.to_str().unwrap()]);
     assert_clean_failure(&args, &out, "trained for robot");
+    // Action bounds the wrong way round (a clamp panicked on them).
+    let swapped = dir.join("swapped-bounds");
+    std::fs::create_dir_all(&swapped).unwrap();
+    let mut meta: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/default/policy.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    meta["action"]["low"] = 1.0.into();
+    meta["action"]["high"] = (-1.0).into();
+    std::fs::write(swapped.join("policy.json"), meta.to_string()).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/default/policy.safetensors"),
+        swapped.join("policy.safetensors"),
+    )
+    .unwrap();
+    for planner in ["auto", "policy"] {
+        let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+        args.extend(["--policy", swapped.to_str().unwrap(), "--planner", planner]);
+        assert_clean_failure(&args, &out, "low < high");
+    }
+    // A time limit that cannot work, though the policy alone would not use it.
+    for limit in ["--time-limit=-5", "--time-limit=0", "--time-limit=nan"] {
+        let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
+        args.push(limit);
+        assert_clean_failure(&args, &out, "--time-limit must be");
+    }
 }
 
 /// `--format ros2-yaml` writes the joint trajectory as a FollowJointTrajectory goal whose

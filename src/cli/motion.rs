@@ -366,7 +366,7 @@ pub struct BenchMbmArgs {
     /// The least a random shortcut must shorten the path by, rad (0: any shortening).
     #[arg(long, default_value_t = MotionOptions::default().shortcut_min_gain_rad)]
     pub shortcut_min_gain: f64,
-    /// Joint step of the independent re-check of every returned path, rad.
+    /// Joint step of the independent re-check of every returned path, rad (at least 0.0001).
     #[arg(long, default_value_t = 0.005)]
     pub recheck_step: f64,
     /// Output directory: `FAMILY/NNNN/joint_path.csv` per solved problem.
@@ -453,21 +453,33 @@ fn recheck(model: &CollisionModel, path: &[Vec<f64>], step_rad: f64) -> Result<b
     Ok(true)
 }
 
-fn quantile(sorted: &[f64], q: f64) -> f64 {
+/// The nearest-rank quantile of sorted values; `None` when there are none.
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
     if sorted.is_empty() {
-        return f64::NAN;
+        return None;
     }
-    // Nearest rank.
     let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
-    sorted[k]
+    Some(sorted[k])
+}
+
+/// A summary cell: milliseconds with 3 decimals, or `-` when no problem was solved.
+fn ms_cell(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |s| format!("{:.3}", s * 1e3))
 }
 
 /// Runs `m2acd bench-mbm`.
 pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
-    if !(args.recheck_step.is_finite() && args.recheck_step > 0.0) {
+    // Finer than 0.1 mrad, a re-check visits millions of configurations per path.
+    if !(args.recheck_step.is_finite() && args.recheck_step >= 1e-4) {
         return Err(CliError::Argument(format!(
-            "--recheck-step must be > 0, got {}",
+            "--recheck-step must be >= 0.0001 rad, got {}",
             args.recheck_step
+        )));
+    }
+    if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
+        return Err(CliError::Argument(format!(
+            "--time-limit must be finite and > 0, got {}",
+            args.time_limit
         )));
     }
     let robot = args.robot.robot()?;
@@ -625,11 +637,7 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
     for (name, (n, solvable, solved, mut plan_t, mut simp_t, bad)) in families {
         plan_t.sort_by(f64::total_cmp);
         simp_t.sort_by(f64::total_cmp);
-        let pct = if solvable > 0 {
-            100.0 * solved as f64 / solvable as f64
-        } else {
-            f64::NAN
-        };
+        let pct = (solvable > 0).then(|| 100.0 * solved as f64 / solvable as f64);
         if args.json {
             outln!(
                 "{}",
@@ -647,15 +655,15 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
             );
         } else {
             outln!(
-                "{:<18} {:>8} {:>8} {:>8.1} {:>12.3} {:>12.3} {:>12.3} {:>12.3} {:>9}",
+                "{:<18} {:>8} {:>8} {:>8} {:>12} {:>12} {:>12} {:>12} {:>9}",
                 name,
                 n,
                 solvable,
-                pct,
-                quantile(&plan_t, 0.5) * 1e3,
-                quantile(&plan_t, 0.95) * 1e3,
-                quantile(&simp_t, 0.5) * 1e3,
-                quantile(&simp_t, 0.95) * 1e3,
+                pct.map_or_else(|| "-".into(), |p| format!("{p:.1}")),
+                ms_cell(quantile(&plan_t, 0.5)),
+                ms_cell(quantile(&plan_t, 0.95)),
+                ms_cell(quantile(&simp_t, 0.5)),
+                ms_cell(quantile(&simp_t, 0.95)),
                 bad
             );
         }

@@ -379,6 +379,13 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
             "--policy-attempts: at least 1 (the policy's own rollout), got 0".into(),
         ));
     }
+    // Checked here, not only when RRT-Connect runs.
+    if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
+        return Err(CliError::Argument(format!(
+            "--time-limit must be finite and > 0, got {}",
+            args.time_limit
+        )));
+    }
     let mut options = SceneOptions {
         planner,
         ..SceneOptions::default()

@@ -57,4 +57,4 @@ pub use keypoints::{
 };
 pub use metrics::{compare_smoothness, SmoothnessReport};
 pub use params::{dedup_points, parameters, Parametrization};
-pub use timing::{resample, ArcLengthTable, Sample, TimingLimits};
+pub use timing::{resample, ArcLengthTable, Sample, TimingLimits, MAX_SAMPLES};

@@ -68,6 +68,32 @@ fn straight_line_trapezoid() {
     let (v_ratio, _) = check_limits(&s, &lim);
     // the cruise is really at the limit, measured from positions
     assert!(v_ratio > 0.999, "{v_ratio}");
+    // 1 m at 1e-9 m/s is 1e9 s, 6e10 samples: an error, not an allocation of their size.
+    let slow = TimingLimits {
+        max_speed: 1e-9,
+        ..lim
+    };
+    match resample(&c, &slow) {
+        Err(NurbsError::InvalidOption(m)) => assert!(m.contains("samples"), "{m}"),
+        other => panic!("{:?}", other.map(|s| s.len())),
+    }
+    let long = TimingLimits {
+        period_s: 0.01,
+        max_speed: 1e-4,
+        max_accel: 1.0,
+    };
+    // 1e4 s of cruise: 1e6 samples of 0.01 s, just above the cap; 10× the period is below.
+    assert!(resample(&c, &long).is_err());
+    let n = resample(
+        &c,
+        &TimingLimits {
+            period_s: 0.1,
+            ..long
+        },
+    )
+    .unwrap()
+    .len();
+    assert!((99_000..=m2acd_nurbs::MAX_SAMPLES).contains(&n), "{n}");
     // Trapezoid with a_t = a/√2 on a straight line: T = L/v + v/a_t.
     let a_t = 1.0 / std::f64::consts::SQRT_2;
     let t_expect = 1.0 / 0.5 + 0.5 / a_t;

@@ -177,6 +177,7 @@ pub(crate) fn scene_from_json(text: &str, dir: &Path) -> Result<Scene, SceneErro
         shape
             .validate()
             .map_err(|m| SceneError::field(field.clone(), m))?;
+        crate::scene::check_position(&field, &pose)?;
         obstacles.push(Obstacle {
             name,
             shape,

@@ -2137,18 +2137,7 @@ impl CollisionModel {
 fn compile_obstacles(scene: &Scene) -> Result<Vec<StaticObstacle>, CollisionError> {
     let mut obstacles = Vec::with_capacity(scene.obstacles.len());
     for o in &scene.obstacles {
-        let t = o.pose.translation.vector;
-        if t.iter().any(|v| !(v.abs() <= crate::shape::MAX_EXTENT_M)) {
-            return Err(crate::SceneError::field(
-                format!("obstacle `{}`", o.name),
-                format!(
-                    "position {:?} m is not finite or beyond {} m of the origin",
-                    [t.x, t.y, t.z],
-                    crate::shape::MAX_EXTENT_M
-                ),
-            )
-            .into());
-        }
+        crate::scene::check_position(&format!("obstacle `{}`", o.name), &o.pose)?;
         o.shape
             .validate()
             .map_err(|m| crate::SceneError::field(format!("obstacle `{}`", o.name), m))?;

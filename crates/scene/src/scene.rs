@@ -23,6 +23,24 @@ pub struct Obstacle {
     pub support: bool,
 }
 
+/// A pose's position must lie within [`crate::shape::MAX_EXTENT_M`] of the origin on every
+/// axis; `field` names the obstacle in the error.
+pub(crate) fn check_position(field: &str, pose: &Isometry3<f64>) -> Result<(), SceneError> {
+    let t = pose.translation.vector;
+    if t.iter().all(|v| v.abs() <= crate::shape::MAX_EXTENT_M) {
+        Ok(())
+    } else {
+        Err(SceneError::field(
+            field,
+            format!(
+                "position {:?} m is not finite or beyond {} m of the origin",
+                [t.x, t.y, t.z],
+                crate::shape::MAX_EXTENT_M
+            ),
+        ))
+    }
+}
+
 impl Obstacle {
     /// An obstacle; fails when the shape's dimensions or the pose are invalid.
     pub fn new(
@@ -39,16 +57,7 @@ impl Obstacle {
         if !t.iter().chain(q.iter()).all(|v| v.is_finite()) {
             return Err(SceneError::field(name, "pose is not finite"));
         }
-        if t.iter().any(|v| v.abs() > crate::shape::MAX_EXTENT_M) {
-            return Err(SceneError::field(
-                name,
-                format!(
-                    "position {:?} m is beyond {} m of the origin",
-                    [t.x, t.y, t.z],
-                    crate::shape::MAX_EXTENT_M
-                ),
-            ));
-        }
+        check_position(&name, &pose)?;
         Ok(Self {
             name,
             shape,

@@ -188,6 +188,20 @@ fn malformed_json_names_the_field() {
             r#"{"obstacles": [{"type": "mesh", "vertices_m": [[0,0,0]], "triangles": [[0,1,2]], "position_m": [0,0,0]}]}"#,
             "obstacles[0].triangles[0]",
         ),
+        // Beyond 10 km (`MAX_EXTENT_M`): parry, in f32, panicked on a vertex at 1e39 m and on
+        // a cylinder of radius 1e20 m.
+        (
+            r#"{"obstacles": [{"type": "mesh", "position_m": [0.5,0,0.1], "vertices_m": [[0,0,0],[1e39,0,0],[0,1e39,0],[0,0,1e39]], "triangles": [[0,2,1],[0,1,3],[0,3,2],[1,2,3]]}]}"#,
+            "obstacles[0]",
+        ),
+        (
+            r#"{"obstacles": [{"type": "cylinder", "position_m": [1e20,0,0.1], "radius_m": 1e20, "height_m": 0.1}]}"#,
+            "obstacles[0]",
+        ),
+        (
+            r#"{"obstacles": [{"type": "sphere", "radius_m": 0.1, "position_m": [2e4,0,0]}]}"#,
+            "obstacles[0]",
+        ),
     ];
     for (text, field) in bad {
         assert_eq!(

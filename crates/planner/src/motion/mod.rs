@@ -343,6 +343,11 @@ pub fn motion_plan_with(
     check_budget(options)?;
     let start = &request.start_rad;
     check_joints(model, start, "start")?;
+    if matches!(&request.goal, Goal::Joints(q) if q == start) {
+        return Err(MotionError::InvalidInput(
+            "start and goal are the same configuration: there is nothing to plan".into(),
+        ));
+    }
     if !model.is_valid(ws, start)? {
         return Err(MotionError::StartInCollision(
             model.min_distance(ws, start)?,
