@@ -869,3 +869,28 @@ fn jerk_limited_samples_agree_with_their_finite_differences() {
         "acceleration against velocities: {worst_a}"
     );
 }
+
+/// A trajectory of more than `MAX_SAMPLES` samples is refused from the joint travel alone:
+/// 10⁵ rad of a joint at the Panda's 2.175 rad/s is 4.6·10⁴ s, 2.9·10⁶ samples of 16 ms. Just
+/// under the cap the same kind of path is timed, and lasts at least travel / speed.
+#[test]
+fn a_trajectory_of_more_than_max_samples_is_invalid_input() {
+    let limits = panda_limits();
+    let far = vec![vec![0.0; 7], {
+        let mut q = vec![0.0; 7];
+        q[0] = 1e5;
+        q
+    }];
+    match time_optimal(&far, &limits, &TimingOptions::default()) {
+        Err(TimingError::InvalidOption(m)) => assert!(m.contains("samples"), "{m}"),
+        other => panic!("{:?}", other.map(|t| t.duration_s)),
+    }
+    let near = vec![vec![0.0; 7], {
+        let mut q = vec![0.0; 7];
+        q[0] = 100.0;
+        q
+    }];
+    let t = time_optimal(&near, &limits, &TimingOptions::default()).unwrap();
+    assert!(t.duration_s >= 100.0 / limits.max_velocity_rad_s[0]);
+    assert!(t.time_s.len() <= m2acd_planner::timing::MAX_SAMPLES);
+}
