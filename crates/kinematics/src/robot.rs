@@ -277,6 +277,15 @@ impl Robot {
                             j.name
                         )));
                     }
+                    // urdf-rs reads a missing `<limit>` as [0, 0]: a joint that cannot move.
+                    if lo == hi {
+                        return Err(KinematicsError::InvalidUrdf(format!(
+                            "joint `{}` has the range [{lo}, {hi}] and cannot move (a revolute or \
+                             prismatic joint needs `<limit lower=.. upper=..>`; make it `fixed` \
+                             to lock it)",
+                            j.name
+                        )));
+                    }
                     let vel = j.limit.velocity;
                     if !(vel.is_finite() && vel >= 0.0) {
                         return Err(KinematicsError::InvalidUrdf(format!(

@@ -138,6 +138,14 @@ fn malformed_urdf_and_missing_links() {
         Robot::from_urdf_str(zero_axis, "a", "b"),
         Err(KinematicsError::InvalidUrdf(_))
     ));
+    // No `<limit>`: urdf-rs reads [0, 0], a joint that cannot move; the error says so.
+    let no_limit = r#"<robot name="z"><link name="a"/><link name="b"/>
+      <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+      </joint></robot>"#;
+    match Robot::from_urdf_str(no_limit, "a", "b") {
+        Err(KinematicsError::InvalidUrdf(m)) => assert!(m.contains("cannot move"), "{m}"),
+        other => panic!("{other:?}"),
+    }
     let bad_limits = r#"<robot name="z"><link name="a"/><link name="b"/>
       <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
       <limit lower="1" upper="-1" effort="1" velocity="1"/></joint></robot>"#;
