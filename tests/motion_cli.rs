@@ -368,6 +368,27 @@ fn bench_mbm_reports_every_problem_and_a_summary_per_family() {
         assert!(o.stdout.is_empty(), "{flag}: a line was printed");
         assert!(!bad_out.exists(), "{flag}: files were written");
     }
+    // A malformed request among the problems is named by its file.
+    let broken = dir.join("broken").join("box_panda");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::copy(
+        data().join("problems/box_panda/scene0001.yaml"),
+        broken.join("scene0001.yaml"),
+    )
+    .unwrap();
+    std::fs::write(broken.join("request0001.yaml"), "start_state: [unclosed\n").unwrap();
+    let o = run(&[
+        "bench-mbm",
+        dir.join("broken").to_str().unwrap(),
+        "--robot",
+        d.join("robot/panda_spherized.urdf").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("request0001.yaml: MotionPlanRequest YAML"),
+        "{err}"
+    );
     // A family with nothing solved prints `-` for its times, not NaN.
     let o = run(&[
         "bench-mbm",

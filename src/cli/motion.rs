@@ -535,8 +535,13 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
     type Family = (usize, usize, usize, Vec<f64>, Vec<f64>, usize);
     let mut families: Vec<(String, Family)> = Vec::new();
     for p in &problems {
-        let scene = Scene::from_file(&p.scene)?;
-        let req = MotionPlanRequest::from_file(&p.request)?;
+        // Name the file: one bad problem among hundreds.
+        let named = |path: &Path, e: m2acd_scene::SceneError| match e {
+            m2acd_scene::SceneError::Io { .. } => CliError::from(e),
+            e => CliError::Argument(format!("{}: {e}", path.display())),
+        };
+        let scene = Scene::from_file(&p.scene).map_err(|e| named(&p.scene, e))?;
+        let req = MotionPlanRequest::from_file(&p.request).map_err(|e| named(&p.request, e))?;
         let model = base_model.with_scene(&scene)?;
         let request = MotionRequest {
             start_rad: req.start_for(&joints)?,

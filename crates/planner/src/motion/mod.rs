@@ -204,10 +204,10 @@ pub enum MotionError {
         upper_rad: f64,
     },
     /// The start configuration is in collision.
-    #[error("the start is in collision: {0} (signed distance {d:.4} m)", d = .0.distance_m)]
+    #[error("the start is in collision: {0} (signed distance {d:.4} m; a contact is any distance within the model's padding)", d = .0.distance_m)]
     StartInCollision(Proximity),
     /// The goal configuration (every IK solution of a pose goal) is in collision.
-    #[error("the goal is in collision: {0} (signed distance {d:.4} m)", d = .0.distance_m)]
+    #[error("the goal is in collision: {0} (signed distance {d:.4} m; a contact is any distance within the model's padding)", d = .0.distance_m)]
     GoalInCollision(Proximity),
     /// No IK solution reaches the goal pose.
     #[error("the goal pose is unreachable: best IK attempt has position error {position_error_m:.3e} m, rotation error {rotation_error_rad:.3e} rad")]
