@@ -322,32 +322,14 @@ fn bench_mbm_reports_every_problem_and_a_summary_per_family() {
     std::fs::create_dir_all(&empty).unwrap();
     let o = run(&["bench-mbm", empty.to_str().unwrap(), "--robot", "panda"]);
     assert_eq!(o.status.code(), Some(2));
-    // A dynamic-domain radius that cannot work is refused before any problem is planned.
+    // Search parameters, a time limit and a re-check step that cannot work are refused
+    // before any problem is planned (a 0 limit failed every problem, a 1e-12 rad step ran for
+    // minutes).
     let bad_out = dir.join("bad-out");
-    for radius in [
-        "--domain-radius=-1",
-        "--domain-radius=nan",
-        "--domain-radius=inf",
-    ] {
-        let o = run(&[
-            "bench-mbm",
-            dir.join("problems").to_str().unwrap(),
-            "--robot",
-            d.join("robot/panda_spherized.urdf").to_str().unwrap(),
-            "--out",
-            bad_out.to_str().unwrap(),
-            "--json",
-            radius,
-        ]);
-        assert_eq!(o.status.code(), Some(2), "{radius}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains("dynamic domain"), "{radius}: {err}");
-        assert!(o.stdout.is_empty(), "{radius}: a line was printed");
-        assert!(!bad_out.exists(), "{radius}: files were written");
-    }
-    // So are a time limit and a re-check step that cannot work (a 0 limit failed every
-    // problem, a 1e-12 rad step ran for minutes).
     for (flag, needle) in [
+        ("--domain-radius=-1", "dynamic domain"),
+        ("--domain-radius=nan", "dynamic domain"),
+        ("--domain-radius=inf", "dynamic domain"),
         ("--time-limit=0", "--time-limit"),
         ("--time-limit=nan", "--time-limit"),
         ("--recheck-step=1e-12", "--recheck-step"),
@@ -360,6 +342,7 @@ fn bench_mbm_reports_every_problem_and_a_summary_per_family() {
             d.join("robot/panda_spherized.urdf").to_str().unwrap(),
             "--out",
             bad_out.to_str().unwrap(),
+            "--json",
             flag,
         ]);
         assert_eq!(o.status.code(), Some(2), "{flag}");

@@ -554,23 +554,16 @@ pub fn motion_plan_timed(
     limits: &JointLimits,
     timing: &TimingOptions,
 ) -> Result<TimedMotion, ScenePlanError> {
-    // Any path to a joint goal moves each joint at least from its start to its goal value:
-    // a goal whose trajectory would have more than `timing::MAX_SAMPLES` samples is bad input
-    // before the search (a continuous joint started at 10⁵ rad checked its straight line for
-    // tens of seconds first).
+    // Any path to a joint goal moves each joint at least from its start to its goal value,
+    // so one too long to sample is bad input before the search (a continuous joint started at
+    // 10⁵ rad checked its straight line for tens of seconds first).
     if let Goal::Joints(goal) = &request.goal {
         if goal.len() == limits.dof() && request.start_rad.len() == limits.dof() {
-            let min_duration_s = (0..limits.dof())
-                .map(|j| (goal[j] - request.start_rad[j]).abs() / limits.max_velocity_rad_s[j])
-                .fold(0.0, f64::max);
-            if min_duration_s / timing.period_s > crate::timing::MAX_SAMPLES as f64 {
-                return Err(ScenePlanError::Timing(TimingError::InvalidOption(format!(
-                    "the trajectory would take at least {min_duration_s:.3e} s, more than {} \
-                     samples of {} s",
-                    crate::timing::MAX_SAMPLES,
-                    timing.period_s
-                ))));
-            }
+            crate::timing::check_sample_count(
+                &[request.start_rad.clone(), goal.clone()],
+                limits,
+                timing.period_s,
+            )?;
         }
     }
     let mut attempt = 0;

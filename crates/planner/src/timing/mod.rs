@@ -314,6 +314,31 @@ pub enum TimingError {
 /// The most samples a trajectory of [`time_optimal`] may have (10⁶: 4.4 h at 16 ms).
 pub const MAX_SAMPLES: usize = 1_000_000;
 
+/// Refuses `path` when its trajectory would have more than [`MAX_SAMPLES`] samples of
+/// `period_s`, from the joint travel alone (no joint moves faster than its limit, so the
+/// duration is at least each joint's travel over its speed): before any work, where a
+/// continuous joint asked to turn 10⁵ rad took minutes and gigabytes. `path`'s waypoints have
+/// `limits.dof()` values each.
+pub fn check_sample_count(
+    path: &[Vec<f64>],
+    limits: &JointLimits,
+    period_s: f64,
+) -> Result<(), TimingError> {
+    let min_duration_s = (0..limits.dof())
+        .map(|j| {
+            let travel: f64 = path.windows(2).map(|w| (w[1][j] - w[0][j]).abs()).sum();
+            travel / limits.max_velocity_rad_s[j]
+        })
+        .fold(0.0, f64::max);
+    if min_duration_s / period_s > MAX_SAMPLES as f64 {
+        return Err(TimingError::InvalidOption(format!(
+            "the trajectory would take at least {min_duration_s:.3e} s, more than {MAX_SAMPLES} \
+             samples of {period_s} s"
+        )));
+    }
+    Ok(())
+}
+
 /// The time-optimal trajectory along the spline through `path` (waypoints, rad) from rest to
 /// rest under `limits`, sampled every `options.period_s`. See the [module docs](self) for the
 /// path, the discretisation and the guarantees.
@@ -333,22 +358,7 @@ pub fn time_optimal(
     let dof = limits.dof();
     let v_max = &limits.max_velocity_rad_s;
     let a_max = &limits.max_acceleration_rad_s2;
-    // No joint moves faster than its limit, so the duration is at least each joint's travel
-    // over its speed: a trajectory of more than `MAX_SAMPLES` is an error before any work (a
-    // continuous joint asked to turn 10⁵ rad timed for minutes and gigabytes).
-    let min_duration_s = (0..dof)
-        .map(|j| {
-            let travel: f64 = path.windows(2).map(|w| (w[1][j] - w[0][j]).abs()).sum();
-            travel / v_max[j]
-        })
-        .fold(0.0, f64::max);
-    if min_duration_s / options.period_s > MAX_SAMPLES as f64 {
-        return Err(TimingError::InvalidOption(format!(
-            "the trajectory would take at least {min_duration_s:.3e} s, more than {MAX_SAMPLES} \
-             samples of {} s",
-            options.period_s
-        )));
-    }
+    check_sample_count(path, limits, options.period_s)?;
 
     // 1. Waypoints without consecutive duplicates: the polyline. The jerk-limited timing
     // merges waypoints closer than `JERK_MERGE_TOLERANCE_RAD` (the last one stays exact).
