@@ -3,6 +3,7 @@
 //! sampling, determinism, the polyline tolerance and the input errors.
 
 use m2acd_kinematics::Robot;
+use m2acd_planner::timing::jerk::MAX_JERK_NUMBER;
 use m2acd_planner::timing::{
     time_optimal, JointLimits, JointTrajectory, TimingError, TimingOptions,
     PANDA_MAX_ACCELERATION_RAD_S2,
@@ -642,16 +643,65 @@ fn jerk_limited_straight_moves_match_the_double_s_profile() {
             "{rv} {ra} {rj}"
         );
         // The reported jerk reaches the limit (it is the model's, checked against the
-        // positions in `jerk_limited_samples_agree_with_their_finite_differences`).
+        // positions in `jerk_limited_samples_agree_with_their_finite_differences`): the given
+        // one, or the one the programme is posed with where `J v / a²` is above
+        // `MAX_JERK_NUMBER` (the 1,000 rad/s³ case: 800).
+        let posed = j.min(MAX_JERK_NUMBER * a * a / v);
         let qddd = traj.qddd_rad_s3.as_ref().expect("jerk-limited");
         let peak = qddd.iter().map(|r| r[0].abs()).fold(0.0, f64::max);
         assert!(
-            peak <= j * (1.0 + 1e-6) && peak >= 0.9 * j,
-            "peak jerk {peak} of {j}"
+            peak <= posed * (1.0 + 1e-6) && peak >= 0.9 * posed,
+            "peak jerk {peak} of {posed}"
         );
         // Without the jerk limit the same move is faster (the trapezoid).
         let free = time_optimal(&path, &jerk_free(&limits), &options).unwrap();
         assert!(free.duration_s < traj.duration_s && free.qddd_rad_s3.is_none());
+    }
+}
+
+/// Jerk limits far from the scale of the velocity and acceleration limits (`J v / a²` from
+/// 0.025 to 5·10¹¹): every straight move is timed, keeps the given limits (finite differences
+/// of the samples), and lasts little longer than the analytic double-S optimum of the given
+/// limits: +1.03 % at the low end, where velocity and acceleration limits that cannot bind
+/// are lowered (the grid's error on a motion of jerk phases only), within 1 % at the high end
+/// (2 % for 10¹²). Before the limits were conditioned (`jerk::conditioned`) the solver failed
+/// on the first move and the two at 10¹², and was 4 % and 14 % over the optimum at 10⁴ and
+/// 10⁶.
+#[test]
+fn jerk_limits_far_from_the_acceleration_scale_are_met() {
+    let (v, a) = (1.0, 2.0);
+    for (h, j, within) in [
+        (1.0, 0.05, 0.015),
+        (0.2, 0.1, 0.015),
+        (1.0, 0.5, 0.015),
+        (1.0, 1e4, 0.01),
+        (1.0, 1e6, 0.01),
+        (1.0, 1e12, 0.02),
+        (3.0, 1e12, 0.02),
+    ] {
+        let limits = JointLimits {
+            max_velocity_rad_s: vec![v, 10.0 * v],
+            max_acceleration_rad_s2: vec![a, 10.0 * a],
+            max_jerk_rad_s3: Some(vec![j, 10.0 * j]),
+        };
+        let path = [vec![0.0, 0.0], vec![h, 0.1 * h]];
+        let reference = double_s(h, v, a, j);
+        let options = TimingOptions::default();
+        let traj =
+            time_optimal(&path, &limits, &options).unwrap_or_else(|e| panic!("h {h} j {j}: {e}"));
+        let excess = traj.duration_s / reference - 1.0;
+        assert!(
+            (-1e-9..within).contains(&excess),
+            "h {h} j {j}: {} s against the double-S {reference} s",
+            traj.duration_s
+        );
+        check_sampling(&traj, options.period_s);
+        let (rv, ra) = finite_difference_ratios(&traj, &limits);
+        let rj = finite_difference_jerk_ratio(&traj, &[j, 10.0 * j]);
+        assert!(
+            rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
+            "h {h} j {j}: {rv} {ra} {rj}"
+        );
     }
 }
 

@@ -54,6 +54,45 @@ use super::TimingError;
 /// 30 rad move: +1.8 % over the double-S optimum with 150 intervals, +0.9 % with this bound).
 pub const MAX_INTERVAL_RAD: f64 = 0.1;
 
+/// Largest `J_j v_j / a_j²` the conic programme is posed with (see [`conditioned`]).
+pub const MAX_JERK_NUMBER: f64 = 200.0;
+
+/// The limits the programme is posed with on a path of length `length` (rad): the given ones,
+/// tightened where they would leave the programme badly scaled. Clarabel's solutions break the
+/// interval dynamics or turn `ṡ²` negative when the dimensionless `N_j = J_j v_j / a_j²`
+/// (unchanged by a change of the time unit) is far from 1: an SCR3 shelf path failed at
+/// `N = 1,600` and at `N = 0.016`. Tighter limits keep the given ones, so the result is
+/// always within them. Per joint:
+///
+/// - `N_j > MAX` ([`MAX_JERK_NUMBER`]): `J_j → MAX a_j² / v_j`. A ramp to `a_j` then takes
+///   `a_j / J_j = v_j / (MAX a_j)`, 0.5 % of the `v_j / a_j` a joint needs to reach its
+///   speed: the trajectory is at most about that much longer per acceleration switch than
+///   the given limit allows.
+/// - `v_j → min(v_j, 2 (L/2)^{2/3} J_j^{1/3})`, then `a_j → min(a_j, 2 √(J_j v_j))`. Neither
+///   binds: from rest to rest, a joint that reaches speed `v` under the jerk limit travels
+///   at least `2 v^{3/2} / √J_j` (so `v ≤ (L/2)^{2/3} J_j^{1/3}` on a path of length `L`,
+///   which bounds every joint's travel), and one whose acceleration reaches `a` changes its
+///   speed by at least `a² / J_j` (so `a ≤ √(2 J_j v)`). This keeps `N_j ≥ 1/4` and the
+///   speeds of a slow, jerk-bound motion at its scale.
+pub(super) fn conditioned(limits: &super::JointLimits, length: f64) -> super::JointLimits {
+    let mut out = limits.clone();
+    let Some(j_max) = out.max_jerk_rad_s3.as_mut() else {
+        return out;
+    };
+    for ((j, a), v) in j_max
+        .iter_mut()
+        .zip(out.max_acceleration_rad_s2.iter_mut())
+        .zip(out.max_velocity_rad_s.iter_mut())
+    {
+        *v = v.min(2.0 * (0.5 * length).powf(2.0 / 3.0) * j.cbrt());
+        *a = a.min(2.0 * (*j * *v).sqrt());
+        if *j * *v / (*a * *a) > MAX_JERK_NUMBER {
+            *j = MAX_JERK_NUMBER * *a * *a / *v;
+        }
+    }
+    out
+}
+
 /// Most stations [`grade_ends`] adds at each end.
 const MAX_GRADED_STATIONS: usize = 20;
 

@@ -65,8 +65,11 @@
 //! [`time_optimal`] also keeps `|q⃛_j| ≤ J_j`: the TOPP-RA profile of a coarser grid
 //! ([`TimingOptions::jerk_grid_intervals`]) is the start of copp's third-order programme
 //! (TOPP3-SOCP, [`TimingOptions::jerk_rounds`] rounds), the samples carry the jerk
-//! ([`JointTrajectory::qddd_rad_s3`]); see [`jerk`] for the model and its checks. On straight
-//! moves its durations are within 1 % of the analytic double-S optimum (`tests/timing.rs`).
+//! ([`JointTrajectory::qddd_rad_s3`]); see [`jerk`] for the model and its checks. The
+//! programme is posed with limits conditioned within the given ones where `J_j v_j / a_j²` is
+//! far from 1 ([`jerk::conditioned`]; the solver failed or converged badly there). On straight
+//! moves its durations are within 1 % of the analytic double-S optimum, and within 2 % for
+//! jerk limits from 0.025 to 5·10¹¹ `a_j² / v_j` (`tests/timing.rs`).
 //!
 //! # Sampling
 //!
@@ -167,6 +170,26 @@ impl JointLimits {
     pub fn with_max_jerk(mut self, max_jerk_rad_s3: Vec<f64>) -> JointLimits {
         self.max_jerk_rad_s3 = Some(max_jerk_rad_s3);
         self
+    }
+
+    /// The limits of the same motions run `k` times slower (`k ≥ 1`): `v_j / k`, `a_j / k²`,
+    /// `J_j / k³`. Timed under them, a path's time-optimal law is `s(t / k)` of its law under
+    /// these limits (TOPP-RA's programme scales exactly: `ṡ² → ṡ² / k²`, `s̈ → s̈ / k²`), so
+    /// every joint-space and Cartesian speed along it is divided by `k`, every acceleration
+    /// by `k²`.
+    pub fn slowed_by(&self, k: f64) -> JointLimits {
+        JointLimits {
+            max_velocity_rad_s: self.max_velocity_rad_s.iter().map(|v| v / k).collect(),
+            max_acceleration_rad_s2: self
+                .max_acceleration_rad_s2
+                .iter()
+                .map(|a| a / (k * k))
+                .collect(),
+            max_jerk_rad_s3: self
+                .max_jerk_rad_s3
+                .as_ref()
+                .map(|j| j.iter().map(|j| j / (k * k * k)).collect()),
+        }
     }
 
     /// Number of joints (the length of the velocity limits).
@@ -408,6 +431,18 @@ pub fn time_optimal(
 
     // 3. The grid: every knot, each piece cut into equal intervals.
     let length = spline.length();
+    // With a jerk limit, the limits the conic programme is well posed with, within the given.
+    let conditioned;
+    let (limits, v_max, a_max) = if limits.max_jerk_rad_s3.is_some() {
+        conditioned = jerk::conditioned(limits, length);
+        (
+            &conditioned,
+            &conditioned.max_velocity_rad_s,
+            &conditioned.max_acceleration_rad_s2,
+        )
+    } else {
+        (limits, v_max, a_max)
+    };
     let grid_intervals = if limits.max_jerk_rad_s3.is_some() {
         options
             .jerk_grid_intervals
