@@ -205,6 +205,26 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/dir"));
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+
+    // A generated problem whose `problem.start_m` is malformed: `plan --scene` names it and
+    // what it must be (it said before that `--start` was required), and writes nothing.
+    let scene = dir.join("bin0.json");
+    generate_held_out("bin", 0, &scene);
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
+    for bad in [serde_json::json!([0.5, 0.1]), serde_json::json!("abc")] {
+        doc["problem"]["start_m"] = bad.clone();
+        std::fs::write(&scene, doc.to_string()).unwrap();
+        let o = plan_policy(&scene, &dir.join("out"), &[]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("`problem.start_m` of the --scene file must be three numbers")
+                && err.contains(&bad.to_string()),
+            "{bad}: {err}"
+        );
+        assert!(!dir.join("out").exists());
+    }
 }
 
 /// `plan --scene` on held-out problems with the embedded obstacle policy alone (`--planner
@@ -438,4 +458,59 @@ fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
         String::from_utf8_lossy(&refused.stderr).contains("--policy-timing joint or simplified")
     );
     assert!(!dir.join("refused").exists());
+}
+
+/// Largest chord speed of the TCP positions of a `tcp_smoothed.csv` (`time_s, x_m, y_m,
+/// z_m, …`), m/s, over steps of at least 1 ms.
+fn largest_tcp_chord_speed(file: &std::path::Path) -> f64 {
+    let rows = trajectory_rows(file);
+    rows.windows(2)
+        .filter(|w| w[1][0] - w[0][0] >= 1e-3)
+        .map(|w| {
+            let d: f64 = (1..4).map(|c| (w[1][c] - w[0][c]).powi(2)).sum();
+            d.sqrt() / (w[1][0] - w[0][0])
+        })
+        .fold(0.0, f64::max)
+}
+
+/// `plan --scene … --max-speed V` bounds RRT-Connect's joint-timed trajectory too (it is
+/// timed under the joint limits otherwise, and its TCP then runs faster than `V`), measured on
+/// the written TCP positions; a bad limit is exit 2 with no file.
+#[test]
+fn plan_scene_max_speed_bounds_the_joint_timed_trajectory_too() {
+    let dir = scratch("max-speed");
+    let file = dir.join("table_pick0.json");
+    generate_held_out("table_pick", 0, &file);
+    let plan = |extra: &[&str], out: &str| -> Output {
+        let out = dir.join(out);
+        let mut args = vec![
+            "plan",
+            "--scene",
+            file.to_str().unwrap(),
+            "--planner",
+            "rrt-connect",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        run(&args)
+    };
+    let free = plan(&[], "free");
+    assert!(free.status.success(), "{free:?}");
+    let limited = plan(&["--max-speed", "0.15"], "limited");
+    assert!(limited.status.success(), "{limited:?}");
+    let (vf, vl) = (
+        largest_tcp_chord_speed(&dir.join("free").join("tcp_smoothed.csv")),
+        largest_tcp_chord_speed(&dir.join("limited").join("tcp_smoothed.csv")),
+    );
+    assert!(vf > 0.3, "{vf} m/s without the limit");
+    assert!(vl <= 0.15 * (1.0 + 1e-3), "{vl} m/s over 0.15");
+    for bad in ["0", "-0.1", "nan"] {
+        let out = format!("bad{bad}");
+        let o = plan(&["--max-speed", bad], &out);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {o:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("speed"), "{bad}: {err}");
+        assert!(!dir.join(&out).exists(), "{bad}");
+    }
 }

@@ -7,7 +7,7 @@ use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
 use m2acd::plan::{replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
-use m2acd_planner::auto::{plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions};
+use m2acd_planner::auto::{plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions, TcpLimits};
 use m2acd_planner::timing::JointLimits;
 use m2acd_scene::{Obstacle, Scene};
 use m2acd_sim::{box_obstacles, TaskConfig};
@@ -62,12 +62,15 @@ pub struct OutputArgs {
     /// Tolerance of `--smooth approximate`, m.
     #[arg(long, default_value_t = 0.002)]
     pub tolerance: f64,
-    /// TCP speed limit of the output trajectory, m/s.
-    #[arg(long, default_value_t = 0.25)]
-    pub max_speed: f64,
-    /// TCP acceleration limit of the output trajectory, m/s².
-    #[arg(long, default_value_t = 1.0)]
-    pub max_accel: f64,
+    /// TCP speed limit of the output trajectory, m/s. Default 0.25 for the policy's
+    /// TCP-timed path; with `--scene`, a given limit also bounds the joint-timed trajectories
+    /// (RRT-Connect's, the policy's under `--policy-timing joint|simplified`), which are
+    /// otherwise limited by the joint limits only.
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_speed: Option<f64>,
+    /// TCP acceleration limit of the output trajectory, m/s² (default 1.0; as `--max-speed`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_accel: Option<f64>,
     /// Output directory of the trajectory files.
     #[arg(long, default_value = "m2acd-out")]
     pub out: PathBuf,
@@ -182,11 +185,21 @@ impl OutputArgs {
     }
 
     fn limits(&self) -> TrajectoryLimits {
+        let defaults = TrajectoryLimits::default();
         TrajectoryLimits {
-            tcp_max_speed_m_s: self.max_speed,
-            tcp_max_accel_m_s2: self.max_accel,
-            ..TrajectoryLimits::default()
+            tcp_max_speed_m_s: self.max_speed.unwrap_or(defaults.tcp_max_speed_m_s),
+            tcp_max_accel_m_s2: self.max_accel.unwrap_or(defaults.tcp_max_accel_m_s2),
+            ..defaults
         }
+    }
+
+    /// The TCP limits given on the command line, for the joint-timed trajectories (a limit
+    /// not given is none there).
+    fn joint_timed_tcp_limits(&self) -> Option<TcpLimits> {
+        (self.max_speed.is_some() || self.max_accel.is_some()).then(|| TcpLimits {
+            max_speed_m_s: self.max_speed.unwrap_or(f64::INFINITY),
+            max_accel_m_s2: self.max_accel.unwrap_or(f64::INFINITY),
+        })
     }
 
     fn report(
@@ -335,16 +348,21 @@ fn point_or_problem(
     if let Some(v) = given {
         return Ok(three(v));
     }
-    let from_file = problem.and_then(|p| p.get(key)).and_then(|v| {
-        let a = v.as_array()?;
-        let x: Vec<f64> = a.iter().filter_map(serde_json::Value::as_f64).collect();
-        (a.len() == 3 && x.len() == 3 && x.iter().all(|c| c.is_finite())).then(|| three(&x))
-    });
-    from_file.ok_or_else(|| {
-        CliError::Argument(format!(
+    let Some(value) = problem.and_then(|p| p.get(key)) else {
+        return Err(CliError::Argument(format!(
             "--{flag} X Y Z is required (or a --scene JSON file with `problem.{key}`, as `m2acd scene generate` writes)"
-        ))
-    })
+        )));
+    };
+    let x: Option<Vec<f64>> = value
+        .as_array()
+        .and_then(|a| a.iter().map(serde_json::Value::as_f64).collect());
+    match x {
+        Some(x) if x.len() == 3 => Ok(three(&x)),
+        _ => Err(CliError::Argument(format!(
+            "`problem.{key}` of the --scene file must be three numbers x, y, z in m, got {value} \
+             (or give --{flag} X Y Z)"
+        ))),
+    }
 }
 
 /// Runs `m2acd plan`.
@@ -394,6 +412,17 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
     options.motion.budget.time_limit_s = args.time_limit;
     options.policy_attempts = args.policy_attempts;
     options.policy_timing = policy_timing;
+    for (flag, value) in [
+        ("--max-speed", args.output.max_speed),
+        ("--max-accel", args.output.max_accel),
+    ] {
+        if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(CliError::Argument(format!(
+                "{flag} must be finite and > 0, got {v}"
+            )));
+        }
+    }
+    options.joint_timed_tcp_limits = args.output.joint_timed_tcp_limits();
     if let Some(text) = &args.max_jerk {
         if policy_timing == PolicyTiming::Tcp && planner != PlannerChoice::RrtConnect {
             return Err(CliError::Argument(

@@ -4,7 +4,8 @@
 //! `cargo run --release -p m2acd-planner --example bench_scenes -- [--per-family N] [--policy DIR]
 //! [--families F,G] [--planners P,Q] [--time-limit S] [--seed-base N] [--policy-attempts K]
 //! [--noise-std S] [--policy-timing joint|simplified] [--max-jerk J] [--shortcut-attempts N]
-//! [--shortcut-min-gain RAD] [--plain-rrt-connect] [--why]` (default every family and planner, the
+//! [--shortcut-min-gain RAD] [--tcp-max-speed M_S] [--tcp-max-accel M_S2] [--plain-rrt-connect]
+//! [--why]` (default every family and planner, the
 //! planners' 1 s budget — a longer one lets `valgrind --tool=callgrind` count instructions —,
 //! and the held-out problems, seeds `TEST_SEED_OFFSET + 0…N−1`; `--seed-base 900000000` takes
 //! problems of the training split instead, for validation; `--policy-attempts`, `--noise-std`
@@ -13,6 +14,8 @@
 //! joint-space timings (RRT-Connect's, the policy's under `joint` and `simplified`);
 //! `--shortcut-attempts N` sets the simplification's random shortcuts (default 100) and
 //! `--shortcut-min-gain RAD` the least a shortcut must gain (default 0.01 rad);
+//! `--tcp-max-speed` and `--tcp-max-accel` make the joint-timed trajectories keep TCP limits
+//! too (`SceneOptions::joint_timed_tcp_limits`, as `plan --max-speed` does);
 //! `--plain-rrt-connect` turns RRT-Connect's dynamic domain and
 //! tree balance off; `--why` prints to stderr why each
 //! unsolved problem failed and which ones a later policy rollout solved)
@@ -41,7 +44,11 @@
 //! trajectory, which compares trajectories of different durations and lengths (lower is
 //! smoother; with the second-order timing the jerk is impulsive at the acceleration switches
 //! and its sampled value grows with the sampling rate, so compare it under `--max-jerk`). When both run, a
-//! second table compares the policy and RRT-Connect on the problems both solved. The column
+//! second table compares the policy and RRT-Connect on the problems both solved, with how
+//! many of RRT-Connect's results were the direct joint motion (its planner's first try: the
+//! straight joint segment to a collision-free IK solution of the target), how far apart
+//! (joint space) the two trajectories end, each at its own IK solution of the target, and
+//! the length of their output joint paths. The column
 //! "re-timed in joint space" times each output joint path again as RRT-Connect's is timed
 //! (`timing::time_optimal` under the joint limits, default options; not re-checked against the
 //! scene): the policy's own timing keeps the paper's TCP speed limit of 0.25 m/s.
@@ -54,6 +61,15 @@ use m2acd_planner::timing::{time_optimal, JointLimits, TimingOptions};
 use m2acd_planner::Policy;
 use m2acd_sim::families::TEST_SEED_OFFSET;
 use m2acd_sim::{ControlMode, Family, ProblemGenerator, ReachTask, TaskConfig};
+
+/// Euclidean distance of two joint configurations, rad.
+fn joint_distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
 
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
@@ -192,6 +208,10 @@ fn shape_per_spacing<const D: usize>(points: &[[f64; D]], spacing: f64) -> (f64,
 /// dimensionless jerk of one solved problem.
 type Shape = (f64, f64, f64, f64, f64, f64);
 
+/// The last joint configuration (rad) of one solved problem, whether its planner was `direct`
+/// (one straight joint motion) and its output joint path length (rad).
+type End = (Vec<f64>, bool, f64);
+
 #[derive(Default)]
 struct Row {
     solved: usize,
@@ -203,6 +223,8 @@ struct Row {
     g1_joint: Vec<f64>,
     /// Problem index → shape of the solved ones.
     by_problem: std::collections::BTreeMap<u64, Shape>,
+    /// Problem index → where the solved one ends, and how.
+    ends: std::collections::BTreeMap<u64, End>,
     jerk: Vec<f64>,
     rms_jerk: Vec<f64>,
     ln_dimensionless_jerk: Vec<f64>,
@@ -270,6 +292,17 @@ fn main() {
         arg("--shortcut-attempts").map(|v| v.parse().expect("--shortcut-attempts: an integer"));
     let shortcut_min_gain: Option<f64> =
         arg("--shortcut-min-gain").map(|v| v.parse().expect("--shortcut-min-gain: a length, rad"));
+    // TCP limits of the joint-timed trajectories (`SceneOptions::joint_timed_tcp_limits`), m/s
+    // and m/s²; one given, the other is none.
+    let tcp_speed: Option<f64> =
+        arg("--tcp-max-speed").map(|v| v.parse().expect("--tcp-max-speed: a speed, m/s"));
+    let tcp_accel: Option<f64> =
+        arg("--tcp-max-accel").map(|v| v.parse().expect("--tcp-max-accel: an acceleration, m/s²"));
+    let tcp_limits =
+        (tcp_speed.is_some() || tcp_accel.is_some()).then(|| m2acd_planner::auto::TcpLimits {
+            max_speed_m_s: tcp_speed.unwrap_or(f64::INFINITY),
+            max_accel_m_s2: tcp_accel.unwrap_or(f64::INFINITY),
+        });
     let generator = ProblemGenerator::new(&TaskConfig::kinematic()).expect("generator");
     let joint_limits = JointLimits::from_robot(&m2acd_kinematics::Robot::scr3());
     let mut straight_task =
@@ -371,6 +404,7 @@ fn main() {
                 if let Some(g) = shortcut_min_gain {
                     options.motion.shortcut_min_gain_rad = g;
                 }
+                options.joint_timed_tcp_limits = tcp_limits;
                 if let Some(j) = max_jerk_limit {
                     options.joint_limits = Some(joint_limits.clone().with_max_jerk(vec![j; 7]));
                 }
@@ -399,6 +433,21 @@ fn main() {
                     let ldj = ln_dimensionless_jerk(&sp.plan.joints);
                     row.by_problem
                         .insert(k, (d.path_length_m, g1, turning, d.duration_s, rms, ldj));
+                    let joint_length: f64 = sp
+                        .plan
+                        .joints
+                        .windows(2)
+                        .map(|w| joint_distance(&w[0].q_rad, &w[1].q_rad))
+                        .sum();
+                    let end = sp.plan.joints.last().map(|s| s.q_rad.clone());
+                    row.ends.insert(
+                        k,
+                        (
+                            end.unwrap_or_default(),
+                            sp.planner == "direct",
+                            joint_length,
+                        ),
+                    );
                     row.rms_jerk.push(rms);
                     row.ln_dimensionless_jerk.push(ldj);
                     let q: Vec<[f64; 7]> = sp
@@ -449,8 +498,22 @@ fn main() {
                 let mut b: Vec<f64> = both.iter().map(|(_, r)| f(r)).collect();
                 format!("{:.3} / {:.3}", median(&mut a), median(&mut b))
             };
+            // Where the two end (each its own IK solution of the target), and how RRT-Connect's
+            // result was found.
+            let (pol_ends, rrt_ends) = (&rows[1].1.ends, &rows[2].1.ends);
+            let pairs: Vec<(&End, &End)> = pol_ends
+                .iter()
+                .filter_map(|(k, a)| rrt_ends.get(k).map(|b| (a, b)))
+                .collect();
+            let direct = pairs.iter().filter(|(_, b)| b.1).count();
+            let mut end_gap: Vec<f64> = pairs
+                .iter()
+                .map(|(a, b)| joint_distance(&a.0, &b.0))
+                .collect();
+            let mut pol_len: Vec<f64> = pairs.iter().map(|(a, _)| a.2).collect();
+            let mut rrt_len: Vec<f64> = pairs.iter().map(|(_, b)| b.2).collect();
             paired.push(format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {direct} | {:.2} | {:.2} / {:.2} |",
                 family.name(),
                 both.len(),
                 col(&|m| m.0),
@@ -458,7 +521,10 @@ fn main() {
                 col(&|m| m.2),
                 col(&|m| m.3),
                 col(&|m| m.4),
-                col(&|m| m.5)
+                col(&|m| m.5),
+                median(&mut end_gap),
+                median(&mut pol_len),
+                median(&mut rrt_len)
             ));
         }
         for (name, mut r) in rows {
@@ -487,8 +553,8 @@ fn main() {
     }
     if !paired.is_empty() {
         println!();
-        println!("| family | solved by both | median TCP path m, policy / RRT-Connect | median G1 per 5 mm | median TCP turning rad | median duration s | median RMS jerk rad/s³ | median ln dimensionless jerk |");
-        println!("|---|---|---|---|---|---|---|---|");
+        println!("| family | solved by both | median TCP path m, policy / RRT-Connect | median G1 per 5 mm | median TCP turning rad | median duration s | median RMS jerk rad/s³ | median ln dimensionless jerk | RRT-Connect's a direct joint motion | median joint distance of the two ends rad | median joint path rad, policy / RRT-Connect |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
         for line in paired {
             println!("{line}");
         }

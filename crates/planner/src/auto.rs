@@ -40,8 +40,12 @@
 //! it, and the task's own box obstacles) plus every obstacle of the scene.
 //!
 //! The RRT-Connect trajectory is limited in joint space (URDF velocity limits, the timing
-//! module's acceleration defaults), not by the TCP speed limit of [`crate::plan::TrajectoryLimits`], which
-//! only the policy pipeline uses; its TCP velocity is `J(q) q̇` (linear part) and its TCP
+//! module's acceleration defaults), not by the TCP speed limit of
+//! [`crate::plan::TrajectoryLimits`], which only the policy pipeline uses, unless
+//! [`SceneOptions::joint_timed_tcp_limits`] is set: then every joint-timed trajectory
+//! (RRT-Connect's, the direct motion's, the policy's under [`PolicyTiming::Joint`] and
+//! [`PolicyTiming::Simplified`]) is slowed down uniformly in time until its TCP keeps those
+//! limits too (see [`TcpLimits`]). Its TCP velocity is `J(q) q̇` (linear part) and its TCP
 //! acceleration the central difference of that.
 
 use std::str::FromStr;
@@ -169,6 +173,54 @@ pub struct SceneOptions {
     pub policy_noise_std: f32,
     /// How the policy's path is timed (default [`PolicyTiming::Tcp`]).
     pub policy_timing: PolicyTiming,
+    /// TCP limits that the joint-timed trajectories keep as well (RRT-Connect's, the direct
+    /// motion's, the policy's under [`PolicyTiming::Joint`] and [`PolicyTiming::Simplified`]);
+    /// `None` (default): the joint limits only. The policy's TCP-timed plan keeps the
+    /// request's [`crate::plan::TrajectoryLimits`] either way.
+    pub joint_timed_tcp_limits: Option<TcpLimits>,
+}
+
+/// Limits of the TCP (the tool centre point, base frame) for a joint-timed trajectory
+/// ([`SceneOptions::joint_timed_tcp_limits`]), held at every output sample:
+///
+/// ```text
+/// ‖v‖ = ‖J_v(q) q̇‖               ≤ max_speed_m_s
+/// ‖a‖ = ‖J_v(q) q̈ + J̇_v(q) q̇‖     ≤ max_accel_m_s2
+/// ```
+///
+/// (`J_v` the linear rows of the base-frame Jacobian; `J̇_v q̇` by a central difference of
+/// `J_v` along `q̇`, ±10⁻⁴ s). The time-optimal trajectory under the joint limits is timed
+/// again under [`JointLimits::slowed_by`] `k = r (1 + 0.002)`, `r = max(max ‖v‖ / v_max,
+/// √(max ‖a‖ / a_max))` over the samples, when `r > 1`: the same path, run `k` times slower,
+/// which divides every speed by `k` and every acceleration by `k²`. The stretched samples
+/// fall more densely on the path and can find a peak the first ones missed, so it is repeated
+/// while they exceed a limit (up to 8 times; one stretch suffices for most plans, see
+/// `TCP_LIMIT_ROUNDS`). That is time-optimal under the joint limits and the binding TCP
+/// limit's peak, not under the TCP limits along the whole path: the TCP reaches its limit
+/// once, and is slower elsewhere than it could be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TcpLimits {
+    /// Largest TCP speed, m/s (> 0; `f64::INFINITY`: none).
+    pub max_speed_m_s: f64,
+    /// Largest TCP acceleration, m/s² (> 0; `f64::INFINITY`: none).
+    pub max_accel_m_s2: f64,
+}
+
+impl TcpLimits {
+    /// `Err` naming the limit that is not `> 0` (NaN included).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        for (name, v) in [
+            ("max_speed_m_s", self.max_speed_m_s),
+            ("max_accel_m_s2", self.max_accel_m_s2),
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(PlanError::InvalidRequest(format!(
+                    "the TCP limit {name} of the joint-timed trajectories must be > 0, got {v}"
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for SceneOptions {
@@ -184,6 +236,7 @@ impl Default for SceneOptions {
             policy_attempts: 4,
             policy_noise_std: 0.4,
             policy_timing: PolicyTiming::Tcp,
+            joint_timed_tcp_limits: None,
         }
     }
 }
@@ -401,6 +454,9 @@ pub fn plan_in_scene(
         ))
         .into());
     }
+    if let Some(tcp) = &options.joint_timed_tcp_limits {
+        tcp.validate()?;
+    }
     let model = scene_model(policy, scene)?;
     // The joint limits of RRT-Connect's trajectory and of the policy's under `PolicyTiming::Joint`.
     let limits = options
@@ -499,7 +555,14 @@ pub fn plan_in_scene(
         trajectory: traj,
         attempts,
         ..
-    } = motion_plan_timed(&model, &goal, &options.motion, &limits, &options.timing)?;
+    } = motion_plan_timed_within(
+        &model,
+        &goal,
+        &options.motion,
+        &limits,
+        &options.timing,
+        options.joint_timed_tcp_limits.as_ref(),
+    )?;
     let mut ws = model.workspace();
     let min_clearance_m = motion::min_clearance(&model, &mut ws, &traj.q_rad)?;
     let plan = plan_from_joints(
@@ -554,6 +617,18 @@ pub fn motion_plan_timed(
     limits: &JointLimits,
     timing: &TimingOptions,
 ) -> Result<TimedMotion, ScenePlanError> {
+    motion_plan_timed_within(model, request, options, limits, timing, None)
+}
+
+/// [`motion_plan_timed`] whose trajectory keeps the TCP limits `tcp` too ([`TcpLimits`]).
+fn motion_plan_timed_within(
+    model: &CollisionModel,
+    request: &MotionRequest,
+    options: &MotionOptions,
+    limits: &JointLimits,
+    timing: &TimingOptions,
+    tcp: Option<&TcpLimits>,
+) -> Result<TimedMotion, ScenePlanError> {
     // Any path to a joint goal moves each joint at least from its start to its goal value,
     // so one too long to sample is bad input before the search (a continuous joint started at
     // 10⁵ rad checked its straight line for tens of seconds first).
@@ -570,7 +645,7 @@ pub fn motion_plan_timed(
     loop {
         let mut seeded = *options;
         seeded.seed = options.seed.wrapping_add(attempt);
-        match timed_attempt(model, request, &seeded, limits, timing) {
+        match timed_attempt(model, request, &seeded, limits, timing, tcp) {
             Err(e) if e.is_internal() && attempt < RETRIES => attempt += 1,
             other => {
                 let (plan, trajectory, timing_time_s) = other?;
@@ -596,10 +671,11 @@ fn timed_attempt(
     options: &MotionOptions,
     limits: &JointLimits,
     timing: &TimingOptions,
+    tcp: Option<&TcpLimits>,
 ) -> Result<(motion::MotionPlan, JointTrajectory, f64), ScenePlanError> {
     let mplan = motion::motion_plan(model, request, options)?;
     let clock = Instant::now();
-    match time_checked(model, &mplan.path_rad, limits, timing)? {
+    match time_checked(model, &mplan.path_rad, limits, timing, tcp)? {
         Some(t) => Ok((mplan, t, clock.elapsed().as_secs_f64())),
         None => Err(ScenePlanError::Internal(
             "the timed trajectory collides even close to its checked path".into(),
@@ -610,16 +686,17 @@ fn timed_attempt(
 /// [`time_optimal`] timing of a checked joint `path` whose samples are checked again: where
 /// they touch the scene, the spline is pulled closer to the polyline (`polyline_tolerance_rad`
 /// from `timing`, 0.04 rad if unset, divided by 4 each time, 3 times); `None` if it still
-/// touches.
+/// touches. With `tcp`, the trajectory keeps those TCP limits too ([`TcpLimits`]).
 fn time_checked(
     model: &CollisionModel,
     path: &[Vec<f64>],
     limits: &JointLimits,
     timing: &TimingOptions,
+    tcp: Option<&TcpLimits>,
 ) -> Result<Option<JointTrajectory>, ScenePlanError> {
     let mut timing = timing.clone();
     for _ in 0..4 {
-        let t = time_optimal(path, limits, &timing)?;
+        let t = time_within_tcp(model.robot(), path, limits, &timing, tcp)?;
         if first_collision(model, &t.q_rad)?.is_none() {
             return Ok(Some(t));
         }
@@ -627,6 +704,78 @@ fn time_checked(
         timing.polyline_tolerance_rad = Some(tol / 4.0);
     }
     Ok(None)
+}
+
+/// Stretches of [`time_within_tcp`] at most. At 0.25 m/s on 347 held-out plans (RRT-Connect's
+/// and the policy's under `simplified`, `bench_scenes --tcp-max-speed 0.25`) one sufficed
+/// for 206, two for 118, three for 22 and five for one.
+const TCP_LIMIT_ROUNDS: usize = 8;
+
+/// The stretch of [`time_within_tcp`] beyond the sampled ratio, so that most plans need one:
+/// the stretched trajectory's samples fall more densely on the path and find its peaks up to
+/// 2.5 % higher.
+const TCP_STRETCH_MARGIN: f64 = 2e-3;
+
+/// [`time_optimal`] under `limits`, then, with `tcp`, timed again slower (see [`TcpLimits`])
+/// until every sample keeps the TCP limits.
+fn time_within_tcp(
+    robot: &m2acd_kinematics::Robot,
+    path: &[Vec<f64>],
+    limits: &JointLimits,
+    timing: &TimingOptions,
+    tcp: Option<&TcpLimits>,
+) -> Result<JointTrajectory, ScenePlanError> {
+    let mut traj = time_optimal(path, limits, timing)?;
+    let Some(tcp) = tcp else {
+        return Ok(traj);
+    };
+    let mut k = 1.0;
+    for _ in 0..TCP_LIMIT_ROUNDS {
+        let ratio = tcp_limit_ratio(robot, &traj, tcp)?;
+        if ratio <= 1.0 {
+            return Ok(traj);
+        }
+        k *= ratio * (1.0 + TCP_STRETCH_MARGIN);
+        traj = time_optimal(path, &limits.slowed_by(k), timing)?;
+    }
+    if tcp_limit_ratio(robot, &traj, tcp)? <= 1.0 {
+        return Ok(traj);
+    }
+    Err(ScenePlanError::Timing(TimingError::Solver(format!(
+        "the trajectory still exceeds the TCP limits after {TCP_LIMIT_ROUNDS} stretches"
+    ))))
+}
+
+/// `max(‖v‖ / v_max, √(‖a‖ / a_max))` over the samples of `traj` ([`TcpLimits`]): above 1,
+/// the stretch that brings every sample within both limits.
+fn tcp_limit_ratio(
+    robot: &m2acd_kinematics::Robot,
+    traj: &JointTrajectory,
+    tcp: &TcpLimits,
+) -> Result<f64, ScenePlanError> {
+    let kin = |e: m2acd_kinematics::KinematicsError| ScenePlanError::Plan(PlanError::from(e));
+    // Half-width of the central difference of `J_v` along `q̇`, s.
+    const H_S: f64 = 1e-4;
+    let dof = robot.dof();
+    let mut ratio: f64 = 0.0;
+    let (mut plus, mut minus) = (vec![0.0; dof], vec![0.0; dof]);
+    for ((q, qd), qdd) in traj.q_rad.iter().zip(&traj.qd_rad_s).zip(&traj.qdd_rad_s2) {
+        let qd_v = nalgebra::DVector::from_column_slice(qd);
+        let j = robot.jacobian(q).map_err(kin)?;
+        let v = j.fixed_rows::<3>(0) * &qd_v;
+        for i in 0..dof {
+            plus[i] = q[i] + H_S * qd[i];
+            minus[i] = q[i] - H_S * qd[i];
+        }
+        let dj = (robot.jacobian(&plus).map_err(kin)? - robot.jacobian(&minus).map_err(kin)?)
+            / (2.0 * H_S);
+        let a = j.fixed_rows::<3>(0) * nalgebra::DVector::from_column_slice(qdd)
+            + dj.fixed_rows::<3>(0) * &qd_v;
+        ratio = ratio
+            .max(v.norm() / tcp.max_speed_m_s)
+            .max((a.norm() / tcp.max_accel_m_s2).sqrt());
+    }
+    Ok(ratio)
 }
 
 /// [`PolicyTiming::Joint`]: the policy plan `p`'s joint samples timed again time-optimally
@@ -637,11 +786,12 @@ fn retime_in_joint_space(
     p: Plan,
     limits: &JointLimits,
     timing: &TimingOptions,
+    tcp: Option<&TcpLimits>,
 ) -> Result<Result<Plan, Plan>, ScenePlanError> {
     let path: Vec<Vec<f64>> = p.joints.iter().map(|s| s.q_rad.clone()).collect();
     // A path the timing refuses (or whose re-timed samples still touch) keeps its TCP timing,
     // which passed every check: `Err(p)`.
-    let Ok(Some(traj)) = time_checked(model, &path, limits, timing) else {
+    let Ok(Some(traj)) = time_checked(model, &path, limits, timing, tcp) else {
         return Ok(Err(p));
     };
     Ok(Ok(retimed(model.robot(), p, &traj)?))
@@ -661,7 +811,8 @@ fn retimed(
         .sum();
     p.diagnostics.duration_s = traj.duration_s;
     p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
-    // Time-optimal under the joint limits: never slowed down afterwards.
+    // Time-optimal under the joint limits (slowed uniformly for `TcpLimits`, if any): the
+    // TCP-timed pipeline's slow-downs for the joint speed limit do not apply.
     p.diagnostics.slowdowns = 0;
     p.tcp_path = tcp_path;
     p.joints = joints;
@@ -702,7 +853,13 @@ fn finish_policy_plan(
                 if options.policy_timing == PolicyTiming::Joint
                     || (options.policy_timing == PolicyTiming::Simplified && jerk_limited) =>
             {
-                match retime_in_joint_space(model, p, limits, &options.timing)? {
+                match retime_in_joint_space(
+                    model,
+                    p,
+                    limits,
+                    &options.timing,
+                    options.joint_timed_tcp_limits.as_ref(),
+                )? {
                     Ok(p) => Ok(p),
                     Err(p) if !jerk_limited => Ok(p),
                     Err(_) => Err(NO_JERK_LIMITED_TIMING.to_owned()),
@@ -753,7 +910,13 @@ fn simplify_policy_path(
             Err(MotionError::Internal(_)) => return Ok(Err(p)),
             Err(e) => return Err(e.into()),
         };
-    let traj = match time_checked(model, &simplified.path_rad, limits, &options.timing) {
+    let traj = match time_checked(
+        model,
+        &simplified.path_rad,
+        limits,
+        &options.timing,
+        options.joint_timed_tcp_limits.as_ref(),
+    ) {
         Ok(Some(t)) => t,
         // Still touching when pulled close to the path, or the solver failed: the checked
         // TCP-timed plan.

@@ -724,3 +724,139 @@ fn simplified_policy_paths_turn_less_than_the_nurbs_curve_and_are_shorter_than_r
         "only {checked} problems planned by the policy"
     );
 }
+
+/// TCP positions (FK) of a plan's joint samples, with their times.
+fn tcp_of_samples(model: &CollisionModel, plan: &Plan) -> Vec<(f64, nalgebra::Vector3<f64>)> {
+    plan.joints
+        .iter()
+        .map(|s| {
+            let p = model.robot().fk(&s.q_rad).unwrap().translation.vector;
+            (s.time_s, p)
+        })
+        .collect()
+}
+
+/// Largest chord speed and largest second-difference acceleration of the TCP positions of a
+/// plan's samples (an independent measure: no Jacobian), m/s and m/s².
+fn tcp_speed_and_accel(model: &CollisionModel, plan: &Plan) -> (f64, f64) {
+    let p = tcp_of_samples(model, plan);
+    let mut speed: f64 = 0.0;
+    let mut accel: f64 = 0.0;
+    for w in p.windows(3) {
+        let (d0, d1) = (w[1].0 - w[0].0, w[2].0 - w[1].0);
+        // The final sample may follow the one before by less than the period.
+        if d0 < 1e-3 || d1 < 1e-3 {
+            continue;
+        }
+        let (v0, v1) = ((w[1].1 - w[0].1) / d0, (w[2].1 - w[1].1) / d1);
+        speed = speed.max(v0.norm()).max(v1.norm());
+        accel = accel.max(((v1 - v0) / (0.5 * (d0 + d1))).norm());
+    }
+    (speed, accel)
+}
+
+/// `SceneOptions::joint_timed_tcp_limits`: RRT-Connect's trajectory (held-out shelf 3) and
+/// the policy's under `--policy-timing simplified` (held-out table_pick 0) keep a TCP speed
+/// limit, and then an acceleration limit, that their unlimited trajectories exceed, measured
+/// on the TCP positions of the samples (chords and second differences, not the Jacobian the
+/// planner uses). The path is the same, run slower: the same end bit for bit, free when
+/// re-checked densely, and under the speed limit alone the duration grows by the ratio of the
+/// peak speeds (a uniform stretch). Bad limits are refused.
+#[test]
+fn joint_timed_trajectories_keep_the_tcp_limits_when_given() {
+    use m2acd_planner::auto::{PolicyTiming, TcpLimits};
+    use m2acd_planner::plan::PlanError;
+    use m2acd_sim::families::TEST_SEED_OFFSET;
+    use m2acd_sim::{Family, ProblemGenerator, TaskConfig};
+
+    let policy = m2acd_planner::obstacle_policy().unwrap();
+    let generator = ProblemGenerator::new(&TaskConfig::kinematic()).unwrap();
+    for (family, k, planner) in [
+        (Family::Shelf, 3, PlannerChoice::RrtConnect),
+        (Family::TablePick, 0, PlannerChoice::Policy),
+    ] {
+        let name = format!("{} {k}", family.name());
+        let p = generator.generate(family, TEST_SEED_OFFSET + k).unwrap();
+        let req = request(p.start_m, p.target_m);
+        let model = scene_model(&policy, &p.scene).unwrap();
+        let free = SceneOptions {
+            planner,
+            policy_timing: PolicyTiming::Simplified,
+            ..SceneOptions::default()
+        };
+        let a = plan_in_scene(&policy, &req, &p.scene, &free).unwrap();
+        let (speed, accel) = tcp_speed_and_accel(&model, &a.plan);
+        for (limits, what) in [
+            (
+                TcpLimits {
+                    max_speed_m_s: 0.5 * speed,
+                    max_accel_m_s2: f64::INFINITY,
+                },
+                "speed",
+            ),
+            (
+                TcpLimits {
+                    max_speed_m_s: f64::INFINITY,
+                    max_accel_m_s2: 0.3 * accel,
+                },
+                "acceleration",
+            ),
+        ] {
+            let options = SceneOptions {
+                joint_timed_tcp_limits: Some(limits),
+                ..free.clone()
+            };
+            let b = plan_in_scene(&policy, &req, &p.scene, &options).unwrap();
+            assert_eq!(a.planner, b.planner, "{name}, {what}");
+            let (v, acc) = tcp_speed_and_accel(&model, &b.plan);
+            assert!(
+                v <= limits.max_speed_m_s * (1.0 + 1e-3),
+                "{name}, {what}: {v} m/s over {}",
+                limits.max_speed_m_s
+            );
+            assert!(
+                acc <= limits.max_accel_m_s2 * 1.02,
+                "{name}, {what}: {acc} m/s² over {}",
+                limits.max_accel_m_s2
+            );
+            assert_eq!(a.plan.joints[0].q_rad, b.plan.joints[0].q_rad);
+            assert_eq!(
+                a.plan.joints.last().unwrap().q_rad,
+                b.plan.joints.last().unwrap().q_rad,
+                "{name}, {what}: the same end"
+            );
+            assert!(trajectory_free(&model, &b.plan), "{name}, {what}");
+            let stretch = b.plan.diagnostics.duration_s / a.plan.diagnostics.duration_s;
+            if what == "speed" {
+                // The peak chord speed halved: a uniform stretch by 2 (within the samples'
+                // placement on the path).
+                assert!((stretch - 2.0).abs() < 0.02, "{name}: stretch {stretch}");
+            } else {
+                assert!(stretch > 1.2, "{name}: stretch {stretch}");
+            }
+        }
+    }
+
+    let req = request([0.5, -0.2, 0.15], [0.5, 0.2, 0.15]);
+    for (speed, accel, field) in [
+        (f64::NAN, 1.0, "max_speed_m_s"),
+        (0.0, 1.0, "max_speed_m_s"),
+        (0.2, -1.0, "max_accel_m_s2"),
+        (0.2, f64::NAN, "max_accel_m_s2"),
+    ] {
+        let options = SceneOptions {
+            joint_timed_tcp_limits: Some(TcpLimits {
+                max_speed_m_s: speed,
+                max_accel_m_s2: accel,
+            }),
+            ..SceneOptions::default()
+        };
+        match plan_in_scene(&policy, &req, &wall(), &options) {
+            Err(e @ ScenePlanError::Plan(PlanError::InvalidRequest(_))) => {
+                assert!(e.is_bad_input());
+                assert!(e.to_string().contains(field), "{e}");
+            }
+            other => panic!("{speed} {accel}: {:?}", other.map(|p| p.planner)),
+        }
+    }
+}
