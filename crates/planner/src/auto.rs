@@ -62,7 +62,10 @@ use crate::plan::{
     RolloutRule, Smoothing, TcpSample,
 };
 use crate::policy::Policy;
-use crate::timing::{time_optimal, JointLimits, JointTrajectory, TimingError, TimingOptions};
+use crate::timing::{
+    time_optimal, time_optimal_with_tcp_speed, JointLimits, JointTrajectory, TcpSpeedLimit,
+    TimingError, TimingOptions,
+};
 
 /// Which planner `m2acd plan` uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -189,15 +192,21 @@ pub struct SceneOptions {
 /// ```
 ///
 /// (`J_v` the linear rows of the base-frame Jacobian; `J̇_v q̇` by a central difference of
-/// `J_v` along `q̇`, ±10⁻⁴ s). The time-optimal trajectory under the joint limits is timed
-/// again under [`JointLimits::slowed_by`] `k = r (1 + 0.002)`, `r = max(max ‖v‖ / v_max,
-/// √(max ‖a‖ / a_max))` over the samples, when `r > 1`: the same path, run `k` times slower,
-/// which divides every speed by `k` and every acceleration by `k²`. The stretched samples
-/// fall more densely on the path and can find a peak the first ones missed, so it is repeated
-/// while they exceed a limit (up to 8 times; one stretch suffices for most plans, see
-/// `TCP_LIMIT_ROUNDS`). That is time-optimal under the joint limits and the binding TCP
-/// limit's peak, not under the TCP limits along the whole path: the TCP reaches its limit
-/// once, and is slower elsewhere than it could be.
+/// `J_v` along `q̇`, ±10⁻⁴ s).
+///
+/// - **Speed**: part of the time-optimal programme
+///   ([`crate::timing::time_optimal_with_tcp_speed`]): `ṡ ≤ v_max / ‖J_v q'(s)‖` at every grid
+///   station, with the joint limits. The TCP runs at the limit where it is fast and the joint
+///   limits rule elsewhere.
+/// - **Acceleration**, and what the stations miss: the trajectory is measured at its samples,
+///   and when `r = max(max ‖v‖ / v_max, √(max ‖a‖ / a_max)) > 1` it is timed again `k = r ·
+///   1.002` times slower (the joint limits by [`JointLimits::slowed_by`] `k`, the speed bound
+///   by `k`: the same law run `k` times slower, every speed divided by `k`, every acceleration
+///   by `k²`). The stretched samples fall more densely on the path and can find a peak the
+///   first ones missed, so this repeats while a sample exceeds a limit (up to 8 times; one
+///   suffices for most plans, see `TCP_LIMIT_ROUNDS`). The acceleration limit is therefore
+///   met by a uniform stretch, time-optimal only up to its peak: where it binds, the TCP
+///   reaches the limit once and accelerates less elsewhere.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TcpLimits {
     /// Largest TCP speed, m/s (> 0; `f64::INFINITY`: none).
@@ -706,14 +715,17 @@ fn time_checked(
     Ok(None)
 }
 
-/// Stretches of [`time_within_tcp`] at most. At 0.25 m/s on 347 held-out plans (RRT-Connect's
-/// and the policy's under `simplified`, `bench_scenes --tcp-max-speed 0.25`) one sufficed
-/// for 206, two for 118, three for 22 and five for one.
+/// Stretches of [`time_within_tcp`] at most. On the held-out plans of RRT-Connect and of the
+/// policy under `simplified` (`bench_scenes --per-family 100 --policy-timing simplified
+/// --tcp-max-speed 0.25 [--tcp-max-accel 1.0]`): at 0.25 m/s none of 1,155 needed one; with
+/// 1 m/s² too, 8 of 1,156 needed none, 883 one, 201 two, 50 three, 12 four, and two five
+/// or six.
 const TCP_LIMIT_ROUNDS: usize = 8;
 
-/// The stretch of [`time_within_tcp`] beyond the sampled ratio, so that most plans need one:
-/// the stretched trajectory's samples fall more densely on the path and find its peaks up to
-/// 2.5 % higher.
+/// The stretch of [`time_within_tcp`] beyond the sampled ratio (the stretched trajectory's
+/// samples fall more densely on the path and find its peaks up to 2.5 % higher), and the
+/// margin of the speed bound at the grid stations (the samples between them can be a little
+/// faster).
 const TCP_STRETCH_MARGIN: f64 = 2e-3;
 
 /// [`time_optimal`] under `limits`, then, with `tcp`, timed again slower (see [`TcpLimits`])
@@ -725,18 +737,33 @@ fn time_within_tcp(
     timing: &TimingOptions,
     tcp: Option<&TcpLimits>,
 ) -> Result<JointTrajectory, ScenePlanError> {
-    let mut traj = time_optimal(path, limits, timing)?;
     let Some(tcp) = tcp else {
-        return Ok(traj);
+        return Ok(time_optimal(path, limits, timing)?);
+    };
+    // The law `k` times slower: the joint limits slowed by `k`, the TCP speed bound by `k`.
+    let timed = |k: f64| -> Result<JointTrajectory, ScenePlanError> {
+        let slowed = limits.slowed_by(k);
+        Ok(if tcp.max_speed_m_s.is_finite() {
+            // A hair inside the limit, which holds at the grid stations only: the samples
+            // between them then mostly need no stretch.
+            let bound = TcpSpeedLimit {
+                robot,
+                max_speed_m_s: tcp.max_speed_m_s / (k * (1.0 + TCP_STRETCH_MARGIN)),
+            };
+            time_optimal_with_tcp_speed(path, &slowed, timing, &bound)?
+        } else {
+            time_optimal(path, &slowed, timing)?
+        })
     };
     let mut k = 1.0;
+    let mut traj = timed(k)?;
     for _ in 0..TCP_LIMIT_ROUNDS {
         let ratio = tcp_limit_ratio(robot, &traj, tcp)?;
         if ratio <= 1.0 {
             return Ok(traj);
         }
         k *= ratio * (1.0 + TCP_STRETCH_MARGIN);
-        traj = time_optimal(path, &limits.slowed_by(k), timing)?;
+        traj = timed(k)?;
     }
     if tcp_limit_ratio(robot, &traj, tcp)? <= 1.0 {
         return Ok(traj);

@@ -760,8 +760,9 @@ fn tcp_speed_and_accel(model: &CollisionModel, plan: &Plan) -> (f64, f64) {
 /// limit, and then an acceleration limit, that their unlimited trajectories exceed, measured
 /// on the TCP positions of the samples (chords and second differences, not the Jacobian the
 /// planner uses). The path is the same, run slower: the same end bit for bit, free when
-/// re-checked densely, and under the speed limit alone the duration grows by the ratio of the
-/// peak speeds (a uniform stretch). Bad limits are refused.
+/// re-checked densely; under the speed limit alone the duration grows by less than the
+/// uniform stretch's 2× and stays above the TCP path's length at the limit speed. Bad limits
+/// are refused.
 #[test]
 fn joint_timed_trajectories_keep_the_tcp_limits_when_given() {
     use m2acd_planner::auto::{PolicyTiming, TcpLimits};
@@ -828,9 +829,17 @@ fn joint_timed_trajectories_keep_the_tcp_limits_when_given() {
             assert!(trajectory_free(&model, &b.plan), "{name}, {what}");
             let stretch = b.plan.diagnostics.duration_s / a.plan.diagnostics.duration_s;
             if what == "speed" {
-                // The peak chord speed halved: a uniform stretch by 2 (within the samples'
-                // placement on the path).
-                assert!((stretch - 2.0).abs() < 0.02, "{name}: stretch {stretch}");
+                // Halving the peak speed by a uniform stretch doubles the duration; the
+                // speed bound along the path (binding only where the TCP is fast) does
+                // better, and no law can beat the TCP path's length at the limit speed.
+                let tcp = tcp_of_samples(&model, &b.plan);
+                let length: f64 = tcp.windows(2).map(|w| (w[1].1 - w[0].1).norm()).sum();
+                let least = length / limits.max_speed_m_s;
+                assert!(
+                    stretch < 1.9 && b.plan.diagnostics.duration_s >= least,
+                    "{name}: stretch {stretch}, {} s against at least {least} s",
+                    b.plan.diagnostics.duration_s
+                );
             } else {
                 assert!(stretch > 1.2, "{name}: stretch {stretch}");
             }

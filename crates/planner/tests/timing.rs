@@ -944,3 +944,80 @@ fn a_trajectory_of_more_than_max_samples_is_invalid_input() {
     assert!(t.duration_s >= 100.0 / limits.max_velocity_rad_s[0]);
     assert!(t.time_s.len() <= m2acd_planner::timing::MAX_SAMPLES);
 }
+
+/// Largest chord speed of the TCP (FK of the samples), m/s, over steps of at least 1 ms.
+fn tcp_chord_speed(robot: &Robot, traj: &JointTrajectory) -> f64 {
+    let p: Vec<_> = traj
+        .q_rad
+        .iter()
+        .map(|q| robot.fk(q).unwrap().translation.vector)
+        .collect();
+    (1..p.len())
+        .filter(|&k| traj.time_s[k] - traj.time_s[k - 1] >= 1e-3)
+        .map(|k| (p[k] - p[k - 1]).norm() / (traj.time_s[k] - traj.time_s[k - 1]))
+        .fold(0.0, f64::max)
+}
+
+/// `time_optimal_with_tcp_speed` on random SCR3 paths, under half the TCP peak speed of the
+/// joint-limited timing: the TCP's chord speeds (FK of the samples, not the Jacobian) stay
+/// within the bound (1 %: it is imposed at the grid stations), the joint limits hold, the path
+/// ends where it should, and the law is faster than the uniform stretch to the same peak
+/// (2×). Bad bounds are input errors.
+#[test]
+fn the_tcp_speed_bound_holds_and_beats_the_uniform_stretch() {
+    use m2acd_planner::timing::{time_optimal_with_tcp_speed, TcpSpeedLimit};
+
+    let robot = Robot::scr3();
+    let limits = JointLimits::from_robot(&robot);
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let options = TimingOptions::default();
+    for _ in 0..5 {
+        let path: Vec<Vec<f64>> = (0..4)
+            .map(|_| {
+                (0..7)
+                    .map(|j| rng.random_range(0.5 * lo[j]..0.5 * hi[j]))
+                    .collect()
+            })
+            .collect();
+        let free = time_optimal(&path, &limits, &options).unwrap();
+        let peak = tcp_chord_speed(&robot, &free);
+        let bound = TcpSpeedLimit {
+            robot: &robot,
+            max_speed_m_s: 0.5 * peak,
+        };
+        let slow = time_optimal_with_tcp_speed(&path, &limits, &options, &bound).unwrap();
+        let v = tcp_chord_speed(&robot, &slow);
+        assert!(v <= 0.5 * peak * 1.01, "{v} m/s against {}", 0.5 * peak);
+        let (rv, ra) = finite_difference_ratios(&slow, &limits);
+        assert!(rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6, "{rv} {ra}");
+        assert_eq!(slow.q_rad.last(), path.last());
+        assert!(
+            slow.duration_s > free.duration_s && slow.duration_s < 2.0 * free.duration_s,
+            "{} s against {} s free",
+            slow.duration_s,
+            free.duration_s
+        );
+    }
+    let path = [vec![0.0; 7], vec![0.3; 7]];
+    for speed in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let bound = TcpSpeedLimit {
+            robot: &robot,
+            max_speed_m_s: speed,
+        };
+        let e = time_optimal_with_tcp_speed(&path, &limits, &options, &bound).unwrap_err();
+        assert!(matches!(e, TimingError::InvalidOption(_)), "{speed}: {e}");
+    }
+    let two = JointLimits {
+        max_velocity_rad_s: vec![1.0; 2],
+        max_acceleration_rad_s2: vec![1.0; 2],
+        max_jerk_rad_s3: None,
+    };
+    let bound = TcpSpeedLimit {
+        robot: &robot,
+        max_speed_m_s: 0.1,
+    };
+    let e = time_optimal_with_tcp_speed(&[vec![0.0; 2], vec![1.0; 2]], &two, &options, &bound)
+        .unwrap_err();
+    assert!(matches!(e, TimingError::InvalidOption(_)), "{e}");
+}

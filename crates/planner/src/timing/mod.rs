@@ -71,6 +71,12 @@
 //! moves its durations are within 1 % of the analytic double-S optimum, and within 2 % for
 //! jerk limits from 0.025 to 5·10¹¹ `a_j² / v_j` (`tests/timing.rs`).
 //!
+//! # A TCP speed bound
+//!
+//! [`time_optimal_with_tcp_speed`] adds `‖J_v(q) q̇‖ ≤ v_tcp` for the robot's TCP: at every
+//! grid station `x ≤ (v_tcp / ‖J_v q'(s)‖)²`, a velocity bound of the joints' kind, so the
+//! same programme stays time-optimal under both. It is imposed at the stations only.
+//!
 //! # Sampling
 //!
 //! The result is sampled every [`TimingOptions::period_s`] from `t = 0` (at rest at the first
@@ -377,6 +383,60 @@ pub fn time_optimal(
     limits: &JointLimits,
     options: &TimingOptions,
 ) -> Result<JointTrajectory, TimingError> {
+    time_optimal_within(path, limits, options, None)
+}
+
+/// A bound on the speed of a point of the robot, `‖J_v(q) q̇‖ ≤ max_speed_m_s` (`J_v` the
+/// linear rows of [`m2acd_kinematics::Robot::jacobian`], the TCP in the base frame), for
+/// [`time_optimal_with_tcp_speed`].
+#[derive(Debug, Clone, Copy)]
+pub struct TcpSpeedLimit<'a> {
+    /// The robot whose joints the path moves (its dof is the limits').
+    pub robot: &'a m2acd_kinematics::Robot,
+    /// Largest TCP speed, m/s (finite, > 0).
+    pub max_speed_m_s: f64,
+}
+
+/// [`time_optimal`] whose TCP speed also keeps `tcp` at every grid station: at station `s_i`
+/// the bound is `ṡ² ≤ (v_tcp / ‖J_v(q(s_i)) q'(s_i)‖)²`, a velocity bound of the same kind as
+/// the joints' (TOPP-RA's `x ≤ …`), handed to copp as the per-station joint bounds
+/// `v_tcp |q'_j| / ‖J_v q'‖` of every moving joint. So the law is time-optimal under the joint
+/// limits and the TCP speed bound together, the speed limit binding only where the TCP is
+/// fast. Between the stations the bound is not checked (the joints' are, see the module docs);
+/// callers that need it at the samples measure them (as `m2acd_planner::auto` does).
+///
+/// # Errors
+/// As [`time_optimal`]; [`TimingError::InvalidOption`] for a speed that is not finite and
+/// positive or a robot of another dof than the limits.
+pub fn time_optimal_with_tcp_speed(
+    path: &[Vec<f64>],
+    limits: &JointLimits,
+    options: &TimingOptions,
+    tcp: &TcpSpeedLimit<'_>,
+) -> Result<JointTrajectory, TimingError> {
+    if !(tcp.max_speed_m_s.is_finite() && tcp.max_speed_m_s > 0.0) {
+        return Err(TimingError::InvalidOption(format!(
+            "max TCP speed {} m/s is not finite and positive",
+            tcp.max_speed_m_s
+        )));
+    }
+    if tcp.robot.dof() != limits.dof() {
+        return Err(TimingError::InvalidOption(format!(
+            "the robot has {} joints, the limits are for {}",
+            tcp.robot.dof(),
+            limits.dof()
+        )));
+    }
+    time_optimal_within(path, limits, options, Some(tcp))
+}
+
+/// [`time_optimal`], with the TCP speed bound of [`time_optimal_with_tcp_speed`] if any.
+fn time_optimal_within(
+    path: &[Vec<f64>],
+    limits: &JointLimits,
+    options: &TimingOptions,
+    tcp: Option<&TcpSpeedLimit<'_>>,
+) -> Result<JointTrajectory, TimingError> {
     validate(path, limits, options)?;
     let dof = limits.dof();
     let v_max = &limits.max_velocity_rad_s;
@@ -491,8 +551,13 @@ pub fn time_optimal(
     }
     let mut problem = Topp2::new(&grid_s, &q_g, &d1_g, &d2_g, v_max, a_max)?;
     let mut ratios = vec![[0.0f64; 2]; (n_grid - 1) * dof];
-    // The station limits of the last round (the original ones at first).
+    // The station limits of the last round (the original ones at first, with the TCP speed
+    // bound if any).
     let mut v_station = DMatrix::from_fn(dof, n_grid, |j, _| v_max[j]);
+    if let Some(tcp) = tcp {
+        tcp_speed_station_bounds(tcp, &q_g, &d1_g, &mut v_station)?;
+        problem.tighten(&v_station, &[])?;
+    }
     let mut a_station = DMatrix::from_fn(dof, n_grid, |j, _| a_max[j]);
     let mut round = 0;
     let (x, u, ratio) = loop {
@@ -1101,6 +1166,39 @@ impl Topp2 {
         }
         Ok(x)
     }
+}
+
+/// Lowers the per-station joint velocity bounds `v_station` (`dof × n`) so that at every station
+/// `ṡ ≤ v_tcp / ‖J_v(q) q'‖` (see [`time_optimal_with_tcp_speed`]): joint `j`'s bound
+/// `|q'_j| ṡ ≤ v` gives `ṡ ≤ v / |q'_j|`, so `v = v_tcp |q'_j| / ‖J_v q'‖` puts that bound on
+/// `ṡ`; joints with `q'_j = 0` keep theirs.
+fn tcp_speed_station_bounds(
+    tcp: &TcpSpeedLimit<'_>,
+    q_g: &DMatrix<f64>,
+    d1_g: &DMatrix<f64>,
+    v_station: &mut DMatrix<f64>,
+) -> Result<(), TimingError> {
+    let dof = q_g.nrows();
+    for i in 0..q_g.ncols() {
+        let q: Vec<f64> = q_g.column(i).iter().copied().collect();
+        let jac = tcp
+            .robot
+            .jacobian(&q)
+            .map_err(|e| TimingError::InvalidOption(format!("TCP speed bound: {e}")))?;
+        let v = jac.fixed_rows::<3>(0) * d1_g.column(i);
+        let per_sd = v.norm();
+        if per_sd.is_nan() || per_sd <= 0.0 {
+            continue;
+        }
+        let sd_max = tcp.max_speed_m_s / per_sd;
+        for j in 0..dof {
+            let slope = d1_g[(j, i)].abs();
+            if slope > 0.0 {
+                v_station[(j, i)] = v_station[(j, i)].min(sd_max * slope);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// For every grid interval `i` and joint `j`, `ratios[i · dof + j] = [max |q̇_j|/v_j,
