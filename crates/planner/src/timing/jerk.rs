@@ -54,7 +54,8 @@ use super::TimingError;
 /// 30 rad move: +1.8 % over the double-S optimum with 150 intervals, +0.9 % with this bound).
 pub const MAX_INTERVAL_RAD: f64 = 0.1;
 
-/// Largest `J_j v_j / a_j²` the conic programme is posed with (see [`conditioned`]).
+/// Largest `J_j v_j / a_j²` the conic programme is posed with (the limits are conditioned
+/// within the given ones above it).
 pub const MAX_JERK_NUMBER: f64 = 200.0;
 
 /// The limits the programme is posed with on a path of length `length` (rad): the given ones,
