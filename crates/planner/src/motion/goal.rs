@@ -3,8 +3,10 @@
 //! The seeds, in order: the start configuration, the robot's neutral configuration, then
 //! configurations drawn uniformly within the joint limits from a seeded stream. Each seed gets
 //! one Newton attempt of the solver [`SolverKind::Auto`] picks for the robot (no random restarts
-//! of its own, so the stream above is the only randomness). A solution is kept when it is
-//! within the joint limits, collision-free, and more than `1e-3` rad from every kept one.
+//! of its own, so the stream above is the only randomness). A continuous joint's value (no
+//! limits) is unwound to within `π` of its start value, the same pose by a shorter turn
+//! ([`unwind_continuous`]). A solution is kept when it is within the joint limits,
+//! collision-free, and more than `1e-3` rad from every kept one.
 
 use m2acd_kinematics::{build_solver, IkOptions, KinematicsError, SolverKind};
 use m2acd_scene::{CollisionModel, CollisionWorkspace, Proximity};
@@ -80,7 +82,7 @@ pub(crate) fn ik_goals(
                 }
             }
         }
-        let sol = match solver.solve(robot, target, &seed_q) {
+        let mut sol = match solver.solve(robot, target, &seed_q) {
             Ok(sol) => sol,
             Err(KinematicsError::Unreachable { best }) => {
                 let e = (best.position_error_m, best.rotation_error_rad);
@@ -91,6 +93,7 @@ pub(crate) fn ik_goals(
             }
             Err(e) => return Err(MotionError::InvalidInput(format!("goal pose: {e}"))),
         };
+        unwind_continuous(robot, start, &mut sol.q);
         if !robot.within_limits(&sol.q) || kept.iter().any(|k| dist(k, &sol.q) <= 1e-3) {
             continue;
         }
@@ -124,4 +127,70 @@ pub(crate) fn ik_goals(
     }
     kept.sort_by(|a, b| dist(a, start).total_cmp(&dist(b, start)));
     Ok(kept)
+}
+
+/// Moves each continuous joint's value of `q` (a joint without limits, whose pose repeats
+/// every `2π`) by a multiple of `2π` to within `π` of its value in `start`: `q_j → start_j +
+/// wrap(q_j − start_j)`, `wrap` into `[−π, π)`. The tip pose is the same up to rounding, and
+/// the joint turns at most half a turn to get there instead of however many turns the IK
+/// solution happened to land on.
+pub(crate) fn unwind_continuous(robot: &m2acd_kinematics::Robot, start: &[f64], q: &mut [f64]) {
+    use std::f64::consts::{PI, TAU};
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    for j in 0..q.len().min(start.len()) {
+        if lo[j] == f64::NEG_INFINITY && hi[j] == f64::INFINITY {
+            q[j] = start[j] + (q[j] - start[j] + PI).rem_euclid(TAU) - PI;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use m2acd_kinematics::Robot;
+    use m2acd_scene::{CollisionOptions, Scene};
+
+    /// The Panda with its last joint continuous.
+    fn panda_continuous_wrist() -> Robot {
+        let urdf = m2acd_kinematics::PANDA_URDF.replace(
+            r#"<joint name="panda_joint7" type="revolute">"#,
+            r#"<joint name="panda_joint7" type="continuous">"#,
+        );
+        assert_ne!(urdf, m2acd_kinematics::PANDA_URDF);
+        Robot::from_urdf_str(&urdf, "panda_link0", "panda_link8").unwrap()
+    }
+
+    /// Every goal of a pose with a continuous wrist, started 10 rad round (a few turns), lies
+    /// within half a turn of the start on that joint, and reaches the pose (FK against the
+    /// target); the revolute joints are untouched by the unwinding.
+    #[test]
+    fn continuous_joints_of_ik_goals_are_unwound_towards_the_start() {
+        let robot = panda_continuous_wrist();
+        assert!(robot.lower_limits_rad()[6].is_infinite());
+        let model =
+            CollisionModel::new(&robot, &Scene::new(), &CollisionOptions::default()).unwrap();
+        let mut ws = model.workspace();
+        let mut start = robot.neutral_q();
+        start[6] = 10.0;
+        let mut target_q = robot.neutral_q();
+        target_q[0] = 0.4;
+        target_q[6] = -2.5;
+        let target = robot.fk(&target_q).unwrap();
+        let goals = ik_goals(&model, &mut ws, &target, &start, &GoalOptions::default(), 0).unwrap();
+        assert!(goals.len() >= 2, "{} goals", goals.len());
+        for g in &goals {
+            assert!(
+                (g[6] - start[6]).abs() <= std::f64::consts::PI + 1e-12,
+                "joint 7 at {} from a start at 10",
+                g[6]
+            );
+            let reached = robot.fk(g).unwrap();
+            assert!((reached.translation.vector - target.translation.vector).norm() < 1e-6);
+            assert!(reached.rotation.angle_to(&target.rotation) < 1e-6);
+        }
+        let mut q = vec![0.1, 0.2, 0.3, -1.0, 0.5, 1.0, 7.0];
+        unwind_continuous(&robot, &[0.0; 7], &mut q);
+        assert_eq!(&q[..6], &[0.1, 0.2, 0.3, -1.0, 0.5, 1.0]);
+        assert!((q[6] - (7.0 - std::f64::consts::TAU)).abs() < 1e-12);
+    }
 }

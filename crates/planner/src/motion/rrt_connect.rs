@@ -521,16 +521,23 @@ impl MotionPlanner for RrtConnect {
         let t0 = Instant::now();
         let dof = model.dof();
         let robot = model.robot();
-        // Sampling box: the joint limits (±π for unlimited joints).
+        // Sampling box: the joint limits; for an unlimited joint, half a turn beyond the
+        // start's and the goals' values (pose goals are unwound to within half a turn of the
+        // start, `goal::unwind_continuous`).
         let (lo, hi): (Vec<f64>, Vec<f64>) = robot
             .lower_limits_rad()
             .iter()
             .zip(robot.upper_limits_rad())
-            .map(|(&l, &h)| {
+            .enumerate()
+            .map(|(j, (&l, &h))| {
                 if l.is_finite() && h.is_finite() {
                     (l, h)
                 } else {
-                    (-std::f64::consts::PI, std::f64::consts::PI)
+                    let values = goals.iter().map(|g| g[j]).chain([start[j]]);
+                    let (min, max) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |m, v| {
+                        (m.0.min(v), m.1.max(v))
+                    });
+                    (min - std::f64::consts::PI, max + std::f64::consts::PI)
                 }
             })
             .unzip();
