@@ -63,7 +63,7 @@ pub struct OutputArgs {
     #[arg(long, default_value_t = 0.002)]
     pub tolerance: f64,
     /// TCP speed limit of the output trajectory, m/s. Default 0.25 for the policy's
-    /// TCP-timed path; with `--scene`, a given limit also bounds the joint-timed trajectories
+    /// TCP-timed path; for `plan`, a given limit also bounds the joint-timed trajectories
     /// (RRT-Connect's, the policy's under `--policy-timing joint|simplified`), which are
     /// otherwise limited by the joint limits only.
     #[arg(long, allow_hyphen_values = true)]

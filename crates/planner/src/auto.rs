@@ -44,9 +44,9 @@
 //! [`crate::plan::TrajectoryLimits`], which only the policy pipeline uses, unless
 //! [`SceneOptions::joint_timed_tcp_limits`] is set: then every joint-timed trajectory
 //! (RRT-Connect's, the direct motion's, the policy's under [`PolicyTiming::Joint`] and
-//! [`PolicyTiming::Simplified`]) is slowed down uniformly in time until its TCP keeps those
-//! limits too (see [`TcpLimits`]). Its TCP velocity is `J(q) q̇` (linear part) and its TCP
-//! acceleration the central difference of that.
+//! [`PolicyTiming::Simplified`]) keeps those limits too: the speed inside the time-optimal
+//! programme, the acceleration by a uniform slow-down (see [`TcpLimits`]). Its TCP velocity
+//! is `J(q) q̇` (linear part) and its TCP acceleration the central difference of that.
 
 use std::str::FromStr;
 use std::time::Instant;
@@ -798,9 +798,14 @@ fn tcp_limit_ratio(
             / (2.0 * H_S);
         let a = j.fixed_rows::<3>(0) * nalgebra::DVector::from_column_slice(qdd)
             + dj.fixed_rows::<3>(0) * &qd_v;
-        ratio = ratio
-            .max(v.norm() / tcp.max_speed_m_s)
-            .max((a.norm() / tcp.max_accel_m_s2).sqrt());
+        let r = (v.norm() / tcp.max_speed_m_s).max((a.norm() / tcp.max_accel_m_s2).sqrt());
+        // `f64::max` would drop a NaN.
+        if !r.is_finite() {
+            return Err(ScenePlanError::Timing(TimingError::Solver(format!(
+                "the TCP speed or acceleration of the timed trajectory is not finite ({r})"
+            ))));
+        }
+        ratio = ratio.max(r);
     }
     Ok(ratio)
 }
@@ -838,8 +843,8 @@ fn retimed(
         .sum();
     p.diagnostics.duration_s = traj.duration_s;
     p.diagnostics.max_joint_speed_rad_s = max_joint_speed_rad_s;
-    // Time-optimal under the joint limits (slowed uniformly for `TcpLimits`, if any): the
-    // TCP-timed pipeline's slow-downs for the joint speed limit do not apply.
+    // Time-optimal under the joint limits (and `TcpLimits`, if any): the TCP-timed
+    // pipeline's slow-downs for the joint speed limit do not apply.
     p.diagnostics.slowdowns = 0;
     p.tcp_path = tcp_path;
     p.joints = joints;

@@ -761,8 +761,8 @@ fn tcp_speed_and_accel(model: &CollisionModel, plan: &Plan) -> (f64, f64) {
 /// on the TCP positions of the samples (chords and second differences, not the Jacobian the
 /// planner uses). The path is the same, run slower: the same end bit for bit, free when
 /// re-checked densely; under the speed limit alone the duration grows by less than the
-/// uniform stretch's 2× and stays above the TCP path's length at the limit speed. Bad limits
-/// are refused.
+/// uniform stretch's 2× and stays above the TCP path's length at the limit speed. Infinite
+/// limits give the unlimited plan bit for bit; bad limits are refused.
 #[test]
 fn joint_timed_trajectories_keep_the_tcp_limits_when_given() {
     use m2acd_planner::auto::{PolicyTiming, TcpLimits};
@@ -786,6 +786,22 @@ fn joint_timed_trajectories_keep_the_tcp_limits_when_given() {
             ..SceneOptions::default()
         };
         let a = plan_in_scene(&policy, &req, &p.scene, &free).unwrap();
+        // Limits that are none change nothing, bit for bit.
+        let unlimited = SceneOptions {
+            joint_timed_tcp_limits: Some(TcpLimits {
+                max_speed_m_s: f64::INFINITY,
+                max_accel_m_s2: f64::INFINITY,
+            }),
+            ..free.clone()
+        };
+        let same = plan_in_scene(&policy, &req, &p.scene, &unlimited).unwrap();
+        let bits = |p: &Plan| -> Vec<u64> {
+            p.joints
+                .iter()
+                .flat_map(|s| s.q_rad.iter().chain([&s.time_s]).map(|x| x.to_bits()))
+                .collect()
+        };
+        assert_eq!(bits(&a.plan), bits(&same.plan), "{name}");
         let (speed, accel) = tcp_speed_and_accel(&model, &a.plan);
         for (limits, what) in [
             (

@@ -660,16 +660,17 @@ fn jerk_limited_straight_moves_match_the_double_s_profile() {
 }
 
 /// Jerk limits far from the scale of the velocity and acceleration limits (`J v / a²` from
-/// 0.025 to 5·10¹¹): every straight move is timed, keeps the given limits (finite differences
-/// of the samples), and lasts little longer than the analytic double-S optimum of the given
-/// limits: +1.03 % at the low end, where velocity and acceleration limits that cannot bind
-/// are lowered (the grid's error on a motion of jerk phases only), within 1 % at the high end
-/// (2 % for 10¹²). Before the limits were conditioned (`jerk::conditioned`) the solver failed
-/// on the first move and the two at 10¹², and was 4 % and 14 % over the optimum at 10⁴ and
-/// 10⁶.
+/// 0.0125 to 2.5·10¹¹, and up to 2.5·10⁹ with a velocity limit the move cannot reach): every
+/// straight move is timed, keeps the given limits (finite differences of the samples), and
+/// lasts little longer than the analytic double-S optimum of the given limits: +1.03 % at the
+/// low end, where velocity and acceleration limits that cannot bind are lowered (the grid's
+/// error on a motion of jerk phases only), within 1 % at the high end (2 % for 10¹² and with
+/// the loose velocity limit). Before the limits were conditioned (`jerk::conditioned`) the
+/// solver failed on the first move and the two at 10¹², and was 4 % and 14 % over the
+/// optimum at 10⁴ and 10⁶; capping the jerk at the velocity limit instead of the speed the
+/// move can reach gave +19.6 % for v 100, J 10⁶.
 #[test]
 fn jerk_limits_far_from_the_acceleration_scale_are_met() {
-    let (v, a) = (1.0, 2.0);
     for (h, j, within) in [
         (1.0, 0.05, 0.015),
         (0.2, 0.1, 0.015),
@@ -679,30 +680,40 @@ fn jerk_limits_far_from_the_acceleration_scale_are_met() {
         (1.0, 1e12, 0.02),
         (3.0, 1e12, 0.02),
     ] {
-        let limits = JointLimits {
-            max_velocity_rad_s: vec![v, 10.0 * v],
-            max_acceleration_rad_s2: vec![a, 10.0 * a],
-            max_jerk_rad_s3: Some(vec![j, 10.0 * j]),
-        };
-        let path = [vec![0.0, 0.0], vec![h, 0.1 * h]];
-        let reference = double_s(h, v, a, j);
-        let options = TimingOptions::default();
-        let traj =
-            time_optimal(&path, &limits, &options).unwrap_or_else(|e| panic!("h {h} j {j}: {e}"));
-        let excess = traj.duration_s / reference - 1.0;
-        assert!(
-            (-1e-9..within).contains(&excess),
-            "h {h} j {j}: {} s against the double-S {reference} s",
-            traj.duration_s
-        );
-        check_sampling(&traj, options.period_s);
-        let (rv, ra) = finite_difference_ratios(&traj, &limits);
-        let rj = finite_difference_jerk_ratio(&traj, &[j, 10.0 * j]);
-        assert!(
-            rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
-            "h {h} j {j}: {rv} {ra} {rj}"
-        );
+        check_far_jerk_limit(h, 1.0, 2.0, j, within);
     }
+    // A velocity limit far above what the move reaches: the acceleration rules.
+    for (h, j) in [(1.0, 1e4), (1.0, 1e6), (0.3, 1e8)] {
+        check_far_jerk_limit(h, 100.0, 2.0, j, 0.02);
+    }
+}
+
+/// A straight move of `h` rad under `v`, `a`, `j` (the second joint a tenth as far under ten
+/// times the limits) is timed within `within` of the double-S and keeps the limits.
+fn check_far_jerk_limit(h: f64, v: f64, a: f64, j: f64, within: f64) {
+    let limits = JointLimits {
+        max_velocity_rad_s: vec![v, 10.0 * v],
+        max_acceleration_rad_s2: vec![a, 10.0 * a],
+        max_jerk_rad_s3: Some(vec![j, 10.0 * j]),
+    };
+    let path = [vec![0.0, 0.0], vec![h, 0.1 * h]];
+    let reference = double_s(h, v, a, j);
+    let options = TimingOptions::default();
+    let traj =
+        time_optimal(&path, &limits, &options).unwrap_or_else(|e| panic!("h {h} v {v} j {j}: {e}"));
+    let excess = traj.duration_s / reference - 1.0;
+    assert!(
+        (-1e-9..within).contains(&excess),
+        "h {h} v {v} j {j}: {} s against the double-S {reference} s",
+        traj.duration_s
+    );
+    check_sampling(&traj, options.period_s);
+    let (rv, ra) = finite_difference_ratios(&traj, &limits);
+    let rj = finite_difference_jerk_ratio(&traj, &[j, 10.0 * j]);
+    assert!(
+        rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
+        "h {h} v {v} j {j}: {rv} {ra} {rj}"
+    );
 }
 
 #[test]

@@ -65,16 +65,20 @@ pub const MAX_JERK_NUMBER: f64 = 200.0;
 /// `N = 1,600` and at `N = 0.016`. Tighter limits keep the given ones, so the result is
 /// always within them. Per joint:
 ///
-/// - `N_j > MAX` ([`MAX_JERK_NUMBER`]): `J_j → MAX a_j² / v_j`. A ramp to `a_j` then takes
-///   `a_j / J_j = v_j / (MAX a_j)`, 0.5 % of the `v_j / a_j` a joint needs to reach its
-///   speed: the trajectory is at most about that much longer per acceleration switch than
-///   the given limit allows.
-/// - `v_j → min(v_j, 2 (L/2)^{2/3} J_j^{1/3})`, then `a_j → min(a_j, 2 √(J_j v_j))`. Neither
-///   binds: from rest to rest, a joint that reaches speed `v` under the jerk limit travels
-///   at least `2 v^{3/2} / √J_j` (so `v ≤ (L/2)^{2/3} J_j^{1/3}` on a path of length `L`,
-///   which bounds every joint's travel), and one whose acceleration reaches `a` changes its
-///   speed by at least `a² / J_j` (so `a ≤ √(2 J_j v)`). This keeps `N_j ≥ 1/4` and the
-///   speeds of a slow, jerk-bound motion at its scale.
+/// - `v_j → min(v_j, 2 (L/2)^{2/3} J_j^{1/3}, 2 √(a_j L))`, then `a_j → min(a_j, 2 √(J_j v_j))`.
+///   These do not bind. From rest to rest, a joint that reaches speed `v` travels at least
+///   `2 v^{3/2} / √J_j` under the jerk limit and `v² / a_j` under the acceleration limit, so
+///   `v ≤ (L/2)^{2/3} J_j^{1/3}` and `v ≤ √(a_j L)` for a joint that travels `L`. A joint
+///   whose acceleration reaches `a` changes its speed by at least `a² / J_j`, so
+///   `a ≤ √(2 J_j v)`. `L` is the path's chord length, which bounds a joint's travel along
+///   the polyline. The spline can overshoot it a little at corners, which the factors of 2
+///   (2.8× the travel) and √2 cover.
+/// - Then, where `N_j > MAX` ([`MAX_JERK_NUMBER`]): `J_j → MAX a_j² / v_j`. A ramp to `a_j`
+///   then takes `a_j / J_j = v_j / (MAX a_j)`, 0.5 % of the time `v_j / a_j` in which the
+///   joint can reach the speed it can reach on this path. The trajectory is about that much
+///   longer per acceleration switch than the given limit allows.
+///
+/// This keeps `N_j` within `1/4 … MAX`.
 pub(super) fn conditioned(limits: &super::JointLimits, length: f64) -> super::JointLimits {
     let mut out = limits.clone();
     let Some(j_max) = out.max_jerk_rad_s3.as_mut() else {
@@ -85,7 +89,9 @@ pub(super) fn conditioned(limits: &super::JointLimits, length: f64) -> super::Jo
         .zip(out.max_acceleration_rad_s2.iter_mut())
         .zip(out.max_velocity_rad_s.iter_mut())
     {
-        *v = v.min(2.0 * (0.5 * length).powf(2.0 / 3.0) * j.cbrt());
+        *v = v
+            .min(2.0 * (0.5 * length).powf(2.0 / 3.0) * j.cbrt())
+            .min(2.0 * (*a * length).sqrt());
         *a = a.min(2.0 * (*j * *v).sqrt());
         if *j * *v / (*a * *a) > MAX_JERK_NUMBER {
             *j = MAX_JERK_NUMBER * *a * *a / *v;

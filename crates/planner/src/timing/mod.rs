@@ -69,7 +69,7 @@
 //! programme is posed with limits conditioned within the given ones where `J_j v_j / a_j²` is
 //! far from 1 (`jerk::conditioned`; the solver failed or converged badly there). On straight
 //! moves its durations are within 1 % of the analytic double-S optimum, and within 2 % for
-//! jerk limits from 0.025 to 5·10¹¹ `a_j² / v_j` (`tests/timing.rs`).
+//! jerk limits from 0.0125 to 2.5·10¹¹ `a_j² / v_j` (`tests/timing.rs`).
 //!
 //! # A TCP speed bound
 //!
