@@ -44,8 +44,8 @@
 //! [`crate::plan::TrajectoryLimits`], which only the policy pipeline uses, unless
 //! [`SceneOptions::joint_timed_tcp_limits`] is set: then every joint-timed trajectory
 //! (RRT-Connect's, the direct motion's, the policy's under [`PolicyTiming::Joint`] and
-//! [`PolicyTiming::Simplified`]) keeps those limits too: the speed inside the time-optimal
-//! programme, the acceleration by a uniform slow-down (see [`TcpLimits`]). Its TCP velocity
+//! [`PolicyTiming::Simplified`]) keeps those limits too: both inside the time-optimal
+//! programme, checked at the samples (see [`TcpLimits`]). Its TCP velocity
 //! is `J(q) q̇` (linear part) and its TCP acceleration the central difference of that.
 
 use std::str::FromStr;
@@ -63,8 +63,8 @@ use crate::plan::{
 };
 use crate::policy::Policy;
 use crate::timing::{
-    time_optimal, time_optimal_with_tcp_speed, JointLimits, JointTrajectory, TcpSpeedLimit,
-    TimingError, TimingOptions,
+    time_optimal, time_optimal_with_tcp, JointLimits, JointTrajectory, TcpLimit, TimingError,
+    TimingOptions,
 };
 
 /// Which planner `m2acd plan` uses.
@@ -194,19 +194,16 @@ pub struct SceneOptions {
 /// (`J_v` the linear rows of the base-frame Jacobian; `J̇_v q̇` by a central difference of
 /// `J_v` along `q̇`, ±10⁻⁴ s).
 ///
-/// - **Speed**: part of the time-optimal programme
-///   ([`crate::timing::time_optimal_with_tcp_speed`]): `ṡ ≤ v_max / ‖J_v q'(s)‖` at every grid
-///   station, with the joint limits. The TCP runs at the limit where it is fast and the joint
-///   limits rule elsewhere.
-/// - **Acceleration**, and what the stations miss: the trajectory is measured at its samples,
-///   and when `r = max(max ‖v‖ / v_max, √(max ‖a‖ / a_max)) > 1` it is timed again `k = r ·
-///   1.002` times slower (the joint limits by [`JointLimits::slowed_by`] `k`, the speed bound
-///   by `k`: the same law run `k` times slower, every speed divided by `k`, every acceleration
-///   by `k²`). The stretched samples fall more densely on the path and can find a peak the
-///   first ones missed, so this repeats while a sample exceeds a limit (up to 8 times; one
-///   suffices for most plans, see `TCP_LIMIT_ROUNDS`). The acceleration limit is therefore
-///   met by a uniform stretch, time-optimal only up to its peak: where it binds, the TCP
-///   reaches the limit once and accelerates less elsewhere.
+/// - **In the programme** ([`crate::timing::time_optimal_with_tcp`]): at every grid station,
+///   with the joint limits, `ṡ ≤ v_max / ‖J_v q'(s)‖` and the acceleration's disc as an
+///   inscribed 16-gon of linear rows in `(ṡ², s̈)`, each a hair (0.2 %) inside the limit. The
+///   law is time-optimal under the joint and TCP limits together: a TCP limit binds only where
+///   the TCP is fast or accelerates hard.
+/// - **What the stations miss**: the trajectory is measured at its samples, and when `r =
+///   max(max ‖v‖ / v_max, √(max ‖a‖ / a_max)) > 1` it is timed again `k = r · 1.002` times
+///   slower (the joint limits by [`JointLimits::slowed_by`] `k`, the TCP bounds by `k` and
+///   `k²`: the same law run `k` times slower). This repeats while a sample exceeds a limit (up
+///   to 8 times; see `TCP_LIMIT_ROUNDS` for how many it takes).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TcpLimits {
     /// Largest TCP speed, m/s (> 0; `f64::INFINITY`: none).
@@ -718,8 +715,8 @@ fn time_checked(
 /// Stretches of [`time_within_tcp`] at most. On the held-out plans of RRT-Connect and of the
 /// policy under `simplified` (`bench_scenes --per-family 100 --policy-timing simplified
 /// --tcp-max-speed 0.25 [--tcp-max-accel 1.0]`): at 0.25 m/s none of 1,155 needed one; with
-/// 1 m/s² too, 8 of 1,156 needed none, 883 one, 201 two, 50 three, 12 four, and two five
-/// or six.
+/// 1 m/s² too, 3 of 1,152 needed one (when the acceleration was met by the stretch alone,
+/// before it was in the programme, up to six were needed).
 const TCP_LIMIT_ROUNDS: usize = 8;
 
 /// The stretch of [`time_within_tcp`] beyond the sampled ratio (the stretched trajectory's
@@ -740,20 +737,22 @@ fn time_within_tcp(
     let Some(tcp) = tcp else {
         return Ok(time_optimal(path, limits, timing)?);
     };
-    // The law `k` times slower: the joint limits slowed by `k`, the TCP speed bound by `k`.
+    // The law `k` times slower: the joint limits slowed by `k`, the TCP speed bound by `k`
+    // and the acceleration bound by `k²`, each a hair inside the limit, which holds at the
+    // grid stations only (the samples between them then mostly need no stretch).
     let timed = |k: f64| -> Result<JointTrajectory, ScenePlanError> {
-        let slowed = limits.slowed_by(k);
-        Ok(if tcp.max_speed_m_s.is_finite() {
-            // A hair inside the limit, which holds at the grid stations only: the samples
-            // between them then mostly need no stretch.
-            let bound = TcpSpeedLimit {
-                robot,
-                max_speed_m_s: tcp.max_speed_m_s / (k * (1.0 + TCP_STRETCH_MARGIN)),
-            };
-            time_optimal_with_tcp_speed(path, &slowed, timing, &bound)?
-        } else {
-            time_optimal(path, &slowed, timing)?
-        })
+        let margin = 1.0 + TCP_STRETCH_MARGIN;
+        let bound = TcpLimit {
+            robot,
+            max_speed_m_s: tcp.max_speed_m_s / (k * margin),
+            max_accel_m_s2: tcp.max_accel_m_s2 / (k * k * margin),
+        };
+        Ok(time_optimal_with_tcp(
+            path,
+            &limits.slowed_by(k),
+            timing,
+            &bound,
+        )?)
     };
     let mut k = 1.0;
     let mut traj = timed(k)?;

@@ -857,7 +857,8 @@ fn joint_timed_trajectories_keep_the_tcp_limits_when_given() {
                     b.plan.diagnostics.duration_s
                 );
             } else {
-                assert!(stretch > 1.2, "{name}: stretch {stretch}");
+                // The uniform stretch to 0.3× the peak acceleration is 1/√0.3 = 1.83×.
+                assert!(stretch > 1.0 && stretch < 1.8, "{name}: stretch {stretch}");
             }
         }
     }

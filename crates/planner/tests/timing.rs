@@ -969,14 +969,33 @@ fn tcp_chord_speed(robot: &Robot, traj: &JointTrajectory) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// `time_optimal_with_tcp_speed` on random SCR3 paths, under half the TCP peak speed of the
-/// joint-limited timing: the TCP's chord speeds (FK of the samples, not the Jacobian) stay
-/// within the bound (1 %: it is imposed at the grid stations), the joint limits hold, the path
-/// ends where it should, and the law is faster than the uniform stretch to the same peak
-/// (2×). Bad bounds are input errors.
+/// Largest TCP acceleration by second differences of the FK positions of the samples, m/s²,
+/// over equal steps (the last, shorter step left out).
+fn tcp_second_difference_accel(robot: &Robot, traj: &JointTrajectory) -> f64 {
+    let p: Vec<_> = traj
+        .q_rad
+        .iter()
+        .map(|q| robot.fk(q).unwrap().translation.vector)
+        .collect();
+    let t = &traj.time_s;
+    (1..p.len().saturating_sub(1))
+        .filter(|&k| ((t[k + 1] - t[k]) - (t[k] - t[k - 1])).abs() < 1e-9)
+        .map(|k| {
+            let h = t[k] - t[k - 1];
+            (p[k + 1] - 2.0 * p[k] + p[k - 1]).norm() / (h * h)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// `time_optimal_with_tcp` on random SCR3 paths, under half the TCP peak speed of the
+/// joint-limited timing, then under 0.4× its peak acceleration: the TCP's chord speeds and
+/// second differences (FK of the samples, not the Jacobian) stay within the bound (1 % and
+/// 3 %: it is imposed at the grid stations), the joint limits hold, the path ends where it
+/// should, and the law is faster than the uniform stretch to the same peak (2× and 1/√0.4).
+/// Bad bounds are input errors.
 #[test]
-fn the_tcp_speed_bound_holds_and_beats_the_uniform_stretch() {
-    use m2acd_planner::timing::{time_optimal_with_tcp_speed, TcpSpeedLimit};
+fn the_tcp_bounds_hold_and_beat_the_uniform_stretch() {
+    use m2acd_planner::timing::{time_optimal_with_tcp, TcpLimit};
 
     let robot = Robot::scr3();
     let limits = JointLimits::from_robot(&robot);
@@ -993,11 +1012,12 @@ fn the_tcp_speed_bound_holds_and_beats_the_uniform_stretch() {
             .collect();
         let free = time_optimal(&path, &limits, &options).unwrap();
         let peak = tcp_chord_speed(&robot, &free);
-        let bound = TcpSpeedLimit {
+        let bound = TcpLimit {
             robot: &robot,
             max_speed_m_s: 0.5 * peak,
+            max_accel_m_s2: f64::INFINITY,
         };
-        let slow = time_optimal_with_tcp_speed(&path, &limits, &options, &bound).unwrap();
+        let slow = time_optimal_with_tcp(&path, &limits, &options, &bound).unwrap();
         let v = tcp_chord_speed(&robot, &slow);
         assert!(v <= 0.5 * peak * 1.01, "{v} m/s against {}", 0.5 * peak);
         let (rv, ra) = finite_difference_ratios(&slow, &limits);
@@ -1009,14 +1029,37 @@ fn the_tcp_speed_bound_holds_and_beats_the_uniform_stretch() {
             slow.duration_s,
             free.duration_s
         );
+        let peak_a = tcp_second_difference_accel(&robot, &free);
+        let bound = TcpLimit {
+            robot: &robot,
+            max_speed_m_s: f64::INFINITY,
+            max_accel_m_s2: 0.4 * peak_a,
+        };
+        let gentle = time_optimal_with_tcp(&path, &limits, &options, &bound).unwrap();
+        let acc = tcp_second_difference_accel(&robot, &gentle);
+        assert!(
+            acc <= 0.4 * peak_a * 1.03,
+            "{acc} m/s² against {}",
+            0.4 * peak_a
+        );
+        let (rv, ra) = finite_difference_ratios(&gentle, &limits);
+        assert!(rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6, "{rv} {ra}");
+        assert!(
+            gentle.duration_s > free.duration_s
+                && gentle.duration_s < free.duration_s / 0.4f64.sqrt(),
+            "{} s against {} s free",
+            gentle.duration_s,
+            free.duration_s
+        );
     }
     let path = [vec![0.0; 7], vec![0.3; 7]];
-    for speed in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        let bound = TcpSpeedLimit {
+    for speed in [0.0, -1.0, f64::NAN] {
+        let bound = TcpLimit {
             robot: &robot,
             max_speed_m_s: speed,
+            max_accel_m_s2: 1.0,
         };
-        let e = time_optimal_with_tcp_speed(&path, &limits, &options, &bound).unwrap_err();
+        let e = time_optimal_with_tcp(&path, &limits, &options, &bound).unwrap_err();
         assert!(matches!(e, TimingError::InvalidOption(_)), "{speed}: {e}");
     }
     let two = JointLimits {
@@ -1024,11 +1067,12 @@ fn the_tcp_speed_bound_holds_and_beats_the_uniform_stretch() {
         max_acceleration_rad_s2: vec![1.0; 2],
         max_jerk_rad_s3: None,
     };
-    let bound = TcpSpeedLimit {
+    let bound = TcpLimit {
         robot: &robot,
         max_speed_m_s: 0.1,
+        max_accel_m_s2: f64::INFINITY,
     };
-    let e = time_optimal_with_tcp_speed(&[vec![0.0; 2], vec![1.0; 2]], &two, &options, &bound)
-        .unwrap_err();
+    let e =
+        time_optimal_with_tcp(&[vec![0.0; 2], vec![1.0; 2]], &two, &options, &bound).unwrap_err();
     assert!(matches!(e, TimingError::InvalidOption(_)), "{e}");
 }

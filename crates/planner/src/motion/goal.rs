@@ -5,7 +5,7 @@
 //! one Newton attempt of the solver [`SolverKind::Auto`] picks for the robot (no random restarts
 //! of its own, so the stream above is the only randomness). A continuous joint's value (no
 //! limits) is unwound to within `π` of its start value, the same pose by a shorter turn
-//! ([`unwind_continuous`]). A solution is kept when it is within the joint limits,
+//! (`unwind_continuous`). A solution is kept when it is within the joint limits,
 //! collision-free, and more than `1e-3` rad from every kept one.
 
 use m2acd_kinematics::{build_solver, IkOptions, KinematicsError, SolverKind};

@@ -71,11 +71,13 @@
 //! moves its durations are within 1 % of the analytic double-S optimum, and within 2 % for
 //! jerk limits from 0.0125 to 2.5·10¹¹ `a_j² / v_j` (`tests/timing.rs`).
 //!
-//! # A TCP speed bound
+//! # TCP limits
 //!
-//! [`time_optimal_with_tcp_speed`] adds `‖J_v(q) q̇‖ ≤ v_tcp` for the robot's TCP: at every
-//! grid station `x ≤ (v_tcp / ‖J_v q'(s)‖)²`, a velocity bound of the joints' kind, so the
-//! same programme stays time-optimal under both. It is imposed at the stations only.
+//! [`time_optimal_with_tcp`] adds `‖J_v(q) q̇‖ ≤ v_tcp` and `‖p̈‖ ≤ a_tcp` for the robot's TCP
+//! `p`: at every grid station `x ≤ (v_tcp / ‖J_v q'(s)‖)²`, a velocity bound of the joints'
+//! kind, and `p̈ = A x + B u` (linear in the state and control) kept inside an inscribed
+//! 16-gon of the disc, general second-order rows of the same programme, which stays
+//! time-optimal under all. They are imposed at the stations only.
 //!
 //! # Sampling
 //!
@@ -386,39 +388,58 @@ pub fn time_optimal(
     time_optimal_within(path, limits, options, None)
 }
 
-/// A bound on the speed of a point of the robot, `‖J_v(q) q̇‖ ≤ max_speed_m_s` (`J_v` the
-/// linear rows of [`m2acd_kinematics::Robot::jacobian`], the TCP in the base frame), for
-/// [`time_optimal_with_tcp_speed`].
+/// Bounds on the speed and the acceleration of the robot's TCP, `‖J_v(q) q̇‖ ≤
+/// max_speed_m_s` and `‖p̈‖ ≤ max_accel_m_s2` (`J_v` the linear rows of
+/// [`m2acd_kinematics::Robot::jacobian`], the TCP `p` in the base frame), for
+/// [`time_optimal_with_tcp`].
 #[derive(Debug, Clone, Copy)]
-pub struct TcpSpeedLimit<'a> {
+pub struct TcpLimit<'a> {
     /// The robot whose joints the path moves (its dof is the limits').
     pub robot: &'a m2acd_kinematics::Robot,
-    /// Largest TCP speed, m/s (finite, > 0).
+    /// Largest TCP speed, m/s (> 0; `f64::INFINITY`: none).
     pub max_speed_m_s: f64,
+    /// Largest TCP acceleration, m/s² (> 0; `f64::INFINITY`: none).
+    pub max_accel_m_s2: f64,
 }
 
-/// [`time_optimal`] whose TCP speed also keeps `tcp` at every grid station: at station `s_i`
-/// the bound is `ṡ² ≤ (v_tcp / ‖J_v(q(s_i)) q'(s_i)‖)²`, a velocity bound of the same kind as
-/// the joints' (TOPP-RA's `x ≤ …`), handed to copp as the per-station joint bounds
-/// `v_tcp |q'_j| / ‖J_v q'‖` of every moving joint. So the law is time-optimal under the joint
-/// limits and the TCP speed bound together, the speed limit binding only where the TCP is
-/// fast. Between the stations the bound is not checked (the joints' are, see the module docs);
-/// callers that need it at the samples measure them (as `m2acd_planner::auto` does).
+/// Sides of the polygon that stands for the TCP acceleration's disc in [`time_optimal_with_tcp`]
+/// (inscribed: the rows keep `‖p̈‖ ≤ cos(π/16) a_max ≈ 0.981 a_max`, 2 % below the limit).
+pub const TCP_ACCEL_POLYGON_SIDES: usize = 16;
+
+/// [`time_optimal`] whose TCP also keeps `tcp` at every grid station, inside the same
+/// programme, so the law is time-optimal under the joint limits and the TCP limits together
+/// (a TCP limit binds only where the TCP is fast or accelerates hard):
+///
+/// - **speed**: `ṡ² ≤ (v_tcp / ‖J_v(q(s_i)) q'(s_i)‖)²`, a velocity bound of the same kind as
+///   the joints' (TOPP-RA's `x ≤ …`), handed to copp as the per-station joint bounds
+///   `v_tcp |q'_j| / ‖J_v q'‖` of every moving joint;
+/// - **acceleration**: `p̈ = A x + B u` with `B = J_v q'` and `A = J_v q'' + (dJ_v/ds) q'` (the
+///   second by a central difference of `J_v` along `q'`), linear in `(x, u) = (ṡ², s̈)`; it
+///   lies in the plane of `A` and `B`, where the disc `‖p̈‖ ≤ a_tcp` is replaced by the
+///   inscribed polygon of [`TCP_ACCEL_POLYGON_SIDES`] sides: one row `d_k · (A x + B u) ≤
+///   a_tcp cos(π/16)` per side, copp's general second-order rows.
+///
+/// Between the stations the bounds are not checked (the joints' are, see the module docs);
+/// callers that need them at the samples measure them (as `m2acd_planner::auto` does).
 ///
 /// # Errors
-/// As [`time_optimal`]; [`TimingError::InvalidOption`] for a speed that is not finite and
-/// positive or a robot of another dof than the limits.
-pub fn time_optimal_with_tcp_speed(
+/// As [`time_optimal`]; [`TimingError::InvalidOption`] for a limit that is not positive (or
+/// NaN) or a robot of another dof than the limits.
+pub fn time_optimal_with_tcp(
     path: &[Vec<f64>],
     limits: &JointLimits,
     options: &TimingOptions,
-    tcp: &TcpSpeedLimit<'_>,
+    tcp: &TcpLimit<'_>,
 ) -> Result<JointTrajectory, TimingError> {
-    if !(tcp.max_speed_m_s.is_finite() && tcp.max_speed_m_s > 0.0) {
-        return Err(TimingError::InvalidOption(format!(
-            "max TCP speed {} m/s is not finite and positive",
-            tcp.max_speed_m_s
-        )));
+    for (what, v) in [
+        ("speed", tcp.max_speed_m_s),
+        ("acceleration", tcp.max_accel_m_s2),
+    ] {
+        if v.is_nan() || v <= 0.0 {
+            return Err(TimingError::InvalidOption(format!(
+                "max TCP {what} {v} is not positive"
+            )));
+        }
     }
     if tcp.robot.dof() != limits.dof() {
         return Err(TimingError::InvalidOption(format!(
@@ -430,12 +451,12 @@ pub fn time_optimal_with_tcp_speed(
     time_optimal_within(path, limits, options, Some(tcp))
 }
 
-/// [`time_optimal`], with the TCP speed bound of [`time_optimal_with_tcp_speed`] if any.
+/// [`time_optimal`], with the TCP bounds of [`time_optimal_with_tcp`] if any.
 fn time_optimal_within(
     path: &[Vec<f64>],
     limits: &JointLimits,
     options: &TimingOptions,
-    tcp: Option<&TcpSpeedLimit<'_>>,
+    tcp: Option<&TcpLimit<'_>>,
 ) -> Result<JointTrajectory, TimingError> {
     validate(path, limits, options)?;
     let dof = limits.dof();
@@ -555,8 +576,13 @@ fn time_optimal_within(
     // bound if any).
     let mut v_station = DMatrix::from_fn(dof, n_grid, |j, _| v_max[j]);
     if let Some(tcp) = tcp {
-        tcp_speed_station_bounds(tcp, &q_g, &d1_g, &mut v_station)?;
-        problem.tighten(&v_station, &[])?;
+        if tcp.max_speed_m_s.is_finite() {
+            tcp_speed_station_bounds(tcp, &q_g, &d1_g, &mut v_station)?;
+            problem.tighten(&v_station, &[])?;
+        }
+        if tcp.max_accel_m_s2.is_finite() {
+            problem.add_tcp_accel_rows(tcp, &q_g, &d1_g, &d2_g)?;
+        }
     }
     let mut a_station = DMatrix::from_fn(dof, n_grid, |j, _| a_max[j]);
     let mut round = 0;
@@ -1128,6 +1154,80 @@ impl Topp2 {
         Ok(Topp2 { robot, n })
     }
 
+    /// Adds the rows of the TCP acceleration bound at every station (see
+    /// [`time_optimal_with_tcp`]).
+    fn add_tcp_accel_rows(
+        &mut self,
+        tcp: &TcpLimit<'_>,
+        q_g: &DMatrix<f64>,
+        d1_g: &DMatrix<f64>,
+        d2_g: &DMatrix<f64>,
+    ) -> Result<(), TimingError> {
+        // Half-width of the central difference of `J_v` along `q'`, in path parameter (rad).
+        const H: f64 = 1e-5;
+        let kin = |e: m2acd_kinematics::KinematicsError| {
+            TimingError::InvalidOption(format!("TCP acceleration bound: {e}"))
+        };
+        let sides = TCP_ACCEL_POLYGON_SIDES;
+        let bound = tcp.max_accel_m_s2 * (std::f64::consts::PI / sides as f64).cos();
+        let n = q_g.ncols();
+        let mut rows_a = DMatrix::<f64>::zeros(sides, n);
+        let mut rows_b = DMatrix::<f64>::zeros(sides, n);
+        let rows_max = DMatrix::<f64>::from_element(sides, n, bound);
+        let dof = q_g.nrows();
+        let (mut plus, mut minus) = (vec![0.0; dof], vec![0.0; dof]);
+        for i in 0..n {
+            let q: Vec<f64> = q_g.column(i).iter().copied().collect();
+            for j in 0..dof {
+                plus[j] = q[j] + H * d1_g[(j, i)];
+                minus[j] = q[j] - H * d1_g[(j, i)];
+            }
+            let jac = tcp.robot.jacobian(&q).map_err(kin)?;
+            let dj = (tcp.robot.jacobian(&plus).map_err(kin)?
+                - tcp.robot.jacobian(&minus).map_err(kin)?)
+                / (2.0 * H);
+            let jv = jac.fixed_rows::<3>(0);
+            let b: nalgebra::Vector3<f64> = jv * d1_g.column(i);
+            let a: nalgebra::Vector3<f64> =
+                jv * d2_g.column(i) + dj.fixed_rows::<3>(0) * d1_g.column(i);
+            // An orthonormal basis of the plane of `a` and `b` (a line, or nothing, when they
+            // are parallel or zero: then the rows along the line, or none).
+            let scale = a.norm().max(b.norm());
+            if !(scale > 0.0 && scale.is_finite()) {
+                continue;
+            }
+            let e1 = if b.norm() > 1e-12 * scale {
+                b.normalize()
+            } else {
+                a.normalize()
+            };
+            let rest = a - e1 * e1.dot(&a);
+            let planar = rest.norm() > 1e-12 * scale;
+            let e2 = if planar {
+                rest.normalize()
+            } else {
+                nalgebra::Vector3::zeros()
+            };
+            for k in 0..sides {
+                let angle = 2.0 * std::f64::consts::PI * k as f64 / sides as f64;
+                let d = e1 * angle.cos() + e2 * angle.sin();
+                rows_a[(k, i)] = d.dot(&a);
+                rows_b[(k, i)] = d.dot(&b);
+            }
+        }
+        self.robot
+            .constraints
+            .with_constraint_2order(
+                &rows_a.as_view(),
+                &rows_b.as_view(),
+                &rows_max.as_view(),
+                0,
+                false,
+            )
+            .map_err(constraint_error)?;
+        Ok(())
+    }
+
     /// Adds tighter per-station velocity limits (`dof × n`; copp keeps the smaller bound on
     /// `ṡ²`) and acceleration rows on runs of stations: `(first station, limits)`, the limits
     /// station after station (`dof` each, `+∞` for no row).
@@ -1169,11 +1269,11 @@ impl Topp2 {
 }
 
 /// Lowers the per-station joint velocity bounds `v_station` (`dof × n`) so that at every station
-/// `ṡ ≤ v_tcp / ‖J_v(q) q'‖` (see [`time_optimal_with_tcp_speed`]): joint `j`'s bound
+/// `ṡ ≤ v_tcp / ‖J_v(q) q'‖` (see [`time_optimal_with_tcp`]): joint `j`'s bound
 /// `|q'_j| ṡ ≤ v` gives `ṡ ≤ v / |q'_j|`, so `v = v_tcp |q'_j| / ‖J_v q'‖` puts that bound on
 /// `ṡ`; joints with `q'_j = 0` keep theirs.
 fn tcp_speed_station_bounds(
-    tcp: &TcpSpeedLimit<'_>,
+    tcp: &TcpLimit<'_>,
     q_g: &DMatrix<f64>,
     d1_g: &DMatrix<f64>,
     v_station: &mut DMatrix<f64>,
