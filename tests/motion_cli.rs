@@ -191,6 +191,60 @@ fn motion_plan_limits_the_jerk_when_asked() {
     }
 }
 
+/// `motion-plan --max-tcp-speed V [--max-tcp-accel A]`: the same path, and the tip's speed and
+/// acceleration measured on the FK positions of the written samples (chords, second
+/// differences) within the limits, which the joint-limited trajectory exceeds; bad values are
+/// exit 2 and no file.
+#[test]
+fn motion_plan_limits_the_tcp_when_asked() {
+    let dir = scratch("tcp");
+    let robot = m2acd_kinematics::Robot::from_urdf_file(
+        data().join("robot/panda_spherized.urdf"),
+        "panda_link0",
+        "panda_link8",
+    )
+    .unwrap();
+    let plan = |out: &Path, extra: &[&str]| -> (serde_json::Value, f64, f64) {
+        let mut e = vec!["--json", "--seed", "3"];
+        e.extend_from_slice(extra);
+        let o = run_s(&panda_args("bookshelf_small", 1, out, &e));
+        assert!(o.status.success(), "{o:?}");
+        let rows = trajectory_rows(&out.join("joint_trajectory.csv"));
+        let p: Vec<_> = rows
+            .iter()
+            .map(|r| robot.fk(&r[1..8]).unwrap().translation.vector)
+            .collect();
+        let (mut speed, mut accel): (f64, f64) = (0.0, 0.0);
+        for k in 1..rows.len() - 1 {
+            let (h0, h1) = (rows[k][0] - rows[k - 1][0], rows[k + 1][0] - rows[k][0]);
+            speed = speed.max((p[k] - p[k - 1]).norm() / h0);
+            if (h1 - h0).abs() < 1e-9 {
+                accel = accel.max((p[k + 1] - 2.0 * p[k] + p[k - 1]).norm() / (h0 * h0));
+            }
+        }
+        (serde_json::from_slice(&o.stdout).unwrap(), speed, accel)
+    };
+    let (free, v_free, a_free) = plan(&dir.join("free"), &[]);
+    assert!(v_free > 0.4 && a_free > 2.0, "{v_free} m/s, {a_free} m/s²");
+    let (slow, v, a) = plan(
+        &dir.join("slow"),
+        &["--max-tcp-speed", "0.2", "--max-tcp-accel", "1.0"],
+    );
+    assert_eq!(free["path_length_rad"], slow["path_length_rad"]);
+    assert!(slow["duration_s"].as_f64().unwrap() > free["duration_s"].as_f64().unwrap());
+    assert!(v <= 0.2 * 1.001, "{v} m/s over 0.2");
+    assert!(a <= 1.0 * 1.03, "{a} m/s² over 1.0");
+    let bad = dir.join("bad");
+    for (flag, value) in [
+        ("--max-tcp-speed", "0"),
+        ("--max-tcp-speed", "-1"),
+        ("--max-tcp-accel", "nan"),
+    ] {
+        let args = panda_args("bookshelf_small", 1, &bad, &[flag, value]);
+        assert_fails(&args, 2, "must be finite and > 0", &bad);
+    }
+}
+
 #[test]
 fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
     let dir = scratch("bad");

@@ -11,7 +11,7 @@ use clap::Args;
 use m2acd::output::ros2::record_joint_trajectory;
 use m2acd::output::{write_csv_files, write_csv_files_and_mcap, CsvFile};
 use m2acd_kinematics::Robot;
-use m2acd_planner::auto::{motion_plan_timed, ScenePlanError, TimedMotion};
+use m2acd_planner::auto::{motion_plan_timed_within, ScenePlanError, TcpLimits, TimedMotion};
 use m2acd_planner::motion::{self, Budget, Goal, MotionError, MotionOptions, MotionRequest};
 use m2acd_planner::timing::{JointLimits, TimingOptions};
 use m2acd_scene::{CollisionModel, CollisionOptions, MotionPlanRequest, Scene};
@@ -116,6 +116,13 @@ pub struct MotionPlanArgs {
     /// instead of TOPP-RA alone; without it the acceleration switches at once.
     #[arg(long, allow_hyphen_values = true)]
     pub max_jerk: Option<String>,
+    /// Limit the tip's (TCP's) speed too, m/s: inside the time-optimal programme, and held at
+    /// every output sample (default: the joint limits only).
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_tcp_speed: Option<f64>,
+    /// Limit the tip's (TCP's) acceleration too, m/s² (as `--max-tcp-speed`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_tcp_accel: Option<f64>,
     /// Output directory (`joint_path.csv`: the waypoints, rad; `joint_trajectory.csv`: the
     /// time-optimal trajectory under the joint limits, `time_s`, q (rad), qd (rad/s), every
     /// 16 ms).
@@ -218,7 +225,24 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
         polyline_tolerance_rad: Some(0.01),
         ..TimingOptions::default()
     };
-    let result = motion_plan_timed(&model, &request, &options, &limits, &timing);
+    let tcp = match (args.max_tcp_speed, args.max_tcp_accel) {
+        (None, None) => None,
+        (speed, accel) => {
+            for (flag, value) in [("--max-tcp-speed", speed), ("--max-tcp-accel", accel)] {
+                if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(CliError::Argument(format!(
+                        "{flag} must be finite and > 0, got {v}"
+                    )));
+                }
+            }
+            Some(TcpLimits {
+                max_speed_m_s: speed.unwrap_or(f64::INFINITY),
+                max_accel_m_s2: accel.unwrap_or(f64::INFINITY),
+            })
+        }
+    };
+    let result =
+        motion_plan_timed_within(&model, &request, &options, &limits, &timing, tcp.as_ref());
     let TimedMotion {
         plan,
         trajectory: traj,

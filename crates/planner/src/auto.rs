@@ -626,8 +626,9 @@ pub fn motion_plan_timed(
     motion_plan_timed_within(model, request, options, limits, timing, None)
 }
 
-/// [`motion_plan_timed`] whose trajectory keeps the TCP limits `tcp` too ([`TcpLimits`]).
-fn motion_plan_timed_within(
+/// [`motion_plan_timed`] whose trajectory keeps the TCP limits `tcp` too ([`TcpLimits`]; the
+/// TCP is the model's tip link), when given.
+pub fn motion_plan_timed_within(
     model: &CollisionModel,
     request: &MotionRequest,
     options: &MotionOptions,
@@ -635,6 +636,9 @@ fn motion_plan_timed_within(
     timing: &TimingOptions,
     tcp: Option<&TcpLimits>,
 ) -> Result<TimedMotion, ScenePlanError> {
+    if let Some(t) = tcp {
+        t.validate()?;
+    }
     // Any path to a joint goal moves each joint at least from its start to its goal value,
     // so one too long to sample is bad input before the search (a continuous joint started at
     // 10⁵ rad checked its straight line for tens of seconds first).
