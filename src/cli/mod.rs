@@ -116,6 +116,27 @@ pub fn parse_list(text: &str, what: &str) -> Result<Vec<f64>, CliError> {
         .collect()
 }
 
+/// The TCP limits of two optional flags `(name, value)`, speed (m/s) then acceleration (m/s²),
+/// each finite and > 0: `None` when neither is given, and a limit not given is none.
+pub fn tcp_limits_of(
+    speed: (&str, Option<f64>),
+    accel: (&str, Option<f64>),
+) -> Result<Option<m2acd_planner::auto::TcpLimits>, CliError> {
+    for (flag, value) in [speed, accel] {
+        if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(CliError::Argument(format!(
+                "{flag} must be finite and > 0, got {v}"
+            )));
+        }
+    }
+    Ok(
+        (speed.1.is_some() || accel.1.is_some()).then(|| m2acd_planner::auto::TcpLimits {
+            max_speed_m_s: speed.1.unwrap_or(f64::INFINITY),
+            max_accel_m_s2: accel.1.unwrap_or(f64::INFINITY),
+        }),
+    )
+}
+
 /// Parses `--max-jerk`: one jerk limit for every joint or one per joint (rad/s³), each finite
 /// and positive.
 pub fn parse_max_jerk(text: &str, dof: usize) -> Result<Vec<f64>, CliError> {

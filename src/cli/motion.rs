@@ -11,7 +11,7 @@ use clap::Args;
 use m2acd::output::ros2::record_joint_trajectory;
 use m2acd::output::{write_csv_files, write_csv_files_and_mcap, CsvFile};
 use m2acd_kinematics::Robot;
-use m2acd_planner::auto::{motion_plan_timed_within, ScenePlanError, TcpLimits, TimedMotion};
+use m2acd_planner::auto::{motion_plan_timed_within, ScenePlanError, TimedMotion};
 use m2acd_planner::motion::{self, Budget, Goal, MotionError, MotionOptions, MotionRequest};
 use m2acd_planner::timing::{JointLimits, TimingOptions};
 use m2acd_scene::{CollisionModel, CollisionOptions, MotionPlanRequest, Scene};
@@ -225,22 +225,10 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
         polyline_tolerance_rad: Some(0.01),
         ..TimingOptions::default()
     };
-    let tcp = match (args.max_tcp_speed, args.max_tcp_accel) {
-        (None, None) => None,
-        (speed, accel) => {
-            for (flag, value) in [("--max-tcp-speed", speed), ("--max-tcp-accel", accel)] {
-                if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
-                    return Err(CliError::Argument(format!(
-                        "{flag} must be finite and > 0, got {v}"
-                    )));
-                }
-            }
-            Some(TcpLimits {
-                max_speed_m_s: speed.unwrap_or(f64::INFINITY),
-                max_accel_m_s2: accel.unwrap_or(f64::INFINITY),
-            })
-        }
-    };
+    let tcp = super::tcp_limits_of(
+        ("--max-tcp-speed", args.max_tcp_speed),
+        ("--max-tcp-accel", args.max_tcp_accel),
+    )?;
     let result =
         motion_plan_timed_within(&model, &request, &options, &limits, &timing, tcp.as_ref());
     let TimedMotion {

@@ -7,7 +7,7 @@ use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
 use m2acd::plan::{replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
-use m2acd_planner::auto::{plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions, TcpLimits};
+use m2acd_planner::auto::{plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions};
 use m2acd_planner::timing::JointLimits;
 use m2acd_scene::{Obstacle, Scene};
 use m2acd_sim::{box_obstacles, TaskConfig};
@@ -191,15 +191,6 @@ impl OutputArgs {
             tcp_max_accel_m_s2: self.max_accel.unwrap_or(defaults.tcp_max_accel_m_s2),
             ..defaults
         }
-    }
-
-    /// The TCP limits given on the command line, for the joint-timed trajectories (a limit
-    /// not given is none there).
-    fn joint_timed_tcp_limits(&self) -> Option<TcpLimits> {
-        (self.max_speed.is_some() || self.max_accel.is_some()).then(|| TcpLimits {
-            max_speed_m_s: self.max_speed.unwrap_or(f64::INFINITY),
-            max_accel_m_s2: self.max_accel.unwrap_or(f64::INFINITY),
-        })
     }
 
     fn report(
@@ -412,17 +403,10 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
     options.motion.budget.time_limit_s = args.time_limit;
     options.policy_attempts = args.policy_attempts;
     options.policy_timing = policy_timing;
-    for (flag, value) in [
+    options.joint_timed_tcp_limits = super::tcp_limits_of(
         ("--max-speed", args.output.max_speed),
         ("--max-accel", args.output.max_accel),
-    ] {
-        if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(CliError::Argument(format!(
-                "{flag} must be finite and > 0, got {v}"
-            )));
-        }
-    }
-    options.joint_timed_tcp_limits = args.output.joint_timed_tcp_limits();
+    )?;
     if let Some(text) = &args.max_jerk {
         if policy_timing == PolicyTiming::Tcp && planner != PlannerChoice::RrtConnect {
             return Err(CliError::Argument(

@@ -62,9 +62,9 @@ use crate::plan::{
     RolloutRule, Smoothing, TcpSample,
 };
 use crate::policy::Policy;
+pub use crate::timing::TcpLimits;
 use crate::timing::{
-    time_optimal, time_optimal_with_tcp, JointLimits, JointTrajectory, TcpLimit, TimingError,
-    TimingOptions,
+    time_optimal, time_optimal_with_tcp, JointLimits, JointTrajectory, TimingError, TimingOptions,
 };
 
 /// Which planner `m2acd plan` uses.
@@ -180,53 +180,35 @@ pub struct SceneOptions {
     /// motion's, the policy's under [`PolicyTiming::Joint`] and [`PolicyTiming::Simplified`]);
     /// `None` (default): the joint limits only. The policy's TCP-timed plan keeps the
     /// request's [`crate::plan::TrajectoryLimits`] either way.
+    ///
+    /// They are held at every output sample:
+    ///
+    /// ```text
+    /// ‖v‖ = ‖J_v(q) q̇‖               ≤ max_speed_m_s
+    /// ‖a‖ = ‖J_v(q) q̈ + J̇_v(q) q̇‖     ≤ max_accel_m_s2
+    /// ```
+    ///
+    /// (`J_v` the linear rows of the base-frame Jacobian; `J̇_v q̇` by a central difference of
+    /// `J_v` along `q̇`, ±10⁻⁴ s).
+    ///
+    /// - **In the programme** ([`crate::timing::time_optimal_with_tcp`]): at every grid
+    ///   station, with the joint limits, `ṡ ≤ v_max / ‖J_v q'(s)‖` and the acceleration's disc
+    ///   as an inscribed 16-gon of linear rows in `(ṡ², s̈)`, each a hair (0.2 %) inside the
+    ///   limit. The law is time-optimal under the joint and TCP limits together: a TCP limit
+    ///   binds only where the TCP is fast or accelerates hard.
+    /// - **What the stations miss**: the trajectory is measured at its samples, and when `r =
+    ///   max(max ‖v‖ / v_max, √(max ‖a‖ / a_max)) > 1` it is timed again `k = r · 1.002` times
+    ///   slower (the joint limits by [`JointLimits::slowed_by`] `k`, the TCP bounds by `k` and
+    ///   `k²`: the same law run `k` times slower). This repeats while a sample exceeds a limit
+    ///   (up to 8 times; see `TCP_LIMIT_ROUNDS` for how many it takes).
     pub joint_timed_tcp_limits: Option<TcpLimits>,
 }
 
-/// Limits of the TCP (the tool centre point, base frame) for a joint-timed trajectory
-/// ([`SceneOptions::joint_timed_tcp_limits`]), held at every output sample:
-///
-/// ```text
-/// ‖v‖ = ‖J_v(q) q̇‖               ≤ max_speed_m_s
-/// ‖a‖ = ‖J_v(q) q̈ + J̇_v(q) q̇‖     ≤ max_accel_m_s2
-/// ```
-///
-/// (`J_v` the linear rows of the base-frame Jacobian; `J̇_v q̇` by a central difference of
-/// `J_v` along `q̇`, ±10⁻⁴ s).
-///
-/// - **In the programme** ([`crate::timing::time_optimal_with_tcp`]): at every grid station,
-///   with the joint limits, `ṡ ≤ v_max / ‖J_v q'(s)‖` and the acceleration's disc as an
-///   inscribed 16-gon of linear rows in `(ṡ², s̈)`, each a hair (0.2 %) inside the limit. The
-///   law is time-optimal under the joint and TCP limits together: a TCP limit binds only where
-///   the TCP is fast or accelerates hard.
-/// - **What the stations miss**: the trajectory is measured at its samples, and when `r =
-///   max(max ‖v‖ / v_max, √(max ‖a‖ / a_max)) > 1` it is timed again `k = r · 1.002` times
-///   slower (the joint limits by [`JointLimits::slowed_by`] `k`, the TCP bounds by `k` and
-///   `k²`: the same law run `k` times slower). This repeats while a sample exceeds a limit (up
-///   to 8 times; see `TCP_LIMIT_ROUNDS` for how many it takes).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TcpLimits {
-    /// Largest TCP speed, m/s (> 0; `f64::INFINITY`: none).
-    pub max_speed_m_s: f64,
-    /// Largest TCP acceleration, m/s² (> 0; `f64::INFINITY`: none).
-    pub max_accel_m_s2: f64,
-}
-
-impl TcpLimits {
-    /// `Err` naming the limit that is not `> 0` (NaN included).
-    pub fn validate(&self) -> Result<(), PlanError> {
-        for (name, v) in [
-            ("max_speed_m_s", self.max_speed_m_s),
-            ("max_accel_m_s2", self.max_accel_m_s2),
-        ] {
-            if v.is_nan() || v <= 0.0 {
-                return Err(PlanError::InvalidRequest(format!(
-                    "the TCP limit {name} of the joint-timed trajectories must be > 0, got {v}"
-                )));
-            }
-        }
-        Ok(())
-    }
+/// `tcp`'s [`TcpLimits::validate`] as bad input of [`plan_in_scene`] or
+/// [`motion_plan_timed_within`].
+fn check_tcp_limits(tcp: &TcpLimits) -> Result<(), PlanError> {
+    tcp.validate()
+        .map_err(|e| PlanError::InvalidRequest(format!("joint-timed trajectories: {e}")))
 }
 
 impl Default for SceneOptions {
@@ -461,7 +443,7 @@ pub fn plan_in_scene(
         .into());
     }
     if let Some(tcp) = &options.joint_timed_tcp_limits {
-        tcp.validate()?;
+        check_tcp_limits(tcp)?;
     }
     let model = scene_model(policy, scene)?;
     // The joint limits of RRT-Connect's trajectory and of the policy's under `PolicyTiming::Joint`.
@@ -637,7 +619,7 @@ pub fn motion_plan_timed_within(
     tcp: Option<&TcpLimits>,
 ) -> Result<TimedMotion, ScenePlanError> {
     if let Some(t) = tcp {
-        t.validate()?;
+        check_tcp_limits(t)?;
     }
     // Any path to a joint goal moves each joint at least from its start to its goal value,
     // so one too long to sample is bad input before the search (a continuous joint started at
@@ -746,8 +728,7 @@ fn time_within_tcp(
     // grid stations only (the samples between them then mostly need no stretch).
     let timed = |k: f64| -> Result<JointTrajectory, ScenePlanError> {
         let margin = 1.0 + TCP_STRETCH_MARGIN;
-        let bound = TcpLimit {
-            robot,
+        let bound = TcpLimits {
             max_speed_m_s: tcp.max_speed_m_s / (k * margin),
             max_accel_m_s2: tcp.max_accel_m_s2 / (k * k * margin),
         };
@@ -755,6 +736,7 @@ fn time_within_tcp(
             path,
             &limits.slowed_by(k),
             timing,
+            robot,
             &bound,
         )?)
     };
@@ -791,14 +773,9 @@ fn tcp_limit_ratio(
     let (mut plus, mut minus) = (vec![0.0; dof], vec![0.0; dof]);
     for ((q, qd), qdd) in traj.q_rad.iter().zip(&traj.qd_rad_s).zip(&traj.qdd_rad_s2) {
         let qd_v = nalgebra::DVector::from_column_slice(qd);
-        let j = robot.jacobian(q).map_err(kin)?;
+        let (j, dj) = crate::timing::jacobian_and_rate(robot, q, qd, H_S, &mut plus, &mut minus)
+            .map_err(kin)?;
         let v = j.fixed_rows::<3>(0) * &qd_v;
-        for i in 0..dof {
-            plus[i] = q[i] + H_S * qd[i];
-            minus[i] = q[i] - H_S * qd[i];
-        }
-        let dj = (robot.jacobian(&plus).map_err(kin)? - robot.jacobian(&minus).map_err(kin)?)
-            / (2.0 * H_S);
         let a = j.fixed_rows::<3>(0) * nalgebra::DVector::from_column_slice(qdd)
             + dj.fixed_rows::<3>(0) * &qd_v;
         let r = (v.norm() / tcp.max_speed_m_s).max((a.norm() / tcp.max_accel_m_s2).sqrt());

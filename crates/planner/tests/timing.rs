@@ -619,29 +619,7 @@ fn jerk_limited_straight_moves_match_the_double_s_profile() {
         (10.0, 1.0, 2.0, 10.0),
         (30.0, 1.0, 2.0, 10.0),
     ] {
-        // The second joint moves a tenth as far under ten times the limits: joint 0 rules.
-        let limits = JointLimits {
-            max_velocity_rad_s: vec![v, 10.0 * v],
-            max_acceleration_rad_s2: vec![a, 10.0 * a],
-            max_jerk_rad_s3: Some(vec![j, 10.0 * j]),
-        };
-        let path = [vec![0.0, 0.0], vec![h, 0.1 * h]];
-        let reference = double_s(h, v, a, j);
-        let options = TimingOptions::default();
-        let traj = time_optimal(&path, &limits, &options).unwrap();
-        let excess = traj.duration_s / reference - 1.0;
-        assert!(
-            (-1e-9..0.01).contains(&excess),
-            "h {h} v {v} a {a} j {j}: {} s against the double-S {reference} s",
-            traj.duration_s
-        );
-        check_sampling(&traj, options.period_s);
-        let (rv, ra) = finite_difference_ratios(&traj, &limits);
-        let rj = finite_difference_jerk_ratio(&traj, &[j, 10.0 * j]);
-        assert!(
-            rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
-            "{rv} {ra} {rj}"
-        );
+        let traj = check_straight_move(h, v, a, j, 0.01);
         // The reported jerk reaches the limit (it is the model's, checked against the
         // positions in `jerk_limited_samples_agree_with_their_finite_differences`): the given
         // one, or the one the programme is posed with where `J v / a²` is above
@@ -654,7 +632,8 @@ fn jerk_limited_straight_moves_match_the_double_s_profile() {
             "peak jerk {peak} of {posed}"
         );
         // Without the jerk limit the same move is faster (the trapezoid).
-        let free = time_optimal(&path, &jerk_free(&limits), &options).unwrap();
+        let (path, limits) = straight_move(h, v, a, j);
+        let free = time_optimal(&path, &jerk_free(&limits), &TimingOptions::default()).unwrap();
         assert!(free.duration_s < traj.duration_s && free.qddd_rad_s3.is_none());
     }
 }
@@ -680,31 +659,37 @@ fn jerk_limits_far_from_the_acceleration_scale_are_met() {
         (1.0, 1e12, 0.02),
         (3.0, 1e12, 0.02),
     ] {
-        check_far_jerk_limit(h, 1.0, 2.0, j, within);
+        check_straight_move(h, 1.0, 2.0, j, within);
     }
     // A velocity limit far above what the move reaches: the acceleration rules.
     for (h, j) in [(1.0, 1e4), (1.0, 1e6), (0.3, 1e8)] {
-        check_far_jerk_limit(h, 100.0, 2.0, j, 0.02);
+        check_straight_move(h, 100.0, 2.0, j, 0.02);
     }
 }
 
-/// A straight move of `h` rad under `v`, `a`, `j` (the second joint a tenth as far under ten
-/// times the limits) is timed within `within` of the double-S and keeps the limits.
-fn check_far_jerk_limit(h: f64, v: f64, a: f64, j: f64, within: f64) {
+/// A straight move of `h` rad under `v`, `a`, `j`: the path and the limits. The second joint
+/// moves a tenth as far under ten times the limits, so joint 0 rules.
+fn straight_move(h: f64, v: f64, a: f64, j: f64) -> ([Vec<f64>; 2], JointLimits) {
     let limits = JointLimits {
         max_velocity_rad_s: vec![v, 10.0 * v],
         max_acceleration_rad_s2: vec![a, 10.0 * a],
         max_jerk_rad_s3: Some(vec![j, 10.0 * j]),
     };
-    let path = [vec![0.0, 0.0], vec![h, 0.1 * h]];
+    ([vec![0.0, 0.0], vec![h, 0.1 * h]], limits)
+}
+
+/// The [`straight_move`] timed within `within` of the double-S, its samples regular and within
+/// the limits by finite differences; its trajectory.
+fn check_straight_move(h: f64, v: f64, a: f64, j: f64, within: f64) -> JointTrajectory {
+    let (path, limits) = straight_move(h, v, a, j);
     let reference = double_s(h, v, a, j);
     let options = TimingOptions::default();
-    let traj =
-        time_optimal(&path, &limits, &options).unwrap_or_else(|e| panic!("h {h} v {v} j {j}: {e}"));
+    let traj = time_optimal(&path, &limits, &options)
+        .unwrap_or_else(|e| panic!("h {h} v {v} a {a} j {j}: {e}"));
     let excess = traj.duration_s / reference - 1.0;
     assert!(
         (-1e-9..within).contains(&excess),
-        "h {h} v {v} j {j}: {} s against the double-S {reference} s",
+        "h {h} v {v} a {a} j {j}: {} s against the double-S {reference} s",
         traj.duration_s
     );
     check_sampling(&traj, options.period_s);
@@ -712,8 +697,9 @@ fn check_far_jerk_limit(h: f64, v: f64, a: f64, j: f64, within: f64) {
     let rj = finite_difference_jerk_ratio(&traj, &[j, 10.0 * j]);
     assert!(
         rv <= 1.0 + 1e-6 && ra <= 1.0 + 1e-6 && rj <= 1.0 + 1e-6,
-        "h {h} v {v} j {j}: {rv} {ra} {rj}"
+        "h {h} v {v} a {a} j {j}: {rv} {ra} {rj}"
     );
+    traj
 }
 
 #[test]
@@ -995,7 +981,7 @@ fn tcp_second_difference_accel(robot: &Robot, traj: &JointTrajectory) -> f64 {
 /// Bad bounds are input errors.
 #[test]
 fn the_tcp_bounds_hold_and_beat_the_uniform_stretch() {
-    use m2acd_planner::timing::{time_optimal_with_tcp, TcpLimit};
+    use m2acd_planner::timing::{time_optimal_with_tcp, TcpLimits};
 
     let robot = Robot::scr3();
     let limits = JointLimits::from_robot(&robot);
@@ -1012,12 +998,11 @@ fn the_tcp_bounds_hold_and_beat_the_uniform_stretch() {
             .collect();
         let free = time_optimal(&path, &limits, &options).unwrap();
         let peak = tcp_chord_speed(&robot, &free);
-        let bound = TcpLimit {
-            robot: &robot,
+        let bound = TcpLimits {
             max_speed_m_s: 0.5 * peak,
             max_accel_m_s2: f64::INFINITY,
         };
-        let slow = time_optimal_with_tcp(&path, &limits, &options, &bound).unwrap();
+        let slow = time_optimal_with_tcp(&path, &limits, &options, &robot, &bound).unwrap();
         let v = tcp_chord_speed(&robot, &slow);
         assert!(v <= 0.5 * peak * 1.01, "{v} m/s against {}", 0.5 * peak);
         let (rv, ra) = finite_difference_ratios(&slow, &limits);
@@ -1030,12 +1015,11 @@ fn the_tcp_bounds_hold_and_beat_the_uniform_stretch() {
             free.duration_s
         );
         let peak_a = tcp_second_difference_accel(&robot, &free);
-        let bound = TcpLimit {
-            robot: &robot,
+        let bound = TcpLimits {
             max_speed_m_s: f64::INFINITY,
             max_accel_m_s2: 0.4 * peak_a,
         };
-        let gentle = time_optimal_with_tcp(&path, &limits, &options, &bound).unwrap();
+        let gentle = time_optimal_with_tcp(&path, &limits, &options, &robot, &bound).unwrap();
         let acc = tcp_second_difference_accel(&robot, &gentle);
         assert!(
             acc <= 0.4 * peak_a * 1.03,
@@ -1054,12 +1038,11 @@ fn the_tcp_bounds_hold_and_beat_the_uniform_stretch() {
     }
     let path = [vec![0.0; 7], vec![0.3; 7]];
     for speed in [0.0, -1.0, f64::NAN] {
-        let bound = TcpLimit {
-            robot: &robot,
+        let bound = TcpLimits {
             max_speed_m_s: speed,
             max_accel_m_s2: 1.0,
         };
-        let e = time_optimal_with_tcp(&path, &limits, &options, &bound).unwrap_err();
+        let e = time_optimal_with_tcp(&path, &limits, &options, &robot, &bound).unwrap_err();
         assert!(matches!(e, TimingError::InvalidOption(_)), "{speed}: {e}");
     }
     let two = JointLimits {
@@ -1067,12 +1050,17 @@ fn the_tcp_bounds_hold_and_beat_the_uniform_stretch() {
         max_acceleration_rad_s2: vec![1.0; 2],
         max_jerk_rad_s3: None,
     };
-    let bound = TcpLimit {
-        robot: &robot,
+    let bound = TcpLimits {
         max_speed_m_s: 0.1,
         max_accel_m_s2: f64::INFINITY,
     };
-    let e =
-        time_optimal_with_tcp(&[vec![0.0; 2], vec![1.0; 2]], &two, &options, &bound).unwrap_err();
+    let e = time_optimal_with_tcp(
+        &[vec![0.0; 2], vec![1.0; 2]],
+        &two,
+        &options,
+        &robot,
+        &bound,
+    )
+    .unwrap_err();
     assert!(matches!(e, TimingError::InvalidOption(_)), "{e}");
 }

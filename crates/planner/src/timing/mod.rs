@@ -93,7 +93,7 @@ mod spline;
 
 use copp::robot::Robot as CoppRobot;
 use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Matrix6xX};
 
 use spline::CubicSpline;
 
@@ -388,18 +388,50 @@ pub fn time_optimal(
     time_optimal_within(path, limits, options, None)
 }
 
-/// Bounds on the speed and the acceleration of the robot's TCP, `‖J_v(q) q̇‖ ≤
-/// max_speed_m_s` and `‖p̈‖ ≤ max_accel_m_s2` (`J_v` the linear rows of
+/// Bounds on the speed and the acceleration of a robot's TCP, `‖J_v(q) q̇‖ ≤ max_speed_m_s`
+/// and `‖p̈‖ ≤ max_accel_m_s2` (`J_v` the linear rows of
 /// [`m2acd_kinematics::Robot::jacobian`], the TCP `p` in the base frame), for
-/// [`time_optimal_with_tcp`].
-#[derive(Debug, Clone, Copy)]
-pub struct TcpLimit<'a> {
-    /// The robot whose joints the path moves (its dof is the limits').
-    pub robot: &'a m2acd_kinematics::Robot,
+/// [`time_optimal_with_tcp`] and `m2acd_planner::auto`'s joint-timed trajectories.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TcpLimits {
     /// Largest TCP speed, m/s (> 0; `f64::INFINITY`: none).
     pub max_speed_m_s: f64,
     /// Largest TCP acceleration, m/s² (> 0; `f64::INFINITY`: none).
     pub max_accel_m_s2: f64,
+}
+
+impl TcpLimits {
+    /// `Err` naming the limit that is not `> 0` (NaN included).
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("max_speed_m_s", self.max_speed_m_s),
+            ("max_accel_m_s2", self.max_accel_m_s2),
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(format!("the TCP limit {name} must be > 0, got {v}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `(J(q), dJ/dt)` along `dir`, the second by the central difference
+/// `(J(q + h dir) − J(q − h dir)) / 2h`; `plus` and `minus` are the caller's buffers (dof).
+pub(crate) fn jacobian_and_rate(
+    robot: &m2acd_kinematics::Robot,
+    q: &[f64],
+    dir: &[f64],
+    h: f64,
+    plus: &mut [f64],
+    minus: &mut [f64],
+) -> Result<(Matrix6xX<f64>, Matrix6xX<f64>), m2acd_kinematics::KinematicsError> {
+    for j in 0..q.len() {
+        plus[j] = q[j] + h * dir[j];
+        minus[j] = q[j] - h * dir[j];
+    }
+    let jac = robot.jacobian(q)?;
+    let rate = (robot.jacobian(plus)? - robot.jacobian(minus)?) / (2.0 * h);
+    Ok((jac, rate))
 }
 
 /// Sides of the polygon that stands for the TCP acceleration's disc in [`time_optimal_with_tcp`]
@@ -429,26 +461,18 @@ pub fn time_optimal_with_tcp(
     path: &[Vec<f64>],
     limits: &JointLimits,
     options: &TimingOptions,
-    tcp: &TcpLimit<'_>,
+    robot: &m2acd_kinematics::Robot,
+    tcp: &TcpLimits,
 ) -> Result<JointTrajectory, TimingError> {
-    for (what, v) in [
-        ("speed", tcp.max_speed_m_s),
-        ("acceleration", tcp.max_accel_m_s2),
-    ] {
-        if v.is_nan() || v <= 0.0 {
-            return Err(TimingError::InvalidOption(format!(
-                "max TCP {what} {v} is not positive"
-            )));
-        }
-    }
-    if tcp.robot.dof() != limits.dof() {
+    tcp.validate().map_err(TimingError::InvalidOption)?;
+    if robot.dof() != limits.dof() {
         return Err(TimingError::InvalidOption(format!(
             "the robot has {} joints, the limits are for {}",
-            tcp.robot.dof(),
+            robot.dof(),
             limits.dof()
         )));
     }
-    time_optimal_within(path, limits, options, Some(tcp))
+    time_optimal_within(path, limits, options, Some((robot, tcp)))
 }
 
 /// [`time_optimal`], with the TCP bounds of [`time_optimal_with_tcp`] if any.
@@ -456,7 +480,7 @@ fn time_optimal_within(
     path: &[Vec<f64>],
     limits: &JointLimits,
     options: &TimingOptions,
-    tcp: Option<&TcpLimit<'_>>,
+    tcp: Option<(&m2acd_kinematics::Robot, &TcpLimits)>,
 ) -> Result<JointTrajectory, TimingError> {
     validate(path, limits, options)?;
     let dof = limits.dof();
@@ -575,13 +599,13 @@ fn time_optimal_within(
     // The station limits of the last round (the original ones at first, with the TCP speed
     // bound if any).
     let mut v_station = DMatrix::from_fn(dof, n_grid, |j, _| v_max[j]);
-    if let Some(tcp) = tcp {
+    if let Some((robot, tcp)) = tcp {
         if tcp.max_speed_m_s.is_finite() {
-            tcp_speed_station_bounds(tcp, &q_g, &d1_g, &mut v_station)?;
+            tcp_speed_station_bounds(robot, tcp, &q_g, &d1_g, &mut v_station)?;
             problem.tighten(&v_station, &[])?;
         }
         if tcp.max_accel_m_s2.is_finite() {
-            problem.add_tcp_accel_rows(tcp, &q_g, &d1_g, &d2_g)?;
+            problem.add_tcp_accel_rows(robot, tcp, &q_g, &d1_g, &d2_g)?;
         }
     }
     let mut a_station = DMatrix::from_fn(dof, n_grid, |j, _| a_max[j]);
@@ -1158,7 +1182,8 @@ impl Topp2 {
     /// [`time_optimal_with_tcp`]).
     fn add_tcp_accel_rows(
         &mut self,
-        tcp: &TcpLimit<'_>,
+        robot: &m2acd_kinematics::Robot,
+        tcp: &TcpLimits,
         q_g: &DMatrix<f64>,
         d1_g: &DMatrix<f64>,
         d2_g: &DMatrix<f64>,
@@ -1178,14 +1203,9 @@ impl Topp2 {
         let (mut plus, mut minus) = (vec![0.0; dof], vec![0.0; dof]);
         for i in 0..n {
             let q: Vec<f64> = q_g.column(i).iter().copied().collect();
-            for j in 0..dof {
-                plus[j] = q[j] + H * d1_g[(j, i)];
-                minus[j] = q[j] - H * d1_g[(j, i)];
-            }
-            let jac = tcp.robot.jacobian(&q).map_err(kin)?;
-            let dj = (tcp.robot.jacobian(&plus).map_err(kin)?
-                - tcp.robot.jacobian(&minus).map_err(kin)?)
-                / (2.0 * H);
+            let dir: Vec<f64> = d1_g.column(i).iter().copied().collect();
+            let (jac, dj) =
+                jacobian_and_rate(robot, &q, &dir, H, &mut plus, &mut minus).map_err(kin)?;
             let jv = jac.fixed_rows::<3>(0);
             let b: nalgebra::Vector3<f64> = jv * d1_g.column(i);
             let a: nalgebra::Vector3<f64> =
@@ -1273,7 +1293,8 @@ impl Topp2 {
 /// `|q'_j| ṡ ≤ v` gives `ṡ ≤ v / |q'_j|`, so `v = v_tcp |q'_j| / ‖J_v q'‖` puts that bound on
 /// `ṡ`; joints with `q'_j = 0` keep theirs.
 fn tcp_speed_station_bounds(
-    tcp: &TcpLimit<'_>,
+    robot: &m2acd_kinematics::Robot,
+    tcp: &TcpLimits,
     q_g: &DMatrix<f64>,
     d1_g: &DMatrix<f64>,
     v_station: &mut DMatrix<f64>,
@@ -1281,8 +1302,7 @@ fn tcp_speed_station_bounds(
     let dof = q_g.nrows();
     for i in 0..q_g.ncols() {
         let q: Vec<f64> = q_g.column(i).iter().copied().collect();
-        let jac = tcp
-            .robot
+        let jac = robot
             .jacobian(&q)
             .map_err(|e| TimingError::InvalidOption(format!("TCP speed bound: {e}")))?;
         let v = jac.fixed_rows::<3>(0) * d1_g.column(i);
