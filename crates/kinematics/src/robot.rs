@@ -91,10 +91,113 @@ enum AxisRotation {
 #[derive(Debug, Clone)]
 struct MatrixJoint {
     /// Origin rotation; `None` when it is exactly the identity.
-    rot: Option<[f64; 9]>,
-    trans: [f64; 3],
+    rot: Option<FixedRotation>,
+    /// Origin translation, parent frame, m.
+    trans: FixedTranslation,
     /// `(index into q, kind, rotation, unit axis)` for a movable joint.
     movable: Option<(usize, JointKind, AxisRotation, [f64; 3])>,
+}
+
+/// A joint origin's rotation `M` in [`MatrixJoint`]: `R ← R·M` for the frame `R` above it.
+/// The sparse forms skip only products with entries that are exactly 0 or 1, so every form
+/// gives the full product's value bit for bit.
+#[derive(Debug, Clone, Copy)]
+enum FixedRotation {
+    /// About coordinate axis `axis` (its row and column of `M` exactly those of the identity,
+    /// as URDF `rpy` values with two zeros give): only the other two columns of `R` change,
+    /// `a < b` being their indices and `m = [M_aa, M_ba, M_ab, M_bb]`.
+    Axis { a: usize, b: usize, m: [f64; 4] },
+    /// Any other rotation, rows first.
+    General([f64; 9]),
+}
+
+/// A joint origin's translation `o` in [`MatrixJoint`]: `t ← t + R·o`.
+#[derive(Debug, Clone, Copy)]
+enum FixedTranslation {
+    /// Along one coordinate axis only (most URDF origins; `value` 0 for none):
+    /// `t ← t + o_k · (column k of R)`.
+    Axis {
+        index: usize,
+        value: f64,
+    },
+    General([f64; 3]),
+}
+
+impl FixedRotation {
+    fn new(m: &Matrix3<f64>) -> Self {
+        let is_axis = |k: usize| {
+            (0..3).all(|i| m[(k, i)] == m[(i, k)] && m[(k, i)] == f64::from(u8::from(i == k)))
+        };
+        match (0..3).find(|&k| is_axis(k)) {
+            Some(k) => {
+                let (a, b) = match k {
+                    0 => (1, 2),
+                    1 => (0, 2),
+                    _ => (0, 1),
+                };
+                Self::Axis {
+                    a,
+                    b,
+                    m: [m[(a, a)], m[(b, a)], m[(a, b)], m[(b, b)]],
+                }
+            }
+            None => Self::General(std::array::from_fn(|k| m[(k / 3, k % 3)])),
+        }
+    }
+
+    /// `R·M` (rows first), in the full product's order of summation.
+    #[inline(always)]
+    fn apply(&self, r: &mut [f64; 9]) {
+        match *self {
+            Self::Axis { a, b, m } => {
+                for row in 0..3 {
+                    let (ra, rb) = (r[3 * row + a], r[3 * row + b]);
+                    r[3 * row + a] = ra * m[0] + rb * m[1];
+                    r[3 * row + b] = ra * m[2] + rb * m[3];
+                }
+            }
+            Self::General(m) => {
+                *r = std::array::from_fn(|k| {
+                    let (i, j) = (k / 3, k % 3);
+                    r[3 * i] * m[j] + r[3 * i + 1] * m[3 + j] + r[3 * i + 2] * m[6 + j]
+                });
+            }
+        }
+    }
+}
+
+impl FixedTranslation {
+    fn new(t: &Vector3<f64>) -> Self {
+        let nonzero: Vec<usize> = (0..3).filter(|&k| t[k] != 0.0).collect();
+        match nonzero.as_slice() {
+            [] => Self::Axis {
+                index: 0,
+                value: 0.0,
+            },
+            [k] => Self::Axis {
+                index: *k,
+                value: t[*k],
+            },
+            _ => Self::General([t.x, t.y, t.z]),
+        }
+    }
+
+    /// `t + R·o`.
+    #[inline(always)]
+    fn apply(&self, r: &[f64; 9], t: &mut [f64; 3]) {
+        match *self {
+            Self::Axis { index, value } => {
+                for (i, ti) in t.iter_mut().enumerate() {
+                    *ti += r[3 * i + index] * value;
+                }
+            }
+            Self::General(o) => {
+                for (i, ti) in t.iter_mut().enumerate() {
+                    *ti += r[3 * i] * o[0] + r[3 * i + 1] * o[1] + r[3 * i + 2] * o[2];
+                }
+            }
+        }
+    }
 }
 
 /// A serial kinematic chain (base link → tip link) loaded from URDF. See the module docs for the
@@ -320,11 +423,9 @@ impl Robot {
             .iter()
             .map(|cj| {
                 let rot = cj.origin.rotation.to_rotation_matrix().into_inner();
-                let rows = |m: &Matrix3<f64>| std::array::from_fn(|k| m[(k / 3, k % 3)]);
-                let t = cj.origin.translation.vector;
                 MatrixJoint {
-                    rot: (rot != Matrix3::identity()).then(|| rows(&rot)),
-                    trans: [t.x, t.y, t.z],
+                    rot: (rot != Matrix3::identity()).then(|| FixedRotation::new(&rot)),
+                    trans: FixedTranslation::new(&cj.origin.translation.vector),
                     movable: cj.movable.map(|i| {
                         let seg = &robot.segments[i];
                         let a = seg.axis.into_inner();
@@ -524,15 +625,9 @@ impl Robot {
         let mut t = [0.0; 3];
         frames[0] = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
         for (mj, fk) in self.matrix_chain.iter().zip(&mut frames[1..]) {
-            let o = &mj.trans;
-            for (i, ti) in t.iter_mut().enumerate() {
-                *ti += r[3 * i] * o[0] + r[3 * i + 1] * o[1] + r[3 * i + 2] * o[2];
-            }
+            mj.trans.apply(&r, &mut t);
             if let Some(m) = &mj.rot {
-                r = std::array::from_fn(|k| {
-                    let (i, j) = (k / 3, k % 3);
-                    r[3 * i] * m[j] + r[3 * i + 1] * m[3 + j] + r[3 * i + 2] * m[6 + j]
-                });
+                m.apply(&mut r);
             }
             if let Some((i, kind, axis, a)) = &mj.movable {
                 let qi = q[*i];
@@ -687,4 +782,82 @@ fn pose_to_isometry(pose: &urdf_rs::Pose, joint: &str) -> Result<Isometry3<f64>,
         Translation3::new(x, y, z),
         UnitQuaternion::from_euler_angles(r, p, yaw),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sparse forms of a joint origin give the full product bit for bit: quarter turns
+    /// and other angles about each axis, rotations with no coordinate axis, translations
+    /// along one axis or several, applied to frames `R` of random rotations.
+    #[test]
+    fn sparse_origin_forms_match_the_full_product_bit_for_bit() {
+        let angles = [
+            std::f64::consts::FRAC_PI_2,
+            -std::f64::consts::FRAC_PI_2,
+            1.57079632679,
+            std::f64::consts::PI,
+            0.3,
+            -2.2,
+        ];
+        let mut rotations = Vec::new();
+        for &a in &angles {
+            rotations.push(UnitQuaternion::from_euler_angles(a, 0.0, 0.0));
+            rotations.push(UnitQuaternion::from_euler_angles(0.0, a, 0.0));
+            rotations.push(UnitQuaternion::from_euler_angles(0.0, 0.0, a));
+            rotations.push(UnitQuaternion::from_euler_angles(a, 0.4, -0.7));
+        }
+        let frames: Vec<[f64; 9]> = [(0.1, 0.2, 0.3), (-1.0, 2.5, 0.7), (3.0, -0.4, -2.9)]
+            .iter()
+            .map(|&(r, p, y)| {
+                let m = UnitQuaternion::from_euler_angles(r, p, y).to_rotation_matrix();
+                std::array::from_fn(|k| m[(k / 3, k % 3)])
+            })
+            .collect();
+        let mut axis_forms = [0; 4];
+        for (i, q) in rotations.iter().enumerate() {
+            let m = q.to_rotation_matrix().into_inner();
+            let full: [f64; 9] = std::array::from_fn(|k| m[(k / 3, k % 3)]);
+            let form = FixedRotation::new(&m);
+            axis_forms[i % 4] += usize::from(matches!(form, FixedRotation::Axis { .. }));
+            for r in &frames {
+                let mut sparse = *r;
+                form.apply(&mut sparse);
+                let mut reference = *r;
+                FixedRotation::General(full).apply(&mut reference);
+                assert_eq!(sparse.map(f64::to_bits), reference.map(f64::to_bits), "{q:?}");
+            }
+        }
+        // A rotation about one axis takes the sparse form where its matrix from the quaternion
+        // has exact zeros and a one (most angles); rotations about no coordinate axis never.
+        assert!(axis_forms[..3].iter().all(|&n| n >= angles.len() - 1), "{axis_forms:?}");
+        assert_eq!(axis_forms[3], 0);
+        // The Panda's origin rotations (quarter turns of roll) all take the sparse form (the
+        // SCR3's origins have no rotation).
+        for robot in [Robot::panda()] {
+            let sparse = robot
+                .matrix_chain
+                .iter()
+                .filter(|mj| matches!(mj.rot, Some(FixedRotation::Axis { .. })))
+                .count();
+            let rotated = robot.matrix_chain.iter().filter(|mj| mj.rot.is_some()).count();
+            assert!(rotated > 0 && sparse == rotated, "{}: {sparse} of {rotated}", robot.name());
+        }
+        for o in [
+            Vector3::new(0.0, -0.316, 0.0),
+            Vector3::new(0.0825, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.333),
+            Vector3::zeros(),
+            Vector3::new(-0.0825, 0.384, 0.0),
+        ] {
+            let form = FixedTranslation::new(&o);
+            for r in &frames {
+                let (mut t, mut reference) = ([0.5, -0.25, 1.0], [0.5, -0.25, 1.0]);
+                form.apply(r, &mut t);
+                FixedTranslation::General([o.x, o.y, o.z]).apply(r, &mut reference);
+                assert_eq!(t.map(f64::to_bits), reference.map(f64::to_bits), "{o:?}");
+            }
+        }
+    }
 }
