@@ -796,6 +796,8 @@ mod tests {
         let angles = [
             std::f64::consts::FRAC_PI_2,
             -std::f64::consts::FRAC_PI_2,
+            // The spherized Panda's URDF writes the quarter turn with 11 digits.
+            #[allow(clippy::approx_constant)]
             1.57079632679,
             std::f64::consts::PI,
             0.3,
@@ -826,23 +828,39 @@ mod tests {
                 form.apply(&mut sparse);
                 let mut reference = *r;
                 FixedRotation::General(full).apply(&mut reference);
-                assert_eq!(sparse.map(f64::to_bits), reference.map(f64::to_bits), "{q:?}");
+                assert_eq!(
+                    sparse.map(f64::to_bits),
+                    reference.map(f64::to_bits),
+                    "{q:?}"
+                );
             }
         }
         // A rotation about one axis takes the sparse form where its matrix from the quaternion
         // has exact zeros and a one (most angles); rotations about no coordinate axis never.
-        assert!(axis_forms[..3].iter().all(|&n| n >= angles.len() - 1), "{axis_forms:?}");
+        assert!(
+            axis_forms[..3].iter().all(|&n| n >= angles.len() - 1),
+            "{axis_forms:?}"
+        );
         assert_eq!(axis_forms[3], 0);
         // The Panda's origin rotations (quarter turns of roll) all take the sparse form (the
         // SCR3's origins have no rotation).
-        for robot in [Robot::panda()] {
+        {
+            let robot = Robot::panda();
             let sparse = robot
                 .matrix_chain
                 .iter()
                 .filter(|mj| matches!(mj.rot, Some(FixedRotation::Axis { .. })))
                 .count();
-            let rotated = robot.matrix_chain.iter().filter(|mj| mj.rot.is_some()).count();
-            assert!(rotated > 0 && sparse == rotated, "{}: {sparse} of {rotated}", robot.name());
+            let rotated = robot
+                .matrix_chain
+                .iter()
+                .filter(|mj| mj.rot.is_some())
+                .count();
+            assert!(
+                rotated > 0 && sparse == rotated,
+                "{}: {sparse} of {rotated}",
+                robot.name()
+            );
         }
         for o in [
             Vector3::new(0.0, -0.316, 0.0),
