@@ -243,6 +243,10 @@ fn motion_plan_limits_the_tcp_when_asked() {
         let args = panda_args("bookshelf_small", 1, &bad, &[flag, value]);
         assert_fails(&args, 2, "must be finite and > 0", &bad);
     }
+    for flag in ["--max-tcp-speed", "--max-tcp-accel"] {
+        let args = panda_args("bookshelf_small", 1, &bad, &[flag, "1e-9"]);
+        assert_fails(&args, 2, "more than 1000000 samples", &bad);
+    }
 }
 
 #[test]

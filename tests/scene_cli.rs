@@ -513,4 +513,14 @@ fn plan_scene_max_speed_bounds_the_joint_timed_trajectory_too() {
         assert!(err.contains("speed"), "{bad}: {err}");
         assert!(!dir.join(&out).exists(), "{bad}");
     }
+    // Limits so small that the trajectory would have more than 10⁶ samples are refused before
+    // they are made (10⁻⁹ m/s took tens of gigabytes).
+    for (flag, tiny) in [("--max-speed", "1e-9"), ("--max-accel", "1e-9")] {
+        let out = format!("tiny{flag}");
+        let o = plan(&[flag, tiny], &out);
+        assert_eq!(o.status.code(), Some(2), "{flag} {tiny}: {o:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("more than 1000000 samples"), "{flag}: {err}");
+        assert!(!dir.join(&out).exists(), "{flag}");
+    }
 }

@@ -370,6 +370,19 @@ pub fn check_sample_count(
     Ok(())
 }
 
+/// Refuses a timed duration of more than [`MAX_SAMPLES`] samples of `period_s` before they
+/// are made: the joint travel of [`check_sample_count`] does not bound it where TCP limits
+/// slow the motion (a TCP speed of 10⁻⁹ m/s took tens of gigabytes).
+fn check_duration(duration_s: f64, period_s: f64) -> Result<(), TimingError> {
+    if duration_s / period_s > MAX_SAMPLES as f64 {
+        return Err(TimingError::InvalidOption(format!(
+            "the trajectory would take {duration_s:.3e} s, more than {MAX_SAMPLES} samples of \
+             {period_s} s: raise the limits"
+        )));
+    }
+    Ok(())
+}
+
 /// The time-optimal trajectory along the spline through `path` (waypoints, rad) from rest to
 /// rest under `limits`, sampled every `options.period_s`. See the [module docs](self) for the
 /// path, the discretisation and the guarantees.
@@ -715,6 +728,7 @@ fn time_optimal_within(
     }
     let stretch = ratio.max(1.0);
     let duration = solver_duration * stretch;
+    check_duration(duration, options.period_s)?;
 
     // 6. Samples every period (in the stretched clock) and the exact end.
     let mut times: Vec<f64> = Vec::new();
@@ -844,6 +858,7 @@ fn jerk_limited_samples(
     }
     let stretch = ratio.max(1.0);
     let duration = solver_duration * stretch;
+    check_duration(duration, options.period_s)?;
     // t = 0 always, the later multiples of the period before the end, then the end.
     let mut times: Vec<f64> = vec![0.0];
     let mut k = 1usize;
