@@ -473,9 +473,10 @@ fn largest_tcp_chord_speed(file: &std::path::Path) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// `plan --scene … --max-speed V` bounds RRT-Connect's joint-timed trajectory too (it is
-/// timed under the joint limits otherwise, and its TCP then runs faster than `V`), measured on
-/// the written TCP positions; a bad limit is exit 2 with no file.
+/// `plan --scene …` bounds RRT-Connect's joint-timed trajectory by the TCP limits too, the
+/// default 0.25 m/s or a given `--max-speed V` (timed under the joint limits alone, its TCP
+/// runs at more than 0.3 m/s here: `bench_scenes` without `--tcp-max-speed`), measured on the
+/// written TCP positions; a bad limit is exit 2 with no file.
 #[test]
 fn plan_scene_max_speed_bounds_the_joint_timed_trajectory_too() {
     let dir = scratch("max-speed");
@@ -503,7 +504,8 @@ fn plan_scene_max_speed_bounds_the_joint_timed_trajectory_too() {
         largest_tcp_chord_speed(&dir.join("free").join("tcp_smoothed.csv")),
         largest_tcp_chord_speed(&dir.join("limited").join("tcp_smoothed.csv")),
     );
-    assert!(vf > 0.3, "{vf} m/s without the limit");
+    assert!(vf <= 0.25 * (1.0 + 1e-3), "{vf} m/s over the default 0.25");
+    assert!(vf > 0.2, "{vf} m/s: the default limit should bind");
     assert!(vl <= 0.15 * (1.0 + 1e-3), "{vl} m/s over 0.15");
     for bad in ["0", "-0.1", "nan"] {
         let out = format!("bad{bad}");

@@ -62,10 +62,10 @@ pub struct OutputArgs {
     /// Tolerance of `--smooth approximate`, m.
     #[arg(long, default_value_t = 0.002)]
     pub tolerance: f64,
-    /// TCP speed limit of the output trajectory, m/s. Default 0.25 for the policy's
-    /// TCP-timed path; for `plan`, a given limit also bounds the joint-timed trajectories
-    /// (RRT-Connect's, the policy's under `--policy-timing joint|simplified`), which are
-    /// otherwise limited by the joint limits only.
+    /// TCP speed limit of the output trajectory, m/s (default 0.25). For `plan` it bounds
+    /// every trajectory written: the policy's TCP-timed path and the joint-timed ones
+    /// (RRT-Connect's, the direct motion's, the policy's under `--policy-timing
+    /// joint|simplified`), which are also within the joint limits.
     #[arg(long, allow_hyphen_values = true)]
     pub max_speed: Option<f64>,
     /// TCP acceleration limit of the output trajectory, m/s² (default 1.0; as `--max-speed`).
@@ -403,9 +403,13 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
     options.motion.budget.time_limit_s = args.time_limit;
     options.policy_attempts = args.policy_attempts;
     options.policy_timing = policy_timing;
+    // One pair of TCP limits for every trajectory `plan` writes: the policy's TCP-timed one and
+    // the joint-timed ones (RRT-Connect's, the direct motion's, the policy's under
+    // `--policy-timing joint|simplified`), the defaults included.
+    let tcp = args.output.limits();
     options.joint_timed_tcp_limits = super::tcp_limits_of(
-        ("--max-speed", args.output.max_speed),
-        ("--max-accel", args.output.max_accel),
+        ("--max-speed", Some(tcp.tcp_max_speed_m_s)),
+        ("--max-accel", Some(tcp.tcp_max_accel_m_s2)),
     )?;
     if let Some(text) = &args.max_jerk {
         if policy_timing == PolicyTiming::Tcp && planner != PlannerChoice::RrtConnect {
