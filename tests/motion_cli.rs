@@ -264,14 +264,15 @@ fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
     let i = args.iter().position(|a| a == "--scene").unwrap();
     args[i + 1] = bad_scene.display().to_string();
     assert_fails(&args, 2, "dimensions", &out);
-    // Joint values out of limits, naming the joint.
+    // Joint values out of limits, naming the joint (a first value that is negative is a
+    // value, not a flag).
     let args = panda_args(
         "box",
         1,
         &out,
         &[
             "--start",
-            "5,0,0,-1.5,0,1.5,0",
+            "-5,0,0,-1.5,0,1.5,0",
             "--goal",
             "0,0,0,-1.5,0,1.5,0",
         ],
@@ -282,7 +283,7 @@ fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
         "box",
         1,
         &out,
-        &["--start", "0,0,0", "--goal", "0,0,0,-1.5,0,1.5,0"],
+        &["--start", "0,0,0", "--goal", "-0.1,0,0,-1.5,0,1.5,0,0"],
     );
     assert_fails(&args, 2, "3 joint values", &out);
     // A start in collision names the link and the obstacle: a ball around the upper arm.

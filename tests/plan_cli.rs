@@ -300,11 +300,32 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
         &out,
         "start pose is unreachable",
     );
-    // Not a number.
-    let bad = run(&[
-        "plan", "--start", "0.5", "abc", "0.4", "--target", "0.6", "0", "0.1",
-    ]);
-    assert_eq!(bad.status.code(), Some(2));
+    // Usage errors are one line too (clap's first, without its usage block): not a number,
+    // too few values, a flag taken for a value, a negative count.
+    let (paper_start, paper_target) = (PAPER_START.to_vec(), PAPER_TARGET.to_vec());
+    for (args, needle) in [
+        (
+            vec!["--start", "0.5", "abc", "0.4", "--target", "0.6", "0", "0.1"],
+            "invalid value 'abc'",
+        ),
+        (
+            vec!["--start", "0.5", "0.1", "--target", "0.6", "0", "0.1"],
+            "3 values required for '--start",
+        ),
+        (vec!["--max-speed", "--json"], "a value is required for '--max-speed"),
+        (vec!["--keypoints", "-3"], "invalid value '-3' for '--keypoints"),
+        (vec!["--frobnicate"], "unexpected argument '--frobnicate'"),
+    ] {
+        let mut full = vec!["plan", "--out", o];
+        if !args.contains(&"--start") {
+            full.push("--start");
+            full.extend(&paper_start);
+            full.push("--target");
+            full.extend(&paper_target);
+        }
+        full.extend(args);
+        assert_clean_failure(&full, &out, needle);
+    }
     // Missing and corrupt policies.
     let mut args = plan_args(&PAPER_START, &PAPER_TARGET, o);
     let missing = dir.join("no-such-policy");

@@ -41,10 +41,10 @@ pub struct IkArgs {
     #[arg(long)]
     pub position_only: bool,
     /// Position tolerance, m.
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-9)]
     pub tolerance_m: f64,
     /// Rotation tolerance, rad.
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1e-9)]
     pub tolerance_rad: f64,
 }
 

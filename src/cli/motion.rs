@@ -37,7 +37,7 @@ pub struct MotionRobotArgs {
     #[arg(long)]
     pub srdf: Option<PathBuf>,
     /// Safety margin around the robot's collision shapes, m.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub padding: f64,
 }
 
@@ -92,24 +92,24 @@ pub struct MotionPlanArgs {
     #[arg(long)]
     pub scene: PathBuf,
     /// Start configuration `q1,..,qn`, rad.
-    #[arg(long, conflicts_with = "request")]
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "request")]
     pub start: Option<String>,
     /// MoveIt MotionPlanRequest YAML: its start state (and its joint goal, unless `--goal` or
     /// `--goal-pose` is given).
     #[arg(long)]
     pub request: Option<PathBuf>,
     /// Goal configuration `q1,..,qn`, rad.
-    #[arg(long, conflicts_with = "goal_pose")]
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "goal_pose")]
     pub goal: Option<String>,
     /// Goal pose of the tip in the `base` frame: `x,y,z` (m; orientation free) or
     /// `x,y,z,roll,pitch,yaw` (rad, URDF convention).
     #[arg(long, allow_hyphen_values = true)]
     pub goal_pose: Option<String>,
     /// Seed of the planner's random streams.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     pub seed: u64,
     /// Search time limit, s.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub time_limit: f64,
     /// Limit the joint jerk too, rad/s³: one value for every joint or one per joint
     /// (`J1,..,Jn`). The timing then solves a conic programme (TOPP3, tens to hundreds of ms)
@@ -118,10 +118,10 @@ pub struct MotionPlanArgs {
     pub max_jerk: Option<String>,
     /// Limit the tip's (TCP's) speed too, m/s: inside the time-optimal programme, and held at
     /// every output sample (default: the joint limits only).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_tcp_speed: Option<f64>,
     /// Limit the tip's (TCP's) acceleration too, m/s² (as `--max-tcp-speed`).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_tcp_accel: Option<f64>,
     /// Output directory (`joint_path.csv`: the waypoints, rad; `joint_trajectory.csv`: the
     /// time-optimal trajectory under the joint limits, `time_s`, q (rad), qd (rad/s), every
@@ -352,34 +352,34 @@ pub struct BenchMbmArgs {
     #[command(flatten)]
     pub robot: MotionRobotArgs,
     /// Search time limit per problem, s.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub time_limit: f64,
     /// Seed of the planner's random streams (the same for every problem).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     pub seed: u64,
     /// Longest RRT-Connect extension, rad.
-    #[arg(long, default_value_t = m2acd_planner::motion::RrtConnect::default().range_rad)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = m2acd_planner::motion::RrtConnect::default().range_rad)]
     pub range: f64,
     /// Certify every tree edge as it is added, instead of only the edges of candidate paths
     /// (RRT-Connect without lazy edges; for comparison)
     #[arg(long)]
     pub eager_edges: bool,
     /// Base of RRT-Connect's Luby restarts, iterations (0: never restart).
-    #[arg(long, default_value_t = m2acd_planner::motion::RrtConnect::default().restart_iterations)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = m2acd_planner::motion::RrtConnect::default().restart_iterations)]
     pub restart_iterations: u64,
     /// RRT-Connect's dynamic-domain radius after a node's first failed extension, rad
     /// (0: no dynamic domain, plain uniform sampling; the smallest radius is 1 rad or this,
     /// whichever is less).
-    #[arg(long, default_value_t = m2acd_planner::motion::rrt_connect::DynamicDomain::default().radius_rad)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = m2acd_planner::motion::rrt_connect::DynamicDomain::default().radius_rad)]
     pub domain_radius: f64,
     /// Let RRT-Connect's trees strictly take turns instead of growing the smaller one.
     #[arg(long)]
     pub no_balance: bool,
     /// The least a random shortcut must shorten the path by, rad (0: any shortening).
-    #[arg(long, default_value_t = MotionOptions::default().shortcut_min_gain_rad)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = MotionOptions::default().shortcut_min_gain_rad)]
     pub shortcut_min_gain: f64,
     /// Joint step of the independent re-check of every returned path, rad (at least 0.0001).
-    #[arg(long, default_value_t = 0.005)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.005)]
     pub recheck_step: f64,
     /// Output directory: `FAMILY/NNNN/joint_path.csv` per solved problem.
     #[arg(long)]

@@ -57,19 +57,19 @@ pub struct OutputArgs {
     #[arg(long, value_enum, default_value = "keypoints")]
     pub smooth: SmoothArg,
     /// Number of key points for `--smooth keypoints`.
-    #[arg(long, default_value_t = 11)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 11)]
     pub keypoints: usize,
     /// Tolerance of `--smooth approximate`, m.
-    #[arg(long, default_value_t = 0.002)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.002)]
     pub tolerance: f64,
     /// TCP speed limit of the output trajectory, m/s (default 0.25). For `plan` it bounds
     /// every trajectory written: the policy's TCP-timed path and the joint-timed ones
     /// (RRT-Connect's, the direct motion's, the policy's under `--policy-timing
     /// joint|simplified`), which are also within the joint limits.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_speed: Option<f64>,
     /// TCP acceleration limit of the output trajectory, m/s² (default 1.0; as `--max-speed`).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_accel: Option<f64>,
     /// Output directory of the trajectory files.
     #[arg(long, default_value = "m2acd-out")]
@@ -93,14 +93,14 @@ pub struct OutputArgs {
 pub struct PlanArgs {
     /// Start TCP position X Y Z, m, base frame (required unless the `--scene` file has a
     /// `problem.start_m`, as `m2acd scene generate` writes).
-    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true)]
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_negative_numbers = true)]
     pub start: Option<Vec<f64>>,
     /// Target TCP position X Y Z, m, base frame (required unless the `--scene` file has a
     /// `problem.target_m`).
-    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_hyphen_values = true)]
+    #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_negative_numbers = true)]
     pub target: Option<Vec<f64>>,
     /// Start tool orientation roll pitch yaw, rad (default: suction cup pointing down).
-    #[arg(long, num_args = 3, value_names = ["R", "P", "Y"], allow_hyphen_values = true)]
+    #[arg(long, num_args = 3, value_names = ["R", "P", "Y"], allow_negative_numbers = true)]
     pub start_rpy: Option<Vec<f64>>,
     /// Obstacles (our JSON or a MoveIt PlanningScene YAML), in addition to the table.
     #[arg(long)]
@@ -110,14 +110,14 @@ pub struct PlanArgs {
     #[arg(long, default_value = "auto")]
     pub planner: String,
     /// RRT-Connect's search time limit, s.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub time_limit: f64,
     /// Seed of RRT-Connect's random streams.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     pub seed: u64,
     /// Policy rollouts before its plan is given up (`policy`, `auto`): the first as the
     /// policy acts, the others with Gaussian noise on its actions (seeded by their index).
-    #[arg(long, default_value_t = SceneOptions::default().policy_attempts)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = SceneOptions::default().policy_attempts)]
     pub policy_attempts: u32,
     /// How the policy's path is smoothed and timed: `tcp` (the paper's NURBS curve under
     /// `--max-speed` and `--max-accel`), `joint` (that curve's joint path timed again
@@ -141,7 +141,7 @@ pub struct PlanArgs {
 #[derive(Debug, Clone, Args)]
 pub struct ReplayArgs {
     /// Seed of the training-distribution episode.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: u64,
     #[command(flatten)]
     pub output: OutputArgs,

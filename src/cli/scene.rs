@@ -30,7 +30,7 @@ pub struct GenerateArgs {
     family: String,
     /// The problem's seed; the same family and seed give the same problem. Seeds from
     /// 1000000000 on are the held-out test split that training never draws.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     seed: u64,
     /// Add 1000000000 to the seed: the problem of the held-out test split.
     #[arg(long)]
