@@ -526,3 +526,44 @@ fn plan_scene_max_speed_bounds_the_joint_timed_trajectory_too() {
         assert!(!dir.join(&out).exists(), "{flag}");
     }
 }
+
+/// With `--json`, a failure is one JSON object on stdout too (`success: false`, the error and
+/// the exit code), for bad input (exit 2) and for no plan within the time limit (exit 3), from
+/// `plan` and `motion-plan` alike; stdout was empty before for `plan`.
+#[test]
+fn json_failures_are_one_object_on_stdout() {
+    let dir = scratch("json-failure");
+    let file = dir.join("cage0.json");
+    generate_held_out("cage", 0, &file);
+    let f = file.to_str().unwrap();
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let cases: [(Vec<&str>, i32, &str); 3] = [
+        (
+            vec!["plan", "--scene", f, "--planner", "rrt-connect", "--time-limit", "1e-9"],
+            3,
+            "no plan",
+        ),
+        (
+            vec!["plan", "--start", "3", "0", "0.3", "--target", "0.5", "0", "0.3"],
+            2,
+            "unreachable",
+        ),
+        (
+            vec!["motion-plan", "--scene", f, "--start", "0,0,0", "--goal", "0,0,0"],
+            2,
+            "joint values",
+        ),
+    ];
+    for (mut args, code, needle) in cases {
+        args.extend(["--out", o, "--json"]);
+        let r = run(&args);
+        assert_eq!(r.status.code(), Some(code), "{args:?}: {r:?}");
+        let v: serde_json::Value = serde_json::from_slice(&r.stdout)
+            .unwrap_or_else(|e| panic!("{args:?}: stdout is not one JSON object ({e}): {r:?}"));
+        assert_eq!(v["success"], false, "{v}");
+        assert_eq!(v["exit_code"], code, "{v}");
+        assert!(v["error"].as_str().unwrap().contains(needle), "{needle}: {v}");
+        assert!(!out.exists(), "{args:?}");
+    }
+}

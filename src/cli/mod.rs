@@ -73,6 +73,23 @@ impl CliError {
     }
 }
 
+/// `result` as it is, after printing a failure as the one JSON object of `--json` when `json`
+/// is set: `{"success": false, "error": …, "exit_code": …}` on stdout, beside the line on
+/// stderr, so that a caller parsing stdout gets an object whatever happened.
+pub fn with_json_failure(json: bool, result: Result<(), CliError>) -> Result<(), CliError> {
+    if let (true, Err(e)) = (json, &result) {
+        outln!(
+            "{}",
+            serde_json::json!({
+                "success": false,
+                "error": e.to_string().replace('\n', " "),
+                "exit_code": e.exit_code(),
+            })
+        );
+    }
+    result
+}
+
 /// Which robot: `scr3`, `panda`, or a URDF file with `--base`/`--tip`.
 #[derive(Debug, Clone, Args)]
 pub struct RobotArgs {

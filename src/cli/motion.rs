@@ -201,6 +201,10 @@ fn joint_path_file(robot: &Robot, path: &[Vec<f64>]) -> CsvFile {
 
 /// Runs `m2acd motion-plan`.
 pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
+    super::with_json_failure(args.json, motion_plan_command(args))
+}
+
+fn motion_plan_command(args: &MotionPlanArgs) -> Result<(), CliError> {
     let scene = read_scene(&args.scene)?;
     let model = args.robot.model(&scene)?;
     let robot = model.robot().clone();
@@ -239,12 +243,6 @@ pub fn run_motion_plan(args: &MotionPlanArgs) -> Result<(), CliError> {
     } = match result {
         Ok(p) => p,
         Err(e) => {
-            if args.json {
-                outln!(
-                    "{}",
-                    serde_json::json!({"success": false, "error": e.to_string()})
-                );
-            }
             return Err(match e {
                 ScenePlanError::Motion(e) => motion_err(e),
                 e => CliError::ScenePlan(e),

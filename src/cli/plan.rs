@@ -358,6 +358,10 @@ fn point_or_problem(
 
 /// Runs `m2acd plan`.
 pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
+    super::with_json_failure(args.output.json, plan_command(args))
+}
+
+fn plan_command(args: &PlanArgs) -> Result<(), CliError> {
     let problem = match &args.scene {
         Some(p) if args.start.is_none() || args.target.is_none() => scene_problem(p),
         _ => None,
@@ -442,12 +446,17 @@ pub fn run_plan(args: &PlanArgs) -> Result<(), CliError> {
 
 /// Runs `m2acd replay`.
 pub fn run_replay(args: &ReplayArgs) -> Result<(), CliError> {
-    let policy = args.output.policy()?;
-    let plan = replay(
-        &policy,
-        args.seed,
-        &args.output.smoothing(),
-        &args.output.limits(),
-    )?;
-    args.output.report(&policy, &plan, None, &[])
+    super::with_json_failure(
+        args.output.json,
+        (|| {
+            let policy = args.output.policy()?;
+            let plan = replay(
+                &policy,
+                args.seed,
+                &args.output.smoothing(),
+                &args.output.limits(),
+            )?;
+            args.output.report(&policy, &plan, None, &[])
+        })(),
+    )
 }
