@@ -7,7 +7,10 @@ use m2acd::output::{write_plan, Format, McapProfile, McapRequest, SceneInfo};
 use m2acd::plan::{replay, Plan, PlanError, PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd::policy::Policy;
 use m2acd_kinematics::Robot;
-use m2acd_planner::auto::{plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions};
+use m2acd_planner::auto::{
+    plan_in_scene, PlannerChoice, PolicyTiming, SceneOptions, ScenePlanError,
+};
+use m2acd_planner::motion::MotionError;
 use m2acd_planner::timing::JointLimits;
 use m2acd_scene::{Obstacle, Scene};
 use m2acd_sim::{box_obstacles, TaskConfig};
@@ -430,7 +433,18 @@ fn plan_command(args: &PlanArgs) -> Result<(), CliError> {
             JointLimits::from_robot(robot).with_max_jerk(super::parse_max_jerk(text, robot.dof())?),
         );
     }
-    let result = plan_in_scene(&policy, &request, &scene, &options)?;
+    let result = plan_in_scene(&policy, &request, &scene, &options).map_err(|e| match e {
+        // The fallback's goal is the target with the start's tool orientation (held along
+        // every plan): say so, in the user's terms.
+        ScenePlanError::Motion(MotionError::GoalUnreachable { .. }) => {
+            CliError::Argument(format!(
+                "the target {:?} m with the start's tool orientation{} is unreachable ({e})",
+                request.target_m,
+                if args.start_rpy.is_some() { " (--start-rpy)" } else { " (tool down)" },
+            ))
+        }
+        e => CliError::ScenePlan(e),
+    })?;
     args.output.report(
         &policy,
         &result.plan,

@@ -70,10 +70,23 @@ impl Shape {
                 ))
             }
         };
+        // Sizes and heights are checked on the halves stored here and named in the scene
+        // files' terms: the full edge or length (`size_m`, `height_m`, MoveIt's dimensions).
+        let full = |half: f64, name: &str| {
+            if half.is_finite() && half > 0.0 && half <= MAX_EXTENT_M {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{name} must be finite, > 0 and <= {} m, got {}",
+                    2.0 * MAX_EXTENT_M,
+                    2.0 * half
+                ))
+            }
+        };
         match self {
             Shape::Box { half_extents_m } => {
                 for v in half_extents_m {
-                    positive(*v, "box size")?;
+                    full(*v, "box size")?;
                 }
                 Ok(())
             }
@@ -83,7 +96,7 @@ impl Shape {
                 half_height_m,
             } => {
                 positive(*radius_m, "radius")?;
-                positive(*half_height_m, "height")
+                full(*half_height_m, "height")
             }
             Shape::Capsule {
                 radius_m,
@@ -94,7 +107,9 @@ impl Shape {
                     Ok(())
                 } else {
                     Err(format!(
-                        "capsule height must be finite, >= 0 and <= {MAX_EXTENT_M} m, got {half_height_m}"
+                        "capsule height must be finite, >= 0 and <= {} m, got {}",
+                        2.0 * MAX_EXTENT_M,
+                        2.0 * half_height_m
                     ))
                 }
             }

@@ -210,6 +210,36 @@ fn malformed_json_names_the_field() {
             "{text}"
         );
     }
+    // A bad size is quoted as written (the full edge or length), not as the half the shape
+    // stores: JSON and MoveIt alike.
+    for (e, quoted) in [
+        (
+            Scene::from_json_str(
+                r#"{"obstacles": [{"type": "box", "size_m": [0.1, 0.1, -0.1], "position_m": [0,0,0]}]}"#,
+                ".",
+            )
+            .unwrap_err(),
+            "got -0.1",
+        ),
+        (
+            Scene::from_json_str(
+                r#"{"obstacles": [{"type": "cylinder", "radius_m": 0.1, "height_m": -0.4, "position_m": [0,0,0]}]}"#,
+                ".",
+            )
+            .unwrap_err(),
+            "got -0.4",
+        ),
+        (
+            Scene::from_moveit_yaml_str(
+                "world:\n  collision_objects:\n    - id: a\n      primitives:\n        - {type: cylinder, dimensions: [-0.14, 0.03]}\n      primitive_poses:\n        - position: [0, 0, 0]\n",
+                ".",
+            )
+            .unwrap_err(),
+            "got -0.14",
+        ),
+    ] {
+        assert!(e.to_string().contains(quoted), "{quoted}: {e}");
+    }
 }
 
 #[test]
