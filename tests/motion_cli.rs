@@ -278,6 +278,20 @@ fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
         ],
     );
     assert_fails(&args, 2, "panda_joint1", &out);
+    // An infinite or huge value is named as such, before any estimate of the duration (it
+    // said the trajectory would take inf s).
+    for (start, needle) in [
+        ("0,0,0,-1.5,0,1.5,inf", "`panda_joint7` is not finite"),
+        ("1e300,0,0,-1.5,0,1.5,0", "`panda_joint1` = 1e300 rad is outside its limits"),
+    ] {
+        let args = panda_args(
+            "box",
+            1,
+            &out,
+            &["--start", start, "--goal", "0,0,0,-1.5,0,1.5,0"],
+        );
+        assert_fails(&args, 2, needle, &out);
+    }
     // Wrong number of joint values.
     let args = panda_args(
         "box",

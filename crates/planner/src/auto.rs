@@ -624,8 +624,19 @@ pub fn motion_plan_timed_within(
     // Any path to a joint goal moves each joint at least from its start to its goal value,
     // so one too long to sample is bad input before the search (a continuous joint started at
     // 10⁵ rad checked its straight line for tens of seconds first).
+    // Values that are not finite or outside a joint's limits are left to the planner's own
+    // check, which names the joint.
+    let robot = model.robot();
+    let within = |q: &[f64]| {
+        q.len() == limits.dof()
+            && q.iter().enumerate().all(|(j, v)| {
+                v.is_finite()
+                    && *v >= robot.lower_limits_rad()[j]
+                    && *v <= robot.upper_limits_rad()[j]
+            })
+    };
     if let Goal::Joints(goal) = &request.goal {
-        if goal.len() == limits.dof() && request.start_rad.len() == limits.dof() {
+        if robot.dof() == limits.dof() && within(goal) && within(&request.start_rad) {
             crate::timing::check_sample_count(
                 &[request.start_rad.clone(), goal.clone()],
                 limits,

@@ -180,6 +180,16 @@ impl MotionPlan {
     }
 }
 
+/// `v` as written (`5`, `-3.2`), or in scientific notation beyond 10⁶ (a value of 1e300 is
+/// not 301 digits in a message).
+fn short_number(v: f64) -> String {
+    if v.abs() < 1e6 {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Why no path was returned. [`MotionError::is_bad_input`] separates the caller's mistakes
 /// from a search that ran out of budget.
 #[derive(Debug, thiserror::Error)]
@@ -189,7 +199,8 @@ pub enum MotionError {
     InvalidInput(String),
     /// A joint value is outside its limits.
     #[error(
-        "{what}: joint `{joint}` = {value_rad} is outside its limits [{lower_rad}, {upper_rad}]"
+        "{what}: joint `{joint}` = {v} rad is outside its limits [{lower_rad}, {upper_rad}] rad",
+        v = short_number(*.value_rad)
     )]
     OutOfLimits {
         /// `start` or `goal`.
