@@ -282,7 +282,10 @@ fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
     // said the trajectory would take inf s).
     for (start, needle) in [
         ("0,0,0,-1.5,0,1.5,inf", "`panda_joint7` is not finite"),
-        ("1e300,0,0,-1.5,0,1.5,0", "`panda_joint1` = 1e300 rad is outside its limits"),
+        (
+            "1e300,0,0,-1.5,0,1.5,0",
+            "`panda_joint1` = 1e300 rad is outside its limits",
+        ),
     ] {
         let args = panda_args(
             "box",
@@ -342,6 +345,38 @@ fn motion_plan_bad_input_is_exit_2_and_no_plan_in_time_is_exit_3() {
         ],
     );
     assert_fails(&args, 2, "nothing to plan", &out);
+    // A URDF joint whose velocity limit is 0 cannot be timed: named as the URDF's limit (it
+    // said the trajectory would take inf s).
+    let urdf = dir.join("zero-velocity.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="t"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="0" effort="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let empty = dir.join("empty.json");
+    std::fs::write(&empty, r#"{"obstacles": []}"#).unwrap();
+    let args: Vec<String> = [
+        "motion-plan",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--scene",
+        empty.to_str().unwrap(),
+        "--start",
+        "0",
+        "--goal",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    assert_fails(
+        &args,
+        2,
+        "max_velocity_rad_s[0] = 0 is not a finite positive limit",
+        &out,
+    );
     // No plan within a very short time limit: exit 3.
     let args = panda_args("cage", 1, &out, &["--time-limit", "0.000001"]);
     assert_fails(&args, 3, "no plan found", &out);

@@ -305,15 +305,23 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     let (paper_start, paper_target) = (PAPER_START.to_vec(), PAPER_TARGET.to_vec());
     for (args, needle) in [
         (
-            vec!["--start", "0.5", "abc", "0.4", "--target", "0.6", "0", "0.1"],
+            vec![
+                "--start", "0.5", "abc", "0.4", "--target", "0.6", "0", "0.1",
+            ],
             "invalid value 'abc'",
         ),
         (
             vec!["--start", "0.5", "0.1", "--target", "0.6", "0", "0.1"],
             "3 values required for '--start",
         ),
-        (vec!["--max-speed", "--json"], "a value is required for '--max-speed"),
-        (vec!["--keypoints", "-3"], "invalid value '-3' for '--keypoints"),
+        (
+            vec!["--max-speed", "--json"],
+            "a value is required for '--max-speed",
+        ),
+        (
+            vec!["--keypoints", "-3"],
+            "invalid value '-3' for '--keypoints",
+        ),
         (vec!["--frobnicate"], "unexpected argument '--frobnicate'"),
     ] {
         let mut full = vec!["plan", "--out", o];

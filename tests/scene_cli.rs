@@ -540,17 +540,35 @@ fn json_failures_are_one_object_on_stdout() {
     let o = out.to_str().unwrap();
     let cases: [(Vec<&str>, i32, &str); 3] = [
         (
-            vec!["plan", "--scene", f, "--planner", "rrt-connect", "--time-limit", "1e-9"],
+            vec![
+                "plan",
+                "--scene",
+                f,
+                "--planner",
+                "rrt-connect",
+                "--time-limit",
+                "1e-9",
+            ],
             3,
             "no plan",
         ),
         (
-            vec!["plan", "--start", "3", "0", "0.3", "--target", "0.5", "0", "0.3"],
+            vec![
+                "plan", "--start", "3", "0", "0.3", "--target", "0.5", "0", "0.3",
+            ],
             2,
             "unreachable",
         ),
         (
-            vec!["motion-plan", "--scene", f, "--start", "0,0,0", "--goal", "0,0,0"],
+            vec![
+                "motion-plan",
+                "--scene",
+                f,
+                "--start",
+                "0,0,0",
+                "--goal",
+                "0,0,0",
+            ],
             2,
             "joint values",
         ),
@@ -563,7 +581,10 @@ fn json_failures_are_one_object_on_stdout() {
             .unwrap_or_else(|e| panic!("{args:?}: stdout is not one JSON object ({e}): {r:?}"));
         assert_eq!(v["success"], false, "{v}");
         assert_eq!(v["exit_code"], code, "{v}");
-        assert!(v["error"].as_str().unwrap().contains(needle), "{needle}: {v}");
+        assert!(
+            v["error"].as_str().unwrap().contains(needle),
+            "{needle}: {v}"
+        );
         assert!(!out.exists(), "{args:?}");
     }
 }

@@ -436,13 +436,15 @@ fn plan_command(args: &PlanArgs) -> Result<(), CliError> {
     let result = plan_in_scene(&policy, &request, &scene, &options).map_err(|e| match e {
         // The fallback's goal is the target with the start's tool orientation (held along
         // every plan): say so, in the user's terms.
-        ScenePlanError::Motion(MotionError::GoalUnreachable { .. }) => {
-            CliError::Argument(format!(
-                "the target {:?} m with the start's tool orientation{} is unreachable ({e})",
-                request.target_m,
-                if args.start_rpy.is_some() { " (--start-rpy)" } else { " (tool down)" },
-            ))
-        }
+        ScenePlanError::Motion(MotionError::GoalUnreachable { .. }) => CliError::Argument(format!(
+            "the target {:?} m with the start's tool orientation{} is unreachable ({e})",
+            request.target_m,
+            if args.start_rpy.is_some() {
+                " (--start-rpy)"
+            } else {
+                " (tool down)"
+            },
+        )),
         e => CliError::ScenePlan(e),
     })?;
     args.output.report(

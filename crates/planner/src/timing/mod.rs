@@ -324,7 +324,7 @@ pub enum TimingError {
         value: f64,
     },
     /// A velocity or acceleration limit is not finite and positive.
-    #[error("{what}[{joint}] = {value} is not a finite positive limit")]
+    #[error("{what}[{joint}] = {value} is not a finite positive limit (joints counted from 0, base first{hint})", hint = if *what == "max_jerk_rad_s3" { "" } else { "; from a URDF, its `<limit velocity>`" })]
     InvalidLimit {
         /// `"max_velocity_rad_s"`, `"max_acceleration_rad_s2"` or `"max_jerk_rad_s3"`.
         what: &'static str,
@@ -355,6 +355,15 @@ pub fn check_sample_count(
     limits: &JointLimits,
     period_s: f64,
 ) -> Result<(), TimingError> {
+    for (joint, &value) in limits.max_velocity_rad_s.iter().enumerate() {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(TimingError::InvalidLimit {
+                what: "max_velocity_rad_s",
+                joint,
+                value,
+            });
+        }
+    }
     let min_duration_s = (0..limits.dof())
         .map(|j| {
             let travel: f64 = path.windows(2).map(|w| (w[1][j] - w[0][j]).abs()).sum();
