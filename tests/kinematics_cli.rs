@@ -149,9 +149,32 @@ fn bad_input_is_one_line_and_exit_code_2() {
         ],
         "cannot read",
     );
+    // A URDF file that is not there is named as such (it said --base and --tip were needed).
     assert_error(
         &["fk", "--robot", "/nonexistent.urdf", "--q", "0"],
-        "--base and --tip",
+        "cannot read --robot /nonexistent.urdf",
+    );
+    // Joint values outside their limits and chains the built-in robots do not have are
+    // errors, not answered (fk) or ignored (--tip).
+    assert_error(
+        &["fk", "--robot", "scr3", "--q", "10,0,0,0,0,0,0"],
+        "joint `joint1` = 10 is outside its limits",
+    );
+    assert_error(
+        &["fk", "--robot", "scr3", "--q", "0,0,0,0,0,0,0", "--tip", "link3"],
+        "--base/--tip choose the chain of a URDF file",
+    );
+    assert_error(
+        &[
+            "ik",
+            "--robot",
+            "scr3",
+            "--position",
+            "0.5,0,0.3",
+            "--seed",
+            "0,0,0,0,0,0,-9",
+        ],
+        "joint `joint7` = -9 is outside its limits",
     );
     assert_error(
         &["ik", "--robot", "scr3", "--position", "3,0,0.3"],

@@ -9,7 +9,8 @@ use super::{parse_list, pose_json, CliError, RobotArgs};
 pub struct FkArgs {
     #[command(flatten)]
     pub robot: RobotArgs,
-    /// Joint values, comma separated, rad (m for prismatic joints), e.g. `0,0.6,0,1.2,0,0.9,0`.
+    /// Joint values, comma separated, rad (m for prismatic joints), e.g. `0,0.6,0,1.2,0,0.9,0`;
+    /// each within its joint's limits.
     #[arg(long, allow_hyphen_values = true)]
     pub q: String,
     /// Also print every link's pose along the chain.
@@ -21,6 +22,10 @@ pub struct FkArgs {
 pub fn run(args: &FkArgs) -> Result<(), CliError> {
     let robot = args.robot.load()?;
     let q = parse_list(&args.q, "--q")?;
+    // A wrong count is the kinematics' own message (it names both counts).
+    if q.len() == robot.dof() {
+        super::check_within_limits(&robot, &q, "--q")?;
+    }
     let tcp = robot.fk(&q)?;
     let mut out = serde_json::json!({
         "robot": robot.name(),

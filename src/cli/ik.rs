@@ -57,7 +57,13 @@ pub fn run(args: &IkArgs) -> Result<(), CliError> {
         args.quaternion.as_deref(),
     )?;
     let seed = match &args.seed {
-        Some(s) => parse_list(s, "--seed")?,
+        Some(s) => {
+            let seed = parse_list(s, "--seed")?;
+            if seed.len() == robot.dof() {
+                super::check_within_limits(&robot, &seed, "--seed")?;
+            }
+            seed
+        }
         None => robot.neutral_q(),
     };
     let kind = match args.solver {

@@ -90,10 +90,11 @@ pub fn with_json_failure(json: bool, result: Result<(), CliError>) -> Result<(),
     result
 }
 
-/// Which robot: `scr3`, `panda`, or a URDF file with `--base`/`--tip`.
+/// Which robot: `scr3`, `panda`, or a URDF file (its chain `--base` → `--tip`).
 #[derive(Debug, Clone, Args)]
 pub struct RobotArgs {
-    /// `scr3`, `panda`, or the path of a URDF file (then `--base` and `--tip` are required).
+    /// `scr3`, `panda`, or the path of a URDF file (its chain: `--base`/`--tip`, by default the
+    /// root link and the child of the last movable joint).
     #[arg(long, default_value = "scr3")]
     pub robot: String,
     /// Base link of a URDF file's chain.
@@ -105,21 +106,87 @@ pub struct RobotArgs {
 }
 
 impl RobotArgs {
-    /// Loads the robot.
+    /// Loads the robot ([`load_robot`]).
     pub fn load(&self) -> Result<Robot, CliError> {
-        match self.robot.as_str() {
-            "scr3" => Ok(Robot::scr3()),
-            "panda" => Ok(Robot::panda()),
-            path => {
-                let (Some(base), Some(tip)) = (&self.base, &self.tip) else {
-                    return Err(CliError::Argument(format!(
-                        "--robot {path}: a URDF file needs --base and --tip"
-                    )));
-                };
-                Ok(Robot::from_urdf_file(path, base, tip)?)
+        load_robot(&self.robot, self.base.as_deref(), self.tip.as_deref())
+    }
+}
+
+/// The robot of `--robot` (`scr3`, `panda` or a URDF file) and its chain `--base` → `--tip`
+/// (a URDF file's default: its root link and the child of its last movable joint). The
+/// built-in robots have their own chains, so `--base`/`--tip` with them is an error rather
+/// than ignored, and so is a chain without a movable joint.
+pub fn load_robot(robot: &str, base: Option<&str>, tip: Option<&str>) -> Result<Robot, CliError> {
+    let robot = match robot {
+        "scr3" | "panda" => {
+            if base.is_some() || tip.is_some() {
+                return Err(CliError::Argument(format!(
+                    "--base/--tip choose the chain of a URDF file; the built-in {robot} has its \
+                     own (give its URDF file to choose another)"
+                )));
+            }
+            if robot == "scr3" {
+                Robot::scr3()
+            } else {
+                Robot::panda()
             }
         }
+        path => {
+            let xml = std::fs::read_to_string(path).map_err(|e| {
+                CliError::Argument(format!(
+                    "cannot read --robot {path} ({e}); --robot is scr3, panda or a URDF file"
+                ))
+            })?;
+            let (base, tip) = match (base, tip) {
+                (Some(b), Some(t)) => (b.to_string(), t.to_string()),
+                (b, t) => {
+                    let (db, dt) = Robot::default_chain(&xml)?;
+                    (
+                        b.map_or(db, str::to_string),
+                        t.map_or(dt, str::to_string),
+                    )
+                }
+            };
+            let robot = Robot::from_urdf_str(&xml, &base, &tip)?;
+            if robot.dof() == 0 {
+                return Err(CliError::Argument(format!(
+                    "--robot {path}: the chain {base} -> {tip} has no movable joint"
+                )));
+            }
+            robot
+        }
+    };
+    Ok(robot)
+}
+
+/// `q` (of `flag`) has `robot`'s number of values, each finite and within its joint's limits:
+/// else a message naming the joint.
+pub fn check_within_limits(robot: &Robot, q: &[f64], flag: &str) -> Result<(), CliError> {
+    if q.len() != robot.dof() {
+        return Err(CliError::Argument(format!(
+            "{flag}: expected {} joint values, got {}",
+            robot.dof(),
+            q.len()
+        )));
     }
+    let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
+    for (j, &v) in q.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(CliError::Argument(format!(
+                "{flag}: joint `{}` is non-finite ({v})",
+                robot.joint_names()[j]
+            )));
+        }
+        if v < lo[j] || v > hi[j] {
+            return Err(CliError::Argument(format!(
+                "{flag}: joint `{}` = {v} is outside its limits [{}, {}]",
+                robot.joint_names()[j],
+                lo[j],
+                hi[j]
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Parses a comma-separated list of numbers (`what` names it in errors).

@@ -43,22 +43,7 @@ pub struct MotionRobotArgs {
 
 impl MotionRobotArgs {
     fn robot(&self) -> Result<Robot, CliError> {
-        match self.robot.as_str() {
-            "scr3" => Ok(Robot::scr3()),
-            "panda" => Ok(Robot::panda()),
-            path => {
-                let xml = std::fs::read_to_string(path)
-                    .map_err(|e| CliError::Argument(format!("--robot {path}: {e}")))?;
-                let (base, tip) = match (&self.base, &self.tip) {
-                    (Some(b), Some(t)) => (b.clone(), t.clone()),
-                    (b, t) => {
-                        let (db, dt) = Robot::default_chain(&xml)?;
-                        (b.clone().unwrap_or(db), t.clone().unwrap_or(dt))
-                    }
-                };
-                Ok(Robot::from_urdf_str(&xml, &base, &tip)?)
-            }
-        }
+        super::load_robot(&self.robot, self.base.as_deref(), self.tip.as_deref())
     }
 
     fn options(&self) -> Result<CollisionOptions, CliError> {
