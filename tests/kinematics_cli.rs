@@ -161,7 +161,15 @@ fn bad_input_is_one_line_and_exit_code_2() {
         "joint `joint1` = 10 is outside its limits",
     );
     assert_error(
-        &["fk", "--robot", "scr3", "--q", "0,0,0,0,0,0,0", "--tip", "link3"],
+        &[
+            "fk",
+            "--robot",
+            "scr3",
+            "--q",
+            "0,0,0,0,0,0,0",
+            "--tip",
+            "link3",
+        ],
         "--base/--tip choose the chain of a URDF file",
     );
     assert_error(

@@ -477,7 +477,7 @@ fn bench_mbm_reports_every_problem_and_a_summary_per_family() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("request0001.yaml: MotionPlanRequest YAML"),
+        err.contains("request0001.yaml (MotionPlanRequest YAML)"),
         "{err}"
     );
     // A family with nothing solved prints `-` for its times, not NaN.

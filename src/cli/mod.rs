@@ -141,10 +141,7 @@ pub fn load_robot(robot: &str, base: Option<&str>, tip: Option<&str>) -> Result<
                 (Some(b), Some(t)) => (b.to_string(), t.to_string()),
                 (b, t) => {
                     let (db, dt) = Robot::default_chain(&xml)?;
-                    (
-                        b.map_or(db, str::to_string),
-                        t.map_or(dt, str::to_string),
-                    )
+                    (b.map_or(db, str::to_string), t.map_or(dt, str::to_string))
                 }
             };
             let robot = Robot::from_urdf_str(&xml, &base, &tip)?;

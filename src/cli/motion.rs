@@ -532,15 +532,26 @@ pub fn run_bench_mbm(args: &BenchMbmArgs) -> Result<(), CliError> {
     for p in &problems {
         // Name the file: one bad problem among hundreds.
         let named = |path: &Path, e: m2acd_scene::SceneError| match e {
-            m2acd_scene::SceneError::Io { .. } => CliError::from(e),
+            m2acd_scene::SceneError::Io { .. } | m2acd_scene::SceneError::Syntax { .. } => {
+                CliError::from(e)
+            }
             e => CliError::Argument(format!("{}: {e}", path.display())),
         };
         let scene = Scene::from_file(&p.scene).map_err(|e| named(&p.scene, e))?;
         let req = MotionPlanRequest::from_file(&p.request).map_err(|e| named(&p.request, e))?;
         let model = base_model.with_scene(&scene)?;
+        // A request for other joints is most often the wrong `--robot` (scr3 by default).
+        let for_robot = |e: m2acd_scene::SceneError| {
+            CliError::Argument(format!(
+                "{}: {e} (the joints of --robot {}: {})",
+                p.request.display(),
+                args.robot.robot,
+                joints.join(", ")
+            ))
+        };
         let request = MotionRequest {
-            start_rad: req.start_for(&joints)?,
-            goal: Goal::Joints(req.goal_for(&joints)?),
+            start_rad: req.start_for(&joints).map_err(for_robot)?,
+            goal: Goal::Joints(req.goal_for(&joints).map_err(for_robot)?),
         };
         let result = motion::motion_plan(&model, &request, &plan_options);
         let slot = match families.iter().position(|(f, _)| *f == p.family) {

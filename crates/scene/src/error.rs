@@ -49,6 +49,18 @@ impl SceneError {
         })
     }
 
+    /// Text of `path` that is not JSON / YAML at all names the file (a field error names its
+    /// field).
+    pub(crate) fn in_file(self, path: &std::path::Path) -> Self {
+        match self {
+            Self::Syntax { what, message } => Self::Syntax {
+                what: format!("{} ({what})", path.display()),
+                message,
+            },
+            e => e,
+        }
+    }
+
     pub(crate) fn field(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self::Field {
             field: field.into(),

@@ -380,7 +380,7 @@ impl MotionPlanRequest {
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, SceneError> {
         let path = path.as_ref();
         let text = SceneError::read_text(path)?;
-        Self::from_yaml_str(&text)
+        Self::from_yaml_str(&text).map_err(|e| e.in_file(path))
     }
 
     /// Parses a request document.

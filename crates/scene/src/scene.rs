@@ -108,7 +108,7 @@ impl Scene {
             .and_then(|e| e.to_str())
             .unwrap_or("")
             .to_ascii_lowercase();
-        match ext.as_str() {
+        let parsed = match ext.as_str() {
             "json" => crate::json::scene_from_json(&text, dir),
             "yaml" | "yml" => crate::moveit::scene_from_yaml(&text, dir),
             _ => {
@@ -119,7 +119,8 @@ impl Scene {
                     crate::moveit::scene_from_yaml(&text, dir)
                 }
             }
-        }
+        };
+        parsed.map_err(|e| e.in_file(path))
     }
 
     /// Parses our JSON scene format (see [`crate::json`]); mesh paths relative to `dir`.

@@ -308,3 +308,22 @@ fn moveit_aliases_load_and_an_alias_bomb_is_refused() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A scene file that is not JSON / YAML at all is named in the error (one `--scene` among
+/// other files on a command line).
+#[test]
+fn a_file_that_does_not_parse_is_named() {
+    let dir = std::env::temp_dir().join(format!("m2acd-scene-syntax-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in [
+        ("cut.json", "{\"obstacles\": ["),
+        ("cut.yaml", "world: [unclosed"),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let e = Scene::from_file(&path).unwrap_err();
+        assert!(matches!(e, SceneError::Syntax { .. }), "{e:?}");
+        assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
