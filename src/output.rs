@@ -201,7 +201,29 @@ fn tmp_path(path: &Path) -> PathBuf {
 /// Temporary files written so far; removed on drop unless committed.
 struct Staged {
     files: Vec<(PathBuf, PathBuf)>,
+    /// The output directories this command created, deepest first: removed again (when
+    /// empty) if it fails, so that a refused output leaves no empty folder behind.
+    created_dirs: Vec<PathBuf>,
     committed: bool,
+}
+
+impl Staged {
+    /// Creates `out_dir` (and its missing parents) for the files to stage.
+    fn in_dir(out_dir: &Path) -> Result<Self, OutputError> {
+        let mut created_dirs = Vec::new();
+        let mut d = Some(out_dir);
+        while let Some(dir) = d.filter(|d| !d.as_os_str().is_empty() && !d.exists()) {
+            created_dirs.push(dir.to_path_buf());
+            d = dir.parent();
+        }
+        let staged = Staged {
+            files: Vec::new(),
+            created_dirs,
+            committed: false,
+        };
+        std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
+        Ok(staged)
+    }
 }
 
 impl Staged {
@@ -245,6 +267,9 @@ impl Drop for Staged {
             for (tmp, _) in &self.files {
                 let _ = std::fs::remove_file(tmp);
             }
+            for dir in &self.created_dirs {
+                let _ = std::fs::remove_dir(dir);
+            }
         }
     }
 }
@@ -281,11 +306,7 @@ pub fn write_plan(
     format: Format,
     mcap: Option<&McapRequest<'_>>,
 ) -> Result<Vec<PathBuf>, OutputError> {
-    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
-    let mut staged = Staged {
-        files: Vec::new(),
-        committed: false,
-    };
+    let mut staged = Staged::in_dir(out_dir)?;
     let (table_format, joints_file) = match format {
         Format::Csv => (Format::Csv, None),
         Format::Json => (Format::Json, None),
@@ -378,11 +399,7 @@ pub fn write_csv_files_and_mcap(
     files: &[CsvFile],
     mcap: Option<McapWrite<'_>>,
 ) -> Result<Vec<PathBuf>, OutputError> {
-    std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
-    let mut staged = Staged {
-        files: Vec::new(),
-        committed: false,
-    };
+    let mut staged = Staged::in_dir(out_dir)?;
     for f in files {
         let text = Table {
             columns: f.columns.clone(),
@@ -409,6 +426,7 @@ pub fn write_text_file(path: &Path, text: &str) -> Result<PathBuf, OutputError> 
     let tmp = tmp_path(path);
     let staged = Staged {
         files: vec![(tmp.clone(), path.to_path_buf())],
+        created_dirs: Vec::new(),
         committed: false,
     };
     let mut file = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;

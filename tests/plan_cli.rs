@@ -468,7 +468,8 @@ fn unwritable_mcap_path_is_a_clean_error() {
             assert_clean_failure(&args, &out, needle);
         }
     }
-    assert_eq!(files_in(&dir), ["a-dir", "out"]);
+    // The output folder the command created is removed again: nothing is left of it.
+    assert_eq!(files_in(&dir), ["a-dir"]);
     assert!(files_in(&existing_dir).is_empty());
 }
 
