@@ -280,6 +280,9 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     let mut no_attempt = plan_args(&PAPER_START, &PAPER_TARGET, o);
     no_attempt.extend(["--policy-attempts", "0"]);
     assert_clean_failure(&no_attempt, &out, "--policy-attempts: at least 1");
+    let mut too_many = plan_args(&PAPER_START, &PAPER_TARGET, o);
+    too_many.extend(["--policy-attempts", "100000"]);
+    assert_clean_failure(&too_many, &out, "--policy-attempts: at most 64, got 100000");
     let mut no_scene = plan_args(&PAPER_START, &PAPER_TARGET, o);
     no_scene.extend(["--scene", "/no/such/scene.json"]);
     assert_clean_failure(&no_scene, &out, "/no/such/scene.json");

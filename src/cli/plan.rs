@@ -118,8 +118,8 @@ pub struct PlanArgs {
     /// Seed of RRT-Connect's random streams.
     #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     pub seed: u64,
-    /// Policy rollouts before its plan is given up (`policy`, `auto`): the first as the
-    /// policy acts, the others with Gaussian noise on its actions (seeded by their index).
+    /// Policy rollouts before its plan is given up (`policy`, `auto`; 1 to 64): the first as
+    /// the policy acts, the others with Gaussian noise on its actions (seeded by their index).
     #[arg(long, allow_negative_numbers = true, default_value_t = SceneOptions::default().policy_attempts)]
     pub policy_attempts: u32,
     /// How the policy's path is smoothed and timed: `tcp` (the paper's NURBS curve under
@@ -394,6 +394,13 @@ fn plan_command(args: &PlanArgs) -> Result<(), CliError> {
         return Err(CliError::Argument(
             "--policy-attempts: at least 1 (the policy's own rollout), got 0".into(),
         ));
+    }
+    if args.policy_attempts > m2acd_planner::auto::MAX_POLICY_ATTEMPTS {
+        return Err(CliError::Argument(format!(
+            "--policy-attempts: at most {}, got {}",
+            m2acd_planner::auto::MAX_POLICY_ATTEMPTS,
+            args.policy_attempts
+        )));
     }
     // Checked here, not only when RRT-Connect runs.
     if !(args.time_limit.is_finite() && args.time_limit > 0.0) {

@@ -164,7 +164,8 @@ pub struct SceneOptions {
     /// [`PolicyTiming::Joint`] and [`PolicyTiming::Simplified`] (`None`:
     /// [`JointLimits::from_robot`]).
     pub joint_limits: Option<JointLimits>,
-    /// Rollouts of the policy before its plan is given up (default 4; 0 counts as 1): the first
+    /// Rollouts of the policy before its plan is given up (default 4; 0 counts as 1; at most
+    /// [`MAX_POLICY_ATTEMPTS`]): the first
     /// as the policy acts (given up once the arm has stood still for [`GIVE_UP_STILL_STEPS`]
     /// steps, where a deterministic policy stays); rollout `k = 1, 2, …` with [`ActionNoise`]
     /// of standard deviation [`Self::policy_noise_std`] and seed `k`. Each rollout's plan is
@@ -426,6 +427,11 @@ fn usable_policy_plan(
     }
 }
 
+/// The most policy rollouts [`SceneOptions::policy_attempts`] may ask for: each takes
+/// milliseconds and the time limit bounds RRT-Connect's search only, so 10⁵ rollouts ran for
+/// minutes (a plan that 64 noisy rollouts do not find is RRT-Connect's to make).
+pub const MAX_POLICY_ATTEMPTS: u32 = 64;
+
 /// Plans `request` among the obstacles of `scene` (see the module docs).
 pub fn plan_in_scene(
     policy: &Policy,
@@ -439,6 +445,13 @@ pub fn plan_in_scene(
         return Err(PlanError::InvalidRequest(format!(
             "policy_noise_std must be finite and >= 0, got {}",
             options.policy_noise_std
+        ))
+        .into());
+    }
+    if options.policy_attempts > MAX_POLICY_ATTEMPTS {
+        return Err(PlanError::InvalidRequest(format!(
+            "policy_attempts: at most {MAX_POLICY_ATTEMPTS} rollouts, got {}",
+            options.policy_attempts
         ))
         .into());
     }
