@@ -110,8 +110,8 @@ pub struct MotionPlanArgs {
     pub max_tcp_accel: Option<f64>,
     /// Output directory (`joint_path.csv`: the waypoints, rad; `joint_trajectory.csv`: the
     /// time-optimal trajectory under the joint limits, `time_s`, q (rad), qd (rad/s), every
-    /// 16 ms).
-    #[arg(long, default_value = "out")]
+    /// 16 ms; default `m2acd-out`, as `plan`'s).
+    #[arg(long, default_value = "m2acd-out")]
     pub out: PathBuf,
     /// Also record the timed trajectory to this MCAP file, a ROS 2 bag: `/robot_description`,
     /// `/joint_states` + `/tf` every 16 ms, `/m2acd/joint_trajectory`, and `/m2acd/markers`

@@ -53,7 +53,7 @@ pub enum McapProfileArg {
 #[derive(Debug, Clone, Args)]
 pub struct OutputArgs {
     /// Policy directory with policy.json + policy.safetensors (default: the embedded policy;
-    /// with a `--scene` that has obstacles, the embedded obstacle policy).
+    /// for `plan --scene` with obstacles, the embedded obstacle policy).
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// How the raw TCP path is smoothed.
