@@ -79,10 +79,11 @@ fn generate(args: &GenerateArgs) -> Result<(), CliError> {
             m2acd::output::write_text_file(path, &text)?;
             let p = &problem;
             outln!(
-                "{} seed {}: {} obstacles, start {:?} m, target {:?} m -> {}",
+                "{} seed {}: {} obstacle{}, start {:?} m, target {:?} m -> {}",
                 family.name(),
                 p.seed,
                 p.scene.obstacles.len(),
+                if p.scene.obstacles.len() == 1 { "" } else { "s" },
                 p.start_m,
                 p.target_m,
                 path.display()
