@@ -448,9 +448,13 @@ fn plan_scene_max_jerk_limits_the_joint_timed_trajectories() {
         ],
     );
     assert_eq!(unmet.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&unmet.stderr);
     assert!(
-        String::from_utf8_lossy(&unmet.stderr).contains("could not be timed under the jerk limit")
+        err.contains("could not be timed under the jerk limit"),
+        "{err}"
     );
+    // A limit below the measured range says so and what to do.
+    assert!(err.contains("raise the jerk limit"), "{err}");
     assert!(!dir.join("unmet").exists());
     let refused = plan_policy(&file, &dir.join("refused"), &["--max-jerk", "30"]);
     assert_eq!(refused.status.code(), Some(2));

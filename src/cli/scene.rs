@@ -83,7 +83,11 @@ fn generate(args: &GenerateArgs) -> Result<(), CliError> {
                 family.name(),
                 p.seed,
                 p.scene.obstacles.len(),
-                if p.scene.obstacles.len() == 1 { "" } else { "s" },
+                if p.scene.obstacles.len() == 1 {
+                    ""
+                } else {
+                    "s"
+                },
                 p.start_m,
                 p.target_m,
                 path.display()

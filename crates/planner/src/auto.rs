@@ -898,7 +898,7 @@ fn finish_policy_plan(
                 )? {
                     Ok(p) => Ok(p),
                     Err(p) if !jerk_limited => Ok(p),
-                    Err(_) => Err(NO_JERK_LIMITED_TIMING.to_owned()),
+                    Err(_) => Err(no_jerk_limited_timing(limits)),
                 }
             }
             other => other,
@@ -907,10 +907,28 @@ fn finish_policy_plan(
 }
 
 /// Why a policy plan is refused under a jerk limit when its path could not be timed in joint
-/// space (the TCP-timed fallback has no jerk limit).
-const NO_JERK_LIMITED_TIMING: &str = "the policy's path could not be timed under the jerk limit \
-     in joint space (the timing failed, or its samples touch the scene), and the TCP-timed \
-     plan has no jerk limit";
+/// space (the TCP-timed fallback has no jerk limit), with the measured range of the
+/// jerk-limited timing when a limit lies below it.
+fn no_jerk_limited_timing(limits: &JointLimits) -> String {
+    let mut why = "the policy's path could not be timed under the jerk limit in joint space (the \
+                   timing failed, or its samples touch the scene), and the TCP-timed plan has \
+                   no jerk limit"
+        .to_owned();
+    let smallest = limits
+        .max_jerk_rad_s3
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    if smallest < crate::timing::JERK_MEASURED_FROM_RAD_S3 {
+        why += &format!(
+            "; the smallest jerk limit is {smallest:e} rad/s³, and the jerk-limited timing is \
+             measured to work from about {} rad/s³ up: raise the jerk limit",
+            crate::timing::JERK_MEASURED_FROM_RAD_S3
+        );
+    }
+    why
+}
 
 /// [`PolicyTiming::Simplified`]: the policy plan `p`'s rollout (free) simplified and smoothed
 /// as RRT-Connect's path is, then timed (see there); the rollout and the raw TCP path stay, the

@@ -379,6 +379,32 @@ pub fn check_sample_count(
     Ok(())
 }
 
+/// The smallest jerk limit, rad/s³, from which the jerk-limited timing is measured to work on
+/// every plan tried (the SCR3's held-out plans; straight moves from 0.05): a failure below it
+/// says so ([`jerk_hint`]).
+pub const JERK_MEASURED_FROM_RAD_S3: f64 = 0.1;
+
+/// A failure of the jerk-limited programme, with what is known of its range: the conic
+/// solver is measured to time straight moves from 0.05 rad/s³ and the SCR3's held-out plans
+/// from 0.1 rad/s³ up (BENCHMARKS, *Time-optimal timing*), and fails below about 0.01.
+fn jerk_hint(e: TimingError, j_max: &[f64]) -> TimingError {
+    match e {
+        TimingError::Solver(m) => {
+            let smallest = j_max.iter().copied().fold(f64::INFINITY, f64::min);
+            TimingError::Solver(if smallest < JERK_MEASURED_FROM_RAD_S3 {
+                format!(
+                    "{m} (the smallest jerk limit is {smallest:e} rad/s³; the jerk-limited timing \
+                     is measured to work from about {JERK_MEASURED_FROM_RAD_S3} rad/s³ up: raise \
+                     the jerk limit)"
+                )
+            } else {
+                m
+            })
+        }
+        e => e,
+    }
+}
+
 /// Refuses a timed duration of more than [`MAX_SAMPLES`] samples of `period_s` before they
 /// are made: the joint travel of [`check_sample_count`] does not bound it where TCP limits
 /// slow the motion (a TCP speed of 10⁻⁹ m/s took tens of gigabytes).
@@ -705,7 +731,8 @@ fn time_optimal_within(
             a_max,
             j_max,
             options.jerk_rounds,
-        )?;
+        )
+        .map_err(|e| jerk_hint(e, j_max))?;
         return jerk_limited_samples(
             &spline,
             &piece_segment,
@@ -716,7 +743,8 @@ fn time_optimal_within(
             limits,
             j_max,
             options,
-        );
+        )
+        .map_err(|e| jerk_hint(e, j_max));
     }
     let mut t = vec![0.0; n_grid];
     for i in 0..n_grid - 1 {
