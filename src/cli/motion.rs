@@ -83,7 +83,9 @@ pub struct MotionPlanArgs {
     /// `--goal-pose` is given).
     #[arg(long)]
     pub request: Option<PathBuf>,
-    /// Goal configuration `q1,..,qn`, rad.
+    /// Goal configuration `q1,..,qn`, rad, taken as given (a continuous joint's goal 2π above
+    /// its start is a full turn; a `--goal-pose`'s IK solutions are unwound to within π of the
+    /// start instead).
     #[arg(long, allow_hyphen_values = true, conflicts_with = "goal_pose")]
     pub goal: Option<String>,
     /// Goal pose of the tip in the `base` frame: `x,y,z` (m; orientation free) or
