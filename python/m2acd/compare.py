@@ -30,6 +30,8 @@ import json
 import os
 import statistics
 import sys
+
+from m2acd._cli import USER_ERRORS, json_object
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -350,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-interval", type=int, default=500)
     p.add_argument("--eval-episodes", type=int, default=200)
     p.add_argument("--env-id", default=DEFAULT_ENV_ID)
-    p.add_argument("--env-kwargs", type=json.loads, default={}, metavar="JSON")
+    p.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override one agent hyperparameter of every run (JSON value), e.g. --set batch_size=256")
     p.add_argument("--checkpoint-interval", type=int, default=2000,
@@ -410,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             for j in jobs:
                 results.append(run_one(j))
-    except ValueError as e:  # bad settings, a reused run of other settings, Ray missing
+    except USER_ERRORS as e:  # bad settings, a reused run of other settings, Ray missing
         print(f"m2acd-compare: error: {e}", file=sys.stderr)
         return 2
     except RuntimeError as e:  # runs that failed under Ray

@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+
+from m2acd._cli import USER_ERRORS, json_object
 from pathlib import Path
 
 from m2acd.agents.core import scale_action
@@ -34,12 +36,19 @@ def evaluate_policy(path: str | Path, episodes: int = 200, num_envs: int = 50, e
     from m2acd.agents.loop import env_metadata, eval_env_kwargs, make_vec_env
     from m2acd.export import load_policy
 
+    for name, value in (("episodes", episodes), ("num_envs", num_envs)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name}: expected an integer >= 1, got {value!r}")
     pdir = policy_dir(path)
-    meta = json.loads((pdir / "policy.json").read_text()) if (pdir / "policy.json").is_file() else None
-    if meta is None:
-        raise ValueError(f"no policy in {path} (looked for {pdir / 'policy.json'})")
-    env_id = meta["env"]["id"]
-    kwargs = {**meta["env"]["kwargs"], **(env_kwargs or {})}
+    file = pdir / "policy.json"
+    if not file.is_file():
+        raise ValueError(f"no policy in {path} (looked for {file})")
+    try:
+        meta = json.loads(file.read_text())
+        env_id = meta["env"]["id"]
+        kwargs = {**meta["env"]["kwargs"], **(env_kwargs or {})}
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{file}: not an m2acd policy description ({type(e).__name__}: {e})") from e
     env = make_vec_env(env_id, min(num_envs, episodes), kwargs)
     if "scene_split" not in kwargs and eval_env_kwargs(env, kwargs) != kwargs:
         # Scene-family envs are evaluated on the held-out problems.
@@ -61,12 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("run", help="run directory (with policy/) or policy directory")
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--num-envs", type=int, default=50)
-    p.add_argument("--env-kwargs", type=json.loads, default={}, metavar="JSON")
+    p.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON")
     p.add_argument("--json", action="store_true", help="print the result as JSON only")
     args = p.parse_args(argv)
     try:
         res = evaluate_policy(args.run, args.episodes, args.num_envs, args.env_kwargs)
-    except ValueError as e:
+    except USER_ERRORS as e:
         print(f"m2acd-eval: error: {e}", file=sys.stderr)
         return 2
     if args.json:

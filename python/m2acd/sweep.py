@@ -43,6 +43,8 @@ import math
 import os
 import statistics
 import sys
+
+from m2acd._cli import USER_ERRORS, json_object
 from pathlib import Path
 
 from m2acd.agents.loop import DEFAULT_ENV_ID
@@ -436,7 +438,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--search-seed", type=int, default=0, help="seed of the sampling of the trials")
     p.add_argument("--reward", choices=["tsr", "dense", "sparse"], default="tsr")
     p.add_argument("--env-id", default=DEFAULT_ENV_ID)
-    p.add_argument("--env-kwargs", type=json.loads, default={}, metavar="JSON")
+    p.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON")
     p.add_argument("--num-envs", type=int, default=4)
     p.add_argument("--eval-interval", type=int, default=500)
     p.add_argument("--eval-episodes", type=int, default=100)
@@ -487,7 +489,7 @@ def main(argv: list[str] | None = None) -> int:
                   max_failures=args.max_failures, storage=args.storage, grace_period=args.grace_period,
                   reduction_factor=args.reduction_factor, tensorboard=not args.no_tensorboard, jobs=args.jobs)
         best = write_report(out)
-    except ValueError as e:
+    except USER_ERRORS as e:
         print(f"m2acd-sweep: error: {e}", file=sys.stderr)
         return 2
     print((out / "sweep.md").read_text())

@@ -18,6 +18,8 @@ import json
 import shlex
 import sys
 
+from m2acd._cli import USER_ERRORS, json_object
+
 from m2acd.agents import ALGORITHMS, PRESETS
 from m2acd.agents.loop import DEFAULT_ENV_ID, TrainConfig, train
 
@@ -46,7 +48,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=d.num_envs)
     p.add_argument("--reward", choices=("tsr", "dense", "sparse"), default=None, help="(default tsr)")
     p.add_argument("--env-id", default=None, help=f"(default {DEFAULT_ENV_ID})")
-    p.add_argument("--env-kwargs", type=json.loads, default={}, metavar="JSON",
+    p.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON",
                    help='more env kwargs, e.g. \'{"max_target_distance_m": 0.1}\'')
     p.add_argument("--eval-interval", type=int, default=d.eval_interval)
     p.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
@@ -99,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
                 tensorboard=not args.no_tensorboard,
             )
             result = train(cfg, args.out, progress=not args.no_progress, command=command)
-    except ValueError as e:  # includes CheckpointError and bad hyperparameters
+    except USER_ERRORS as e:  # includes CheckpointError and bad hyperparameters
         print(f"m2acd-train: error: {e}", file=sys.stderr)
         return 2
     f = result.final

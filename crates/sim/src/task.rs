@@ -567,6 +567,17 @@ impl ReachTask {
                 "start TCP outside the workspace".into(),
             ));
         }
+        // A start in contact is refused as the sampled episodes' are, naming the pair.
+        if self.contacts_at(start_q_rad)?.any() {
+            let p = self
+                .collision
+                .min_distance(&mut self.collision_ws, start_q_rad)
+                .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))?;
+            return Err(SimError::InvalidEpisode(format!(
+                "the start is in collision: {p} (signed distance {:.4} m)",
+                p.distance_m
+            )));
+        }
         self.tool_rotation = tcp.rotation;
         self.begin_episode(start_q_rad, target_m)?;
         self.problem = None;

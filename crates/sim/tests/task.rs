@@ -368,6 +368,26 @@ fn fig10_task_via_reset_to() {
         "{}",
         task.distance_m()
     );
+    // The same start with a ball around its TCP is refused, naming the pair (it was taken,
+    // and the first step ended in a collision).
+    let mut ball = m2acd_scene::Scene::new();
+    ball.obstacles.push(
+        m2acd_scene::Obstacle::new(
+            "ball",
+            m2acd_scene::Shape::Sphere { radius_m: 0.05 },
+            nalgebra::Isometry3::translation(0.544768059, 0.022876087, 0.47057345),
+        )
+        .unwrap(),
+    );
+    task.set_scene(&ball).unwrap();
+    let e = task
+        .reset_to(&q, [0.646975827, 0.026603052, 0.04075532])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("the start is in collision") && e.contains("`ball`"),
+        "{e}"
+    );
     let mut success = false;
     for _ in 0..100 {
         let out = task.step(oracle(&task)).unwrap();

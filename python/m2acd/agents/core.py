@@ -19,6 +19,7 @@ import contextlib
 import copy
 import dataclasses
 import math
+import numbers
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
@@ -32,6 +33,12 @@ from m2acd.agents.networks import q_value
 #: The default :attr:`AgentConfig.obs_fixed_scale`: the target − TCP offset in units of the
 #: maximal Cartesian step (the reach task's default ``max_step_m``, 0.02 m).
 DELTA_SCALE_M: dict[str, float] = {"delta_x": 0.02, "delta_y": 0.02, "delta_z": 0.02}
+
+
+#: The largest replay buffer :meth:`AgentConfig.validate` accepts (transitions; about 3.5 GB of
+#: float32 transitions of the obstacle env): a larger one is a typo, not a plan, and failed
+#: with numpy's allocation error of hundreds of TiB.
+MAX_BUFFER_SIZE = 10_000_000
 
 
 @dataclass
@@ -96,7 +103,11 @@ class AgentConfig:
     path jitters less. 0 (default) disables it; the term is not in the paper of this project."""
 
     def validate(self) -> None:
-        """Raise ``ValueError`` for an out-of-range hyperparameter."""
+        """Raise ``ValueError`` for a hyperparameter of the wrong type (a ``float`` field that is
+        not a finite number, an ``int`` field that is not a whole number, a ``bool`` that is not
+        ``True``/``False``, ...) or out of its range. A whole number given as a float for an
+        ``int`` field (``1e5``) is taken as that integer."""
+        self._check_types()
         checks = [
             (len(self.hidden_sizes) > 0 and all(int(h) > 0 for h in self.hidden_sizes), "hidden_sizes must be positive"),
             (self.actor_lr > 0 and self.critic_lr > 0, "learning rates must be > 0"),
@@ -105,6 +116,7 @@ class AgentConfig:
             (self.target_update_interval >= 1, "target_update_interval must be >= 1"),
             (self.batch_size >= 1, "batch_size must be >= 1"),
             (self.buffer_size >= self.batch_size, "buffer_size must be >= batch_size"),
+            (self.buffer_size <= MAX_BUFFER_SIZE, f"buffer_size must be <= {MAX_BUFFER_SIZE:,} transitions"),
             (self.learning_starts >= 1, "learning_starts must be >= 1"),
             (self.updates_per_step > 0, "updates_per_step must be > 0"),
             (self.exploration_noise >= 0, "exploration_noise must be >= 0"),
@@ -121,6 +133,37 @@ class AgentConfig:
         for ok, msg in checks:
             if not ok:
                 raise ValueError(f"{type(self).__name__}: {msg}")
+
+    def _check_types(self) -> None:
+        name = type(self).__name__
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            kind = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+            bad = None
+            if kind == "float":
+                if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+                    bad = "a finite number"
+            elif kind == "int":
+                if isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) \
+                        and float(v).is_integer():
+                    object.__setattr__(self, f.name, int(v))
+                else:
+                    bad = "a whole number"
+            elif kind == "bool":
+                if not isinstance(v, (bool, np.bool_)):
+                    bad = "true or false"
+            elif kind.startswith("tuple[int"):
+                if not isinstance(v, (tuple, list)) or not all(
+                    isinstance(h, numbers.Integral) and not isinstance(h, bool) for h in v
+                ):
+                    bad = "a list of whole numbers"
+                else:
+                    object.__setattr__(self, f.name, tuple(int(h) for h in v))
+            elif kind.startswith("dict"):
+                if not isinstance(v, dict):
+                    bad = "an object (dict)"
+            if bad:
+                raise ValueError(f"{name}: {f.name} must be {bad}, got {v!r}")
 
     def epsilon(self, episodes: int) -> float:
         """``ε_k = ε_min + (1 − ε_min)·exp(−k / EpsilonDecay)`` after ``k`` finished episodes (0 when
@@ -142,10 +185,7 @@ class AgentConfig:
         unknown = set(d) - names
         if unknown:
             raise ValueError(f"{cls.__name__}: unknown hyperparameters {sorted(unknown)}")
-        d = dict(d)
-        if "hidden_sizes" in d:
-            d["hidden_sizes"] = tuple(int(h) for h in d["hidden_sizes"])
-        cfg = cls(**d)
+        cfg = cls(**d)  # `validate` checks the types (`hidden_sizes` as a list becomes a tuple)
         cfg.validate()
         return cfg
 

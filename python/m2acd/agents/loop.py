@@ -117,9 +117,27 @@ def make_vec_env(env_id: str, num_envs: int, env_kwargs: dict):
     """``gymnasium.make_vec`` with the native vector entry point; m2acd ids import ``m2acd.envs``."""
     import gymnasium as gym
 
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"env kwargs: expected a JSON object, got {env_kwargs!r}")
     if env_id.startswith("m2acd/"):
         import m2acd.envs  # noqa: F401  (registers the ids)
-    return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
+    module, colon, key = env_id.rpartition(":")  # gymnasium's `module:EnvName-v0` imports `module`
+    if colon:
+        import importlib
+
+        try:
+            importlib.import_module(module)
+        except ImportError as e:
+            raise ValueError(f"env id {env_id!r}: cannot import {module!r} ({e})") from e
+    spec = gym.registry.get(key if colon else env_id)
+    if spec is None or spec.vector_entry_point is None:
+        usable = sorted(k for k, v in gym.registry.items() if k.startswith("m2acd/") and v.vector_entry_point)
+        why = "is not registered" if spec is None else "has no vector env (the training loop needs one)"
+        raise ValueError(f"env id {env_id!r} {why}; the trainable ids: {', '.join(usable)}")
+    try:
+        return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
+    except TypeError as e:  # an env of another project, without the reach task's options
+        raise ValueError(f"env id {env_id!r} does not take the kwargs {sorted(env_kwargs)}: {e}") from e
 
 
 def eval_env_kwargs(env, env_kwargs: dict) -> dict:
@@ -270,10 +288,10 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
         agent_cfg = make_config(cfg.algo, cfg.preset, **cfg.overrides)
     cfg.validate()
     torch.set_num_threads(cfg.torch_threads)
-    run.mkdir(parents=True, exist_ok=True)
-
+    # The envs first: an env id or env option they refuse leaves no run directory behind.
     env = make_vec_env(cfg.env_id, cfg.num_envs, cfg.env_kwargs)
     eval_env = make_vec_env(cfg.env_id, min(cfg.eval_num_envs, cfg.eval_episodes), eval_env_kwargs(env, cfg.env_kwargs))
+    run.mkdir(parents=True, exist_ok=True)
     obs_space, act_space = env.single_observation_space, env.single_action_space
     obs_dim, act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
     low, high = act_space.low.astype(np.float32), act_space.high.astype(np.float32)
@@ -328,6 +346,11 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
             a = rng.uniform(-1.0, 1.0, (K, act_dim)).astype(np.float32)
         else:
             a = agent.act_numpy(obs, explore=True, episodes=r.episodes)
+            if not np.all(np.isfinite(a)):
+                raise ValueError(
+                    f"training diverged: the policy's actions are not finite after {agent.updates} "
+                    f"updates ({r.env_steps} env steps); lower the learning rates or raise "
+                    f"max_grad_norm")
         next_obs, rew, term, trunc, _info = env.step(scale_action(a, low, high))
         valid = ~autoreset
         n_new = int(valid.sum())

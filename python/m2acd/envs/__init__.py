@@ -9,7 +9,7 @@
   native vector env.
 - ``m2acd/SCR3ReachObstacles-v0`` / ``m2acd/SCR3ReachObstaclesKinematic-v0``: among obstacles
   (issue 13): every episode a problem of the scene families, the observation extended by the
-  obstacle encoding (42 values), every step's motion checked, a collision ends the episode.
+  obstacle encoding (16 values; 42 in all), every step's motion checked, a collision ends the episode.
   ``reset(options={"scene": ...})`` takes any scene, ``{"problem": {"family", "seed"}}`` one
   generated problem.
 - :data:`OBSERVATION_NAMES`, :func:`make_task_config`, :func:`default_task_config`.

@@ -13,7 +13,7 @@ Scaling (all float32):
 
 * ``achieved_goal`` = ``(tcp − c) / s``, ``desired_goal`` = ``(target − c) / s`` with ``c`` the
   centre of the task's ``sampling_region`` and ``s`` = :data:`GOAL_SCALE_M` (0.25 m): the region
-  is 0.6 × 0.7 × 0.51 m, so goals lie within about ±1.4;
+  is 0.4 × 0.7 × 0.51 m, so goals lie within about ±1.4;
 * ``observation`` (20,) = joint angles / π (7), joint speeds / the robot's velocity limits (7),
   the TCP as ``achieved_goal`` (3) and the previous action (3, already in [−1, 1]).
 

@@ -72,6 +72,7 @@ class ReachEnv(gym.Env):
         self.action_space = action_space()
         self.observation_space = observation_space(self.robot, self._config)
         self._started = False
+        self._ended = False
         self._renderer = None
         self._recorder = None
         self._record_pending: Optional[str] = None
@@ -113,12 +114,18 @@ class ReachEnv(gym.Env):
         else:
             obs = self._task.reset_next()
         self._started = True
+        self._ended = False
         if self._record_pending is not None:
             self._start_recording(self._record_pending)
         return obs, self._reset_info()
 
     def step(self, action):
+        if not self._started:
+            raise gym.error.ResetNeeded("step() before reset(): call reset() first")
+        if self._ended:
+            raise gym.error.ResetNeeded("step() after the episode ended: call reset() first")
         obs, reward, terminated, truncated, info = self._task.step(action)
+        self._ended = bool(terminated or truncated)
         if self._recorder is not None:
             self._recorder.record(self._task, reward, action)
             if terminated or truncated:

@@ -19,6 +19,7 @@ import copy
 import json
 from typing import Any, Optional, Sequence, Union
 
+import gymnasium as gym
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -84,6 +85,7 @@ class ReachVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._np_random = None
         self._np_random_seed = None
+        self._started = False
 
     def reset(self, *, seed: Optional[Union[int, Sequence[Optional[int]]]] = None, options: Optional[dict] = None):
         if options:
@@ -105,9 +107,13 @@ class ReachVectorEnv(VectorEnv):
             if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or not 0 <= int(s) < _U64:
                 raise ValueError(f"seed[{i}]: expected an integer in [0, 2**64), got {s!r}")
         obs = self._vec.reset([int(s) for s in seeds])
+        self._started = True
         return obs, {}
 
     def step(self, actions):
+        if not self._started:
+            # (Each sub-env resets itself after its episode ends: `AutoresetMode.NEXT_STEP`.)
+            raise gym.error.ResetNeeded("step() before reset(): call reset() first")
         obs, rewards, terminated, truncated, info = self._vec.step(actions)
         for key in INFO_KEYS:
             info["_" + key] = np.ones(self.num_envs, dtype=bool)

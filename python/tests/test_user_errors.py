@@ -1,0 +1,98 @@
+"""User mistakes are clear errors, not hangs, tracebacks or silent successes (found by a
+new-user review of the Python side): hyperparameters of the wrong type, env ids the loop
+cannot train, JSON options that are not objects, stepping an env that was not reset, a start
+in collision."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import m2acd.envs  # noqa: F401  (registers the ids)
+from m2acd import train as train_cli
+from m2acd.agents import make_config
+from m2acd.agents.loop import make_vec_env
+
+KIN = "m2acd/SCR3ReachKinematic-v0"
+
+
+@pytest.mark.parametrize(
+    "overrides, needle",
+    [
+        ({"updates_per_step": math.inf}, "updates_per_step must be a finite number"),  # hung
+        ({"actor_lr": math.inf}, "actor_lr must be a finite number"),
+        ({"gamma": "abc"}, "gamma must be a finite number"),
+        ({"tau": None}, "tau must be a finite number"),
+        ({"batch_size": 2.5}, "batch_size must be a whole number"),
+        ({"hidden_sizes": 5}, "hidden_sizes must be a list of whole numbers"),
+        ({"hidden_sizes": [1.5]}, "hidden_sizes must be a list of whole numbers"),  # truncated
+        ({"normalize_obs": "no"}, "normalize_obs must be true or false"),  # was truthy
+        ({"buffer_size": 10**13}, "buffer_size must be <="),  # a 946 TiB allocation
+    ],
+)
+def test_hyperparameters_of_the_wrong_type_are_value_errors(overrides, needle):
+    for algo in ("ddpg", "td3", "darc", "m2acd"):
+        with pytest.raises(ValueError, match=needle):
+            make_config(algo, **overrides)
+
+
+def test_whole_numbers_as_floats_are_taken_as_integers():
+    c = make_config("td3", buffer_size=1e5, hidden_sizes=[32, 32])
+    assert c.buffer_size == 100_000 and isinstance(c.buffer_size, int)
+    assert c.hidden_sizes == (32, 32)
+
+
+@pytest.mark.parametrize("env_id", ["m2acd/Nope-v0", "m2acd/SCR3ReachGoalKinematic-v0", "CartPole-v1"])
+def test_env_ids_the_loop_cannot_train_are_value_errors(env_id):
+    with pytest.raises(ValueError, match=repr(env_id)):
+        make_vec_env(env_id, 2, {"reward": "tsr"})
+
+
+def test_train_cli_refuses_bad_input_in_one_line_and_leaves_no_run_dir(tmp_path, capsys):
+    base = ["--no-progress", "--no-tensorboard", "--steps", "200", "--num-envs", "2"]
+    out = tmp_path / "run"
+    assert train_cli.main(base + ["--env-id", "m2acd/Nope-v0", "--out", str(out)]) == 2
+    assert "is not registered" in capsys.readouterr().err
+    assert not out.exists()
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    assert train_cli.main(base + ["--env-id", KIN, "--out", str(afile)]) == 2
+    assert "File exists" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:  # argparse: exit 2, usage and one error line
+        train_cli.main(base + ["--env-kwargs", "[1, 2]", "--out", str(out)])
+    assert e.value.code == 2
+    assert "expected a JSON object" in capsys.readouterr().err
+
+
+def test_step_before_reset_and_after_the_end_raises():
+    env = gym.make(KIN, max_steps=3).unwrapped  # without gymnasium's order-enforcing wrapper
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(3, np.float32))  # it "succeeded" with reward 1 before
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, te, tr, _ = env.step(np.zeros(3, np.float32))
+        done = te or tr
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(3, np.float32))
+    env.reset(seed=1)
+    env.step(np.zeros(3, np.float32))
+    vec = gym.make_vec(KIN, num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(gym.error.ResetNeeded):
+        vec.step(np.zeros((2, 3), np.float32))
+    vec.reset(seed=0)
+    vec.step(np.zeros((2, 3), np.float32))
+
+
+def test_a_given_start_in_collision_is_a_value_error_naming_the_obstacle():
+    env = gym.make("m2acd/SCR3ReachObstaclesKinematic-v0").unwrapped
+    env.reset(seed=0)
+    q = np.asarray(env.task.joint_positions_rad, np.float64)
+    tcp = np.asarray(env.task.tcp_position_m, np.float64)
+    target = np.asarray(env.task.target_m, np.float64)
+    scene = {"obstacles": [{"type": "sphere", "name": "ball", "radius_m": 0.05, "position_m": tcp.tolist()}]}
+    with pytest.raises(ValueError, match="the start is in collision.*`ball`"):
+        env.reset(options={"scene": scene, "start_q_rad": q, "target_m": target})
