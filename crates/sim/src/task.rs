@@ -567,16 +567,25 @@ impl ReachTask {
                 "start TCP outside the workspace".into(),
             ));
         }
-        // A start in contact is refused as the sampled episodes' are, naming the pair.
-        if self.contacts_at(start_q_rad)?.any() {
+        // A start in contact with an obstacle of the scene is refused, naming the pair (the
+        // table and the robot's own links are left as before: the free-space planner starts
+        // from IK solutions that the self pairs may find within a few millimetres).
+        if self.contacts_at(start_q_rad)?.obstacle {
             let p = self
                 .collision
                 .min_distance(&mut self.collision_ws, start_q_rad)
                 .map_err(|e| SimError::InvalidEpisode(format!("collision check: {e}")))?;
-            return Err(SimError::InvalidEpisode(format!(
-                "the start is in collision: {p} (signed distance {:.4} m)",
-                p.distance_m
-            )));
+            // The deepest pair names the obstacle unless a self pair is deeper still.
+            return Err(SimError::InvalidEpisode(
+                if matches!(p.other, m2acd_scene::Closest::Obstacle(_)) {
+                    format!(
+                        "the start is in collision: {p} (signed distance {:.4} m)",
+                        p.distance_m
+                    )
+                } else {
+                    "the start is in collision with an obstacle of the scene".into()
+                },
+            ));
         }
         self.tool_rotation = tcp.rotation;
         self.begin_episode(start_q_rad, target_m)?;
