@@ -347,7 +347,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=5000)
     p.add_argument("--rewards", nargs="+", default=["tsr"], choices=["tsr", "dense", "sparse"],
                    help="rewards for every algorithm")
-    p.add_argument("--dense-for", nargs="*", default=["m2acd"], help="algorithms also run with the dense reward")
+    p.add_argument("--dense-for", nargs="*", default=["m2acd"], choices=sorted(ALGORITHMS),
+                   help="algorithms also run with the dense reward")
     p.add_argument("--num-envs", type=int, default=4)
     p.add_argument("--eval-interval", type=int, default=500)
     p.add_argument("--eval-episodes", type=int, default=200)

@@ -141,6 +141,8 @@ def load_policy(directory: str | Path, *, robot: str | None = None, observation_
         meta = json.loads(jpath.read_text())
     except ValueError as e:
         raise PolicyError(f"{jpath} is not valid JSON: {e}") from e
+    if not isinstance(meta, dict):
+        raise PolicyError(f"{jpath}: expected a JSON object, got {type(meta).__name__}")
     if meta.get("format") != FORMAT or meta.get("version") != VERSION:
         raise PolicyError(f"{jpath}: format {meta.get('format')!r} v{meta.get('version')!r}, expected {FORMAT!r} v{VERSION}")
     if robot is not None and meta.get("robot") != robot:
@@ -153,6 +155,8 @@ def load_policy(directory: str | Path, *, robot: str | None = None, observation_
         acting, specs = meta["acting"], meta["networks"]
     except (KeyError, TypeError, ValueError) as e:
         raise PolicyError(f"{jpath} lacks a required field: {e}") from e
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise PolicyError(f"{jpath}: observation.names must be a list of strings")
     if len(names) != dim:
         raise PolicyError(f"{jpath}: {len(names)} observation names for dim {dim}")
     if observation_names is not None and list(observation_names) != list(names):

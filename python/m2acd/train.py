@@ -68,6 +68,16 @@ def main(argv: list[str] | None = None) -> int:
     command = "m2acd-train " + shlex.join(argv)
     try:
         if args.resume:
+            # A resumed run continues with its own settings: other settings are refused, not ignored.
+            defaults = parser().parse_args([])
+            given = [f"--{k.replace('_', '-')}" for k in ("config", "algo", "preset", "set", "seed", "num_envs",
+                                                        "reward", "env_id", "env_kwargs", "eval_interval",
+                                                        "eval_episodes", "eval_num_envs", "checkpoint_interval",
+                                                        "out")
+                     if getattr(args, k) != getattr(defaults, k)]
+            if given:
+                raise ValueError(f"--resume continues {args.resume} with its own settings; "
+                                 f"{', '.join(given)} cannot change them (only --steps can)")
             cfg = None
             if args.steps is not None:
                 cfg = TrainConfig(total_steps=args.steps)

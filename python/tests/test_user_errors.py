@@ -96,3 +96,45 @@ def test_a_given_start_in_collision_is_a_value_error_naming_the_obstacle():
     scene = {"obstacles": [{"type": "sphere", "name": "ball", "radius_m": 0.05, "position_m": tcp.tolist()}]}
     with pytest.raises(ValueError, match="the start is in collision.*`ball`"):
         env.reset(options={"scene": scene, "start_q_rad": q, "target_m": target})
+
+
+def test_resume_refuses_settings_it_would_ignore(tmp_path, capsys):
+    # The run need not exist: the flags are refused first (they were ignored, exit 0).
+    assert train_cli.main(["--resume", str(tmp_path / "run"), "--algo", "ddpg", "--seed", "5"]) == 2
+    err = capsys.readouterr().err
+    assert "--algo, --seed cannot change them" in err
+
+
+def test_load_policy_and_plan_take_what_a_user_has(tmp_path):
+    from m2acd import export, plan
+    from m2acd.export import PolicyError, load_policy
+
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "policy.safetensors").write_bytes(b"")
+    for text, needle in [("[1, 2]", "expected a JSON object"),
+                         ('{"format": "m2acd-policy", "version": 1, "observation": {"names": 5, "dim": 1},'
+                          ' "action": {"dim": 3}, "acting": "actor", "networks": {}}', "must be a list of strings")]:
+        (bad / "policy.json").write_text(text)
+        with pytest.raises(PolicyError, match=needle):
+            load_policy(bad)
+    # The embedded default policy as a directory, loaded by the export wrapper or given as a
+    # path: `plan` takes all three ("'Policy' object is not an instance of 'Policy'" before).
+    from pathlib import Path
+
+    default = Path(__file__).resolve().parents[2] / "policies" / "default"
+    start, target = [0.544768059, 0.022876087, 0.47057345], [0.646975827, 0.026603052, 0.04075532]
+    reference = plan(start, target)
+    for p in (load_policy(default), str(default), default):
+        r = plan(start, target, policy=p)
+        assert r["steps"] == reference["steps"] and np.array_equal(r["q_rad"], reference["q_rad"])
+    with pytest.raises(TypeError, match="policy: expected m2acd.Policy"):
+        plan(start, target, policy=5)
+    assert isinstance(load_policy(default), export.Policy)
+
+
+def test_a_scene_with_no_free_start_is_a_value_error():
+    env = gym.make("m2acd/SCR3ReachObstaclesKinematic-v0").unwrapped
+    wall = {"obstacles": [{"type": "box", "name": "block", "size_m": [2.0, 2.0, 2.0], "position_m": [0.5, 0.0, 0.3]}]}
+    with pytest.raises(ValueError, match="no collision-free start and target"):  # a RuntimeError before
+        env.reset(seed=0, options={"scene": wall})

@@ -118,7 +118,7 @@ fn plan<'py>(
     py: Python<'py>,
     start: &Bound<'py, PyAny>,
     target: &Bound<'py, PyAny>,
-    policy: Option<&PyPolicy>,
+    policy: Option<&Bound<'py, PyAny>>,
     start_rpy: Option<&Bound<'py, PyAny>>,
     smoothing: &str,
     keypoints: i64,
@@ -154,11 +154,33 @@ fn plan<'py>(
             ..TrajectoryLimits::default()
         },
     };
+    // `m2acd.Policy`, the `m2acd.export.Policy` wrapping one (`load_policy`), or a policy
+    // directory.
+    let native: Option<Bound<'py, PyPolicy>> = match policy {
+        None => None,
+        Some(p) => Some(if let Ok(n) = p.cast::<PyPolicy>() {
+            n.clone()
+        } else if let Ok(n) = p
+            .getattr("_native")
+            .and_then(|n| Ok(n.cast_into::<PyPolicy>()?))
+        {
+            n
+        } else if let Ok(dir) = p.extract::<std::path::PathBuf>() {
+            Bound::new(py, PyPolicy::load(dir)?)?
+        } else {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "policy: expected m2acd.Policy, m2acd.export.Policy or a policy directory, got {}",
+                p.get_type().name()?
+            )));
+        }),
+    };
     let owned;
+    let borrowed;
     let guard;
-    let policy: &Policy = match policy {
+    let policy: &Policy = match &native {
         Some(p) => {
-            guard = p.lock()?;
+            borrowed = p.borrow();
+            guard = borrowed.lock()?;
             &guard
         }
         None => {

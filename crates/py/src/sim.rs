@@ -306,7 +306,13 @@ impl PyReachTask {
         let obs = py.detach(|| -> PyResult<Vec<f32>> {
             Ok(lock(&self.inner)?
                 .reset_in_scene(&scene, seed)
-                .map_err(sim_error)?
+                // No free start or target in a scene the caller gave is its fault, not ours.
+                .map_err(|e| match e {
+                    SimError::SamplingFailed { .. } => PyValueError::new_err(format!(
+                        "the scene leaves no collision-free start and target: {e}"
+                    )),
+                    e => sim_error(e),
+                })?
                 .to_vec())
         })?;
         let n = obs.len();
