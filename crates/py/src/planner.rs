@@ -105,7 +105,8 @@ impl PyPolicy {
     }
 }
 
-/// Plans with the policy (default: the embedded one) from ``start`` to ``target`` (TCP
+/// Plans with the policy (default: the embedded one; an ``m2acd.Policy``, the
+/// ``m2acd.export.Policy`` of ``load_policy``, or a policy directory) from ``start`` to ``target`` (TCP
 /// positions, m, ``base`` frame), as ``m2acd plan`` does. Returns a dict: ``success``,
 /// ``steps``, ``final_error_m``, ``path_length_m``, ``g1_raw``, ``g1_smoothed``,
 /// ``duration_s``, ``max_joint_speed_rad_s``, ``planning_time_s``, ``joint_names``,
