@@ -96,8 +96,10 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     try:
         print(plot_plan(args.out_dir, args.png))
-    except ValueError as e:
+    except (ValueError, OSError) as e:  # bad CSVs; a --png that is a directory, a missing folder
         ap.exit(2, f"m2acd.plot_plan: {e}\n")
+    except KeyError as e:
+        ap.exit(2, f"m2acd.plot_plan: {args.out_dir}: a CSV lacks the column {e} (a folder of m2acd plan?)\n")
 
 
 if __name__ == "__main__":

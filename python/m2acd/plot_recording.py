@@ -44,9 +44,13 @@ def read_recording(path: str | os.PathLike) -> dict[str, list[tuple[int, object]
     store = get_typestore(Stores.ROS2_JAZZY)
     out: dict[str, list[tuple[int, object]]] = {}
     with open(path, "rb") as f:
-        reader = make_reader(f)
-        if reader.get_header().profile != "ros2":
-            raise ValueError(f"{path} is not a ROS 2 recording (profile {reader.get_header().profile!r})")
+        try:
+            reader = make_reader(f)
+            profile = reader.get_header().profile
+        except Exception as e:  # the reader's own errors (and struct's) for bytes that are not MCAP
+            raise ValueError(f"{path} is not a readable MCAP file ({type(e).__name__}: {e})") from None
+        if profile != "ros2":
+            raise ValueError(f"{path} is not a ROS 2 recording (profile {profile!r})")
         for schema, channel, message in reader.iter_messages(log_time_order=True):
             out.setdefault(channel.topic, []).append(
                 (message.log_time, store.deserialize_cdr(message.data, schema.name))
@@ -151,8 +155,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     try:
         print(f"wrote {plot_recording(args.mcap, args.png, args.snapshots)}")
-    except ValueError as e:
-        raise SystemExit(f"plot_recording: {e}") from None
+    except (ValueError, OSError) as e:
+        ap.exit(2, f"m2acd.plot_recording: {e}\n")
 
 
 if __name__ == "__main__":

@@ -138,3 +138,26 @@ def test_a_scene_with_no_free_start_is_a_value_error():
     wall = {"obstacles": [{"type": "box", "name": "block", "size_m": [2.0, 2.0, 2.0], "position_m": [0.5, 0.0, 0.3]}]}
     with pytest.raises(ValueError, match="no collision-free start and target"):  # a RuntimeError before
         env.reset(seed=0, options={"scene": wall})
+
+
+def test_plot_tools_and_env_options_name_what_is_wrong(tmp_path, capsys):
+    from m2acd import plot_plan, plot_recording
+    from m2acd.envs.config import make_task_config
+
+    not_mcap = tmp_path / "x.mcap"
+    not_mcap.write_bytes(b"hi\n")
+    with pytest.raises(SystemExit) as e:
+        plot_recording.main([str(not_mcap)])
+    assert e.value.code == 2 and "is not a readable MCAP file" in capsys.readouterr().err
+    (tmp_path / "plan").mkdir()
+    (tmp_path / "plan" / "tcp_raw.csv").write_text("time_s,y_m\n0,0\n")
+    with pytest.raises(SystemExit) as e:
+        plot_plan.main([str(tmp_path / "plan")])
+    assert e.value.code == 2 and "m2acd.plot_plan" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="not JSON text.*a file"):
+        make_task_config(str(tmp_path / "config.json"))  # a path, not JSON text
+    env = gym.make(KIN).unwrapped
+    missing = tmp_path / "no" / "such" / "ep.mcap"
+    env.record_mcap(missing)
+    with pytest.raises(OSError, match=str(missing)):
+        env.reset(seed=0)

@@ -654,15 +654,20 @@ impl PyMcapRecorder {
     #[new]
     #[pyo3(signature = (path, profile="ros2", task=None))]
     fn new(path: std::path::PathBuf, profile: &str, task: Option<&PyReachTask>) -> PyResult<Self> {
+        // A file that cannot be created names its path.
+        let named = |e: SimError| match e {
+            SimError::Io(io) => PyOSError::new_err(format!("{}: {io}", path.display())),
+            e => sim_error(e),
+        };
         let rec = match profile {
             "ros2" => {
                 let task = task.ok_or_else(|| {
                     value_error("task", "the ros2 profile needs the task (task=...)")
                 })?;
                 let t = lock(&task.inner)?;
-                AnyRecorder::Ros2(Ros2EpisodeRecorder::create(path, &t).map_err(sim_error)?)
+                AnyRecorder::Ros2(Ros2EpisodeRecorder::create(&path, &t).map_err(named)?)
             }
-            "json" => AnyRecorder::Json(McapRecorder::create(path).map_err(sim_error)?),
+            "json" => AnyRecorder::Json(McapRecorder::create(&path).map_err(named)?),
             other => {
                 return Err(value_error(
                     "profile",

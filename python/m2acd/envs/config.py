@@ -141,7 +141,16 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
         cfg = json.loads(_native.obstacle_task_config_json("dynamic"))
         config = None
     if config is not None:
-        given = json.loads(config) if isinstance(config, str) else _plain("config", config)
+        if isinstance(config, str):
+            try:
+                given = json.loads(config)
+            except ValueError as e:
+                raise ValueError(
+                    f"config: not JSON text ({e}); give a dict, JSON text or \"obstacles\" (a file: "
+                    f"config=open(path).read())"
+                ) from e
+        else:
+            given = _plain("config", config)
         if not isinstance(given, dict):
             raise ValueError("config: expected a dict or a JSON object")
         for k, v in given.items():
