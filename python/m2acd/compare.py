@@ -16,7 +16,7 @@ so a run's curve is the same bit for bit under either. Each run lives in
   (empty when it never reached 100 %).
 * ``table4.md`` — per algorithm/reward medians over seeds, in the layout of Table 4.
 * ``fig8_9_success.png`` / ``fig8_9_return.png`` — eval success and return vs env steps, mean ±
-  std over seeds (Fig. 8–9); ``tsr_vs_dense.png`` — M2ACD with TSR vs dense reward.
+  std over seeds (Fig. 8–9); ``tsr_vs_dense.png`` — M2ACD with TSR vs dense reward (when M2ACD ran).
 * ``fig12_13_smoothness.png`` — a few planned TCP paths of the first M2ACD policy, raw vs
   NURBS-smoothed (Fig. 12–13), when the NURBS engine is available in the Python module.
 """
@@ -267,10 +267,11 @@ def _plots(groups, out: Path, eval_interval: int) -> None:
         fig.tight_layout()
         fig.savefig(out / fname, dpi=120)
         plt.close(fig)
+    m2acd_groups = [(reward, rs) for (algo, reward), rs in sorted(groups.items()) if algo == "m2acd"]
+    if not m2acd_groups:  # no M2ACD among the algorithms: no figure (an empty one before)
+        return
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    for (algo, reward), rs in sorted(groups.items()):
-        if algo != "m2acd":
-            continue
+    for reward, rs in m2acd_groups:
         x, m, s = _curve(rs, "success_rate", eval_interval)
         ax.plot(x, m, label=f"M2ACD, {reward}")
         ax.fill_between(x, m - s, m + s, alpha=0.2)

@@ -161,3 +161,10 @@ def test_plot_tools_and_env_options_name_what_is_wrong(tmp_path, capsys):
     env.record_mcap(missing)
     with pytest.raises(OSError, match=str(missing)):
         env.reset(seed=0)
+
+
+@pytest.mark.parametrize("seed", [-1, 2**64, 1.5, "ab"])
+def test_vector_env_bad_seeds_are_value_errors(seed):
+    vec = gym.make_vec(KIN, num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(ValueError, match="seed"):  # gymnasium's Error and a TypeError before
+        vec.reset(seed=seed)

@@ -94,9 +94,13 @@ class ReachVectorEnv(VectorEnv):
         if seed is None:
             seeds: list[Optional[int]] = [None] * n
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            if not 0 <= int(seed) < _U64:
+                raise ValueError(f"seed: expected an integer in [0, 2**64), got {seed!r}")
             self._np_random, self._np_random_seed = seeding.np_random(int(seed))
             seeds = [int(seed) + i for i in range(n)]
         else:
+            if isinstance(seed, (str, bytes, float, bool)) or not hasattr(seed, "__len__"):
+                raise ValueError(f"seed: expected None, an integer or {n} seeds, got {seed!r}")
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"seed: expected an int or {n} seeds, got {len(seeds)}")
