@@ -168,3 +168,10 @@ def test_vector_env_bad_seeds_are_value_errors(seed):
     vec = gym.make_vec(KIN, num_envs=2, vectorization_mode="vector_entry_point")
     with pytest.raises(ValueError, match="seed"):  # gymnasium's Error and a TypeError before
         vec.reset(seed=seed)
+
+
+def test_a_scene_dict_with_nan_says_so():
+    from m2acd import Scene
+
+    with pytest.raises(ValueError, match="NaN or infinite"):  # "expected value at line 1 column 68" before
+        Scene(obstacles=[{"type": "sphere", "radius_m": 0.05, "position_m": [math.nan, 0.0, 0.3]}])

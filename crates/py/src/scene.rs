@@ -67,9 +67,20 @@ impl PyScene {
         let json = py.import("json")?;
         let dict = pyo3::types::PyDict::new(py);
         dict.set_item("obstacles", obstacles)?;
+        // `allow_nan=False`: Python would write `NaN`, which is no JSON, and the parser's
+        // "expected value at column 68" would not say why.
+        let kwargs = pyo3::types::PyDict::new(py);
+        kwargs.set_item("allow_nan", false)?;
         let text: String = json
-            .call_method1("dumps", (dict,))
-            .map_err(|e| value_error("obstacles", format!("not JSON-serialisable ({e})")))?
+            .call_method("dumps", (dict,), Some(&kwargs))
+            .map_err(|e| {
+                let why = if e.is_instance_of::<pyo3::exceptions::PyValueError>(py) {
+                    "a number is NaN or infinite (every size and position must be finite)".into()
+                } else {
+                    format!("not JSON-serialisable ({e})")
+                };
+                value_error("obstacles", why)
+            })?
             .extract()?;
         let scene = Scene::from_json_str(&text, ".").map_err(scene_error)?;
         Ok(Self {
