@@ -567,6 +567,17 @@ impl ReachTask {
                 "start TCP outside the workspace".into(),
             ));
         }
+        // A target inside an obstacle of the scene cannot be reached without contact.
+        let target_point = nalgebra::Point3::from(target_m);
+        for ob in &self.scene.obstacles {
+            let local = ob.pose.inverse_transform_point(&target_point);
+            if ob.shape.signed_distance(&local).is_some_and(|d| d < 0.0) {
+                return Err(SimError::InvalidEpisode(format!(
+                    "the target {target_m:?} m is inside obstacle `{}`",
+                    ob.name
+                )));
+            }
+        }
         // A start in contact with an obstacle of the scene is refused, naming the pair (the
         // table and the robot's own links are left as before: the free-space planner starts
         // from IK solutions that the self pairs may find within a few millimetres).

@@ -388,6 +388,25 @@ fn fig10_task_via_reset_to() {
         e.contains("the start is in collision") && e.contains("`ball`"),
         "{e}"
     );
+    // A target inside an obstacle is refused too.
+    let mut around_target = m2acd_scene::Scene::new();
+    around_target.obstacles.push(
+        m2acd_scene::Obstacle::new(
+            "crate",
+            m2acd_scene::Shape::Box {
+                half_extents_m: [0.03, 0.03, 0.03],
+            },
+            nalgebra::Isometry3::translation(0.646975827, 0.026603052, 0.05),
+        )
+        .unwrap(),
+    );
+    task.set_scene(&around_target).unwrap();
+    let e = task
+        .reset_to(&q, [0.646975827, 0.026603052, 0.04075532])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("is inside obstacle `crate`"), "{e}");
+    task.set_scene(&m2acd_scene::Scene::new()).unwrap();
     let mut success = false;
     for _ in 0..100 {
         let out = task.step(oracle(&task)).unwrap();
