@@ -381,7 +381,7 @@ pub fn check_sample_count(
 
 /// The smallest jerk limit, rad/s³, from which the jerk-limited timing is measured to work on
 /// every plan tried (the SCR3's held-out plans; straight moves from 0.05): a failure below it
-/// says so ([`jerk_hint`]).
+/// says so.
 pub const JERK_MEASURED_FROM_RAD_S3: f64 = 0.1;
 
 /// A failure of the jerk-limited programme, with what is known of its range: the conic
