@@ -471,8 +471,14 @@ impl TaskConfig {
 
     /// Parses a JSON config (missing fields take their defaults) and validates it.
     pub fn from_json(json: &str) -> Result<Self, SimError> {
-        let c: Self = serde_json::from_str(json)
-            .map_err(|e| SimError::InvalidConfig(format!("json: {e}")))?;
+        let c: Self = serde_json::from_str(json).map_err(|e| {
+            // serde's message places a bad value by line and column only: name its field, the
+            // last key before that place.
+            match field_before(json, e.line(), e.column()) {
+                Some(field) => SimError::InvalidConfig(format!("{field}: {e}")),
+                None => SimError::InvalidConfig(format!("json: {e}")),
+            }
+        })?;
         c.validate()?;
         Ok(c)
     }
@@ -483,9 +489,38 @@ impl TaskConfig {
     }
 }
 
+/// The last object key (`"name":`) of `json` before line `line`, column `column` (1-based,
+/// as serde_json counts them), if any.
+fn field_before(json: &str, line: usize, column: usize) -> Option<String> {
+    let start_of_line: usize = json
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let end = (start_of_line + column).min(json.len());
+    let before = json.get(..end)?;
+    let colon = before.rfind("\":")?;
+    let open = before[..colon].rfind('"')?;
+    Some(before[open + 1..colon].to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A value of the wrong type names its field (serde placed it by column only), on one line
+    /// and across lines.
+    #[test]
+    fn a_bad_value_names_its_field() {
+        let mut v = serde_json::to_value(TaskConfig::default()).unwrap();
+        v["max_steps"] = (-1).into();
+        for text in [v.to_string(), serde_json::to_string_pretty(&v).unwrap()] {
+            let e = TaskConfig::from_json(&text).unwrap_err().to_string();
+            assert!(e.contains("max_steps: invalid value"), "{e}");
+        }
+        let e = TaskConfig::from_json("[1, 2]").unwrap_err().to_string();
+        assert!(e.contains("json: "), "no field to name: {e}");
+    }
 
     #[test]
     fn defaults_validate_and_contain_fig10() {
