@@ -156,16 +156,9 @@ pub fn load_robot(robot: &str, base: Option<&str>, tip: Option<&str>) -> Result<
     Ok(robot)
 }
 
-/// `q` (of `flag`) has `robot`'s number of values, each finite and within its joint's limits:
-/// else a message naming the joint.
+/// Each value of `q` (of `flag`; one per joint) is finite and within its joint's limits: else
+/// a message naming the joint.
 pub fn check_within_limits(robot: &Robot, q: &[f64], flag: &str) -> Result<(), CliError> {
-    if q.len() != robot.dof() {
-        return Err(CliError::Argument(format!(
-            "{flag}: expected {} joint values, got {}",
-            robot.dof(),
-            q.len()
-        )));
-    }
     let (lo, hi) = (robot.lower_limits_rad(), robot.upper_limits_rad());
     for (j, &v) in q.iter().enumerate() {
         if !v.is_finite() {

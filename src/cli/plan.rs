@@ -420,10 +420,9 @@ fn plan_command(args: &PlanArgs) -> Result<(), CliError> {
     // One pair of TCP limits for every trajectory `plan` writes: the policy's TCP-timed one and
     // the joint-timed ones (RRT-Connect's, the direct motion's, the policy's under
     // `--policy-timing joint|simplified`), the defaults included.
-    let tcp = args.output.limits();
     options.joint_timed_tcp_limits = super::tcp_limits_of(
-        ("--max-speed", Some(tcp.tcp_max_speed_m_s)),
-        ("--max-accel", Some(tcp.tcp_max_accel_m_s2)),
+        ("--max-speed", Some(request.limits.tcp_max_speed_m_s)),
+        ("--max-accel", Some(request.limits.tcp_max_accel_m_s2)),
     )?;
     if let Some(text) = &args.max_jerk {
         if policy_timing == PolicyTiming::Tcp && planner != PlannerChoice::RrtConnect {

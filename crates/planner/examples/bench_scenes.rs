@@ -56,20 +56,12 @@
 use std::time::Instant;
 
 use m2acd_planner::auto::{plan_in_scene, PlannerChoice, SceneOptions};
+use m2acd_planner::motion::simplify::dist;
 use m2acd_planner::plan::{PlanRequest, Smoothing, TrajectoryLimits};
 use m2acd_planner::timing::{time_optimal, JointLimits, TimingOptions};
 use m2acd_planner::Policy;
 use m2acd_sim::families::TEST_SEED_OFFSET;
 use m2acd_sim::{ControlMode, Family, ProblemGenerator, ReachTask, TaskConfig};
-
-/// Euclidean distance of two joint configurations, rad.
-fn joint_distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
-}
 
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
@@ -437,7 +429,7 @@ fn main() {
                         .plan
                         .joints
                         .windows(2)
-                        .map(|w| joint_distance(&w[0].q_rad, &w[1].q_rad))
+                        .map(|w| dist(&w[0].q_rad, &w[1].q_rad))
                         .sum();
                     let end = sp.plan.joints.last().map(|s| s.q_rad.clone());
                     row.ends.insert(
@@ -506,10 +498,7 @@ fn main() {
                 .filter_map(|(k, a)| rrt_ends.get(k).map(|b| (a, b)))
                 .collect();
             let direct = pairs.iter().filter(|(_, b)| b.1).count();
-            let mut end_gap: Vec<f64> = pairs
-                .iter()
-                .map(|(a, b)| joint_distance(&a.0, &b.0))
-                .collect();
+            let mut end_gap: Vec<f64> = pairs.iter().map(|(a, b)| dist(&a.0, &b.0)).collect();
             let mut pol_len: Vec<f64> = pairs.iter().map(|(a, _)| a.2).collect();
             let mut rrt_len: Vec<f64> = pairs.iter().map(|(_, b)| b.2).collect();
             paired.push(format!(

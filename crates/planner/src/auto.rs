@@ -640,14 +640,7 @@ pub fn motion_plan_timed_within(
     // Values that are not finite or outside a joint's limits are left to the planner's own
     // check, which names the joint.
     let robot = model.robot();
-    let within = |q: &[f64]| {
-        q.len() == limits.dof()
-            && q.iter().enumerate().all(|(j, v)| {
-                v.is_finite()
-                    && *v >= robot.lower_limits_rad()[j]
-                    && *v <= robot.upper_limits_rad()[j]
-            })
-    };
+    let within = |q: &[f64]| robot.within_limits(q) && q.iter().all(|v| v.is_finite());
     if let Goal::Joints(goal) = &request.goal {
         if robot.dof() == limits.dof() && within(goal) && within(&request.start_rad) {
             crate::timing::check_sample_count(
@@ -914,18 +907,12 @@ fn no_jerk_limited_timing(limits: &JointLimits) -> String {
                    timing failed, or its samples touch the scene), and the TCP-timed plan has \
                    no jerk limit"
         .to_owned();
-    let smallest = limits
+    if let Some(note) = limits
         .max_jerk_rad_s3
-        .iter()
-        .flatten()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
-    if smallest < crate::timing::JERK_MEASURED_FROM_RAD_S3 {
-        why += &format!(
-            "; the smallest jerk limit is {smallest:e} rad/s³, and the jerk-limited timing is \
-             measured to work from about {} rad/s³ up: raise the jerk limit",
-            crate::timing::JERK_MEASURED_FROM_RAD_S3
-        );
+        .as_deref()
+        .and_then(crate::timing::jerk_range_note)
+    {
+        why += &format!("; {note}");
     }
     why
 }

@@ -369,43 +369,33 @@ fn fig10_task_via_reset_to() {
         task.distance_m()
     );
     // The same start with a ball around its TCP is refused, naming the pair (it was taken,
-    // and the first step ended in a collision).
-    let mut ball = m2acd_scene::Scene::new();
-    ball.obstacles.push(
-        m2acd_scene::Obstacle::new(
+    // and the first step ended in a collision); so is a target inside a crate.
+    use m2acd_scene::{Obstacle, Scene, Shape};
+    for (name, shape, at, needles) in [
+        (
             "ball",
-            m2acd_scene::Shape::Sphere { radius_m: 0.05 },
-            nalgebra::Isometry3::translation(0.544768059, 0.022876087, 0.47057345),
-        )
-        .unwrap(),
-    );
-    task.set_scene(&ball).unwrap();
-    let e = task
-        .reset_to(&q, [0.646975827, 0.026603052, 0.04075532])
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("the start is in collision") && e.contains("`ball`"),
-        "{e}"
-    );
-    // A target inside an obstacle is refused too.
-    let mut around_target = m2acd_scene::Scene::new();
-    around_target.obstacles.push(
-        m2acd_scene::Obstacle::new(
+            Shape::Sphere { radius_m: 0.05 },
+            [0.544768059, 0.022876087, 0.47057345],
+            &["the start is in collision", "`ball`"][..],
+        ),
+        (
             "crate",
-            m2acd_scene::Shape::Box {
+            Shape::Box {
                 half_extents_m: [0.03, 0.03, 0.03],
             },
-            nalgebra::Isometry3::translation(0.646975827, 0.026603052, 0.05),
-        )
-        .unwrap(),
-    );
-    task.set_scene(&around_target).unwrap();
-    let e = task
-        .reset_to(&q, [0.646975827, 0.026603052, 0.04075532])
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("is inside obstacle `crate`"), "{e}");
+            [0.646975827, 0.026603052, 0.05],
+            &["is inside obstacle `crate`"][..],
+        ),
+    ] {
+        let pose = nalgebra::Isometry3::translation(at[0], at[1], at[2]);
+        task.set_scene(&Scene::new().with(Obstacle::new(name, shape, pose).unwrap()))
+            .unwrap();
+        let e = task
+            .reset_to(&q, [0.646975827, 0.026603052, 0.04075532])
+            .unwrap_err()
+            .to_string();
+        assert!(needles.iter().all(|n| e.contains(n)), "{e}");
+    }
     task.set_scene(&m2acd_scene::Scene::new()).unwrap();
     let mut success = false;
     for _ in 0..100 {

@@ -16,8 +16,8 @@ use rand_chacha::ChaCha8Rng;
 use super::checker::Space;
 use super::MotionError;
 
-/// Euclidean joint distance, rad.
-pub(crate) fn dist(a: &[f64], b: &[f64]) -> f64 {
+/// Euclidean joint distance `‖a − b‖`, rad.
+pub fn dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y) * (x - y))

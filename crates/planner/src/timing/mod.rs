@@ -95,6 +95,7 @@ use copp::robot::Robot as CoppRobot;
 use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
 use nalgebra::{DMatrix, Matrix6xX};
 
+use crate::motion::simplify::dist;
 use spline::CubicSpline;
 
 /// Consecutive waypoints closer than this (Euclidean norm in joint space, rad) are the same
@@ -381,27 +382,28 @@ pub fn check_sample_count(
 
 /// The smallest jerk limit, rad/s³, from which the jerk-limited timing is measured to work on
 /// every plan tried (the SCR3's held-out plans; straight moves from 0.05): a failure below it
-/// says so.
-pub const JERK_MEASURED_FROM_RAD_S3: f64 = 0.1;
+/// says so ([`jerk_range_note`]).
+const JERK_MEASURED_FROM_RAD_S3: f64 = 0.1;
 
-/// A failure of the jerk-limited programme, with what is known of its range: the conic
-/// solver is measured to time straight moves from 0.05 rad/s³ and the SCR3's held-out plans
-/// from 0.1 rad/s³ up (BENCHMARKS, *Time-optimal timing*), and fails below about 0.01.
+/// What is known of the jerk-limited timing's range, for a failure under the jerk limits
+/// `j_max` (rad/s³): `Some` when the smallest lies below 0.1 rad/s³. The conic solver is
+/// measured to time straight moves from 0.05 rad/s³ and the SCR3's held-out plans from
+/// 0.1 rad/s³ up (BENCHMARKS, *Time-optimal timing*), and fails below about 0.01.
+pub fn jerk_range_note(j_max: &[f64]) -> Option<String> {
+    let smallest = j_max.iter().copied().fold(f64::INFINITY, f64::min);
+    (smallest < JERK_MEASURED_FROM_RAD_S3).then(|| {
+        format!(
+            "the smallest jerk limit is {smallest:e} rad/s³; the jerk-limited timing is measured \
+             to work from about {JERK_MEASURED_FROM_RAD_S3} rad/s³ up: raise the jerk limit"
+        )
+    })
+}
+
+/// A failure of the jerk-limited programme, with [`jerk_range_note`] where it applies.
 fn jerk_hint(e: TimingError, j_max: &[f64]) -> TimingError {
-    match e {
-        TimingError::Solver(m) => {
-            let smallest = j_max.iter().copied().fold(f64::INFINITY, f64::min);
-            TimingError::Solver(if smallest < JERK_MEASURED_FROM_RAD_S3 {
-                format!(
-                    "{m} (the smallest jerk limit is {smallest:e} rad/s³; the jerk-limited timing \
-                     is measured to work from about {JERK_MEASURED_FROM_RAD_S3} rad/s³ up: raise \
-                     the jerk limit)"
-                )
-            } else {
-                m
-            })
-        }
-        e => e,
+    match (e, jerk_range_note(j_max)) {
+        (TimingError::Solver(m), Some(note)) => TimingError::Solver(format!("{m} ({note})")),
+        (e, _) => e,
     }
 }
 
@@ -545,16 +547,16 @@ fn time_optimal_within(
     };
     let mut poly: Vec<Vec<f64>> = vec![path[0].clone()];
     for (i, p) in path.iter().enumerate().skip(1) {
-        let gap = distance(p, poly.last().expect("non-empty"));
+        let gap = dist(p, poly.last().expect("non-empty"));
         if gap > merge {
             poly.push(p.clone());
         } else if i + 1 == path.len() && gap > DUPLICATE_TOLERANCE_RAD {
             // The last waypoint replaces the kept ones it is within the tolerance of (never
             // the first).
-            while poly.len() > 1 && distance(p, poly.last().expect("non-empty")) <= merge {
+            while poly.len() > 1 && dist(p, poly.last().expect("non-empty")) <= merge {
                 poly.pop();
             }
-            if distance(p, poly.last().expect("non-empty")) > DUPLICATE_TOLERANCE_RAD {
+            if dist(p, poly.last().expect("non-empty")) > DUPLICATE_TOLERANCE_RAD {
                 poly.push(p.clone());
             }
         }
@@ -1049,15 +1051,6 @@ fn validate(
     Ok(())
 }
 
-/// Euclidean distance of two joint vectors.
-fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
-}
-
 /// Euclidean distance of `q` from the segment `a`–`b`.
 fn segment_distance(q: &[f64], a: &[f64], b: &[f64]) -> f64 {
     let (mut dd, mut qd) = (0.0, 0.0);
@@ -1087,7 +1080,7 @@ fn spline_through(poly: &[Vec<f64>], h: f64) -> (CubicSpline, Vec<usize>) {
     let mut q = vec![poly[0].clone()];
     let mut piece_segment = Vec::new();
     for (seg, w) in poly.windows(2).enumerate() {
-        let len = distance(&w[0], &w[1]);
+        let len = dist(&w[0], &w[1]);
         let parts = if h.is_finite() {
             ((len / h).ceil() as usize).max(1)
         } else {
@@ -1146,7 +1139,7 @@ fn fit_path(
     };
     let mut h = poly
         .windows(2)
-        .map(|w| distance(&w[0], &w[1]))
+        .map(|w| dist(&w[0], &w[1]))
         .fold(0.0, f64::max);
     loop {
         let dev = spline_deviation(&spline, &piece_segment, poly, 16);
@@ -1157,7 +1150,7 @@ fn fit_path(
         h *= (0.7 * tol / dev).clamp(0.05, 0.5);
         let knots: f64 = poly
             .windows(2)
-            .map(|w| (distance(&w[0], &w[1]) / h).ceil().max(1.0))
+            .map(|w| (dist(&w[0], &w[1]) / h).ceil().max(1.0))
             .sum::<f64>()
             + 1.0;
         if knots > MAX_KNOTS as f64 {
