@@ -8,6 +8,10 @@
 //! - [`sim`]: `ReachTask`, `VecEnv`, `McapRecorder` and the task-config helpers (`m2acd-sim`).
 //! - [`errors`]: `IkError` and the mapping of the crates' error enums to Python exceptions.
 //! - [`convert`]: numpy ↔ Rust conversion and validation.
+//!
+//! The doc comments of the Python classes and functions are their Python docstrings, which
+//! write units in brackets (`q [rad]`); rustdoc would read those as links.
+#![allow(rustdoc::broken_intra_doc_links)]
 use pyo3::prelude::*;
 
 pub mod convert;
