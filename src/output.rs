@@ -100,6 +100,12 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
     }
 }
 
+/// `v` with a negative zero written as `0` (`-0.0 + 0.0 = +0.0`; every other value is
+/// unchanged): a velocity or an angle that rounds to zero reads `0`, not `-0`.
+pub fn unsigned_zero(v: f64) -> f64 {
+    v + 0.0
+}
+
 /// A table: column names and rows of numbers.
 struct Table {
     columns: Vec<String>,
@@ -119,7 +125,7 @@ impl Table {
                         if i > 0 {
                             s.push(',');
                         }
-                        let _ = write!(s, "{v}");
+                        let _ = write!(s, "{}", unsigned_zero(*v));
                     }
                     s.push('\n');
                 }
@@ -127,7 +133,7 @@ impl Table {
             Format::Json => {
                 let mut obj = serde_json::Map::new();
                 for (c, name) in self.columns.iter().enumerate() {
-                    let col: Vec<f64> = self.rows.iter().map(|r| r[c]).collect();
+                    let col: Vec<f64> = self.rows.iter().map(|r| unsigned_zero(r[c])).collect();
                     obj.insert(name.clone(), serde_json::json!(col));
                 }
                 s = serde_json::to_string(&serde_json::Value::Object(obj))
@@ -435,4 +441,25 @@ pub fn write_text_file(path: &Path, text: &str) -> Result<PathBuf, OutputError> 
         .map_err(io_err(&tmp))?;
     staged.commit()?;
     Ok(path.to_path_buf())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_write_negative_zero_as_zero() {
+        let t = Table {
+            columns: vec!["a".into(), "b".into(), "c".into()],
+            rows: vec![vec![-0.0, -1.5, 0.25]],
+        };
+        assert_eq!(t.render(Format::Csv), "a,b,c\n0,-1.5,0.25\n");
+        assert_eq!(
+            t.render(Format::Json),
+            "{\"a\":[0.0],\"b\":[-1.5],\"c\":[0.25]}\n"
+        );
+        // Tiny negatives keep their sign: only the zero's is dropped.
+        assert_eq!(unsigned_zero(-1e-300), -1e-300);
+        assert!(unsigned_zero(-0.0).is_sign_positive());
+    }
 }

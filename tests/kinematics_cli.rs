@@ -37,6 +37,10 @@ fn fk_at_zero_points_straight_up() {
         p[0].abs() < 1e-12 && p[1].abs() < 1e-12 && (p[2] - 1.20).abs() < 1e-12,
         "{p:?}"
     );
+    // The pitch of the zero pose is computed as -0.0: printed as 0, never "-0".
+    let text = String::from_utf8_lossy(&m2acd(&["fk", "--q", "0,0,0,0,0,0,0"]).stdout).to_string();
+    assert!(text.contains("\"rpy_rad\":[0.0,0.0,0.0]"), "{text}");
+    assert!(!text.contains("-0.0"), "{text}");
 }
 
 #[test]

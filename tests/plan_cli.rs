@@ -235,7 +235,7 @@ fn embedded_policy_succeeds_on_random_tasks() {
     assert!(rate >= 0.95, "success rate {rate}; failures: {failures:?}");
 }
 
-fn assert_clean_failure(args: &[&str], out_dir: &Path, needle: &str) {
+fn assert_clean_failure(args: &[&str], out_dir: &Path, needle: &str) -> String {
     let o = run(args);
     assert_eq!(o.status.code(), Some(2), "args {args:?}: {o:?}");
     let err = String::from_utf8_lossy(&o.stderr);
@@ -250,6 +250,7 @@ fn assert_clean_failure(args: &[&str], out_dir: &Path, needle: &str) {
         "partial output left: {:?}",
         files_in(out_dir)
     );
+    err.into_owned()
 }
 
 #[test]
@@ -259,11 +260,13 @@ fn bad_input_is_one_line_exit_2_and_no_files() {
     let o = out.to_str().unwrap();
     // Outside the policy's workspace and out of reach: `auto` tries RRT-Connect, whose IK
     // finds no goal configuration; the policy alone refuses the workspace.
-    assert_clean_failure(
+    let err = assert_clean_failure(
         &plan_args(&PAPER_START, &["3.0", "0.0", "0.3"], o),
         &out,
-        "goal pose is unreachable",
+        "goal pose is unreachable: best IK attempt has position error ",
     );
+    // Metres as people write them ("2.286 m"), not "2.286e0 m".
+    assert!(!err.contains("e0 m"), "{err}");
     let mut policy_only = plan_args(&PAPER_START, &["3.0", "0.0", "0.3"], o);
     policy_only.extend(["--planner", "policy"]);
     assert_clean_failure(&policy_only, &out, "outside the workspace");

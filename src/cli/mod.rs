@@ -246,10 +246,11 @@ pub fn pose_json(t: &Isometry3<f64>) -> serde_json::Value {
     let p = t.translation.vector;
     let q = t.rotation.coords; // (x, y, z, w)
     let (r, pi, y) = t.rotation.euler_angles();
+    let z = m2acd::output::unsigned_zero;
     serde_json::json!({
-        "position_m": [p.x, p.y, p.z],
-        "quaternion_xyzw": [q.x, q.y, q.z, q.w],
-        "rpy_rad": [r, pi, y],
+        "position_m": [z(p.x), z(p.y), z(p.z)],
+        "quaternion_xyzw": [z(q.x), z(q.y), z(q.z), z(q.w)],
+        "rpy_rad": [z(r), z(pi), z(y)],
     })
 }
 

@@ -9,9 +9,9 @@ pub enum KinematicsError {
     /// No solution within tolerance was found inside the iteration and restart budget; `best` is
     /// the attempt with the smallest residual, with its errors.
     #[error(
-        "target unreachable: best attempt has position error {:.3e} m and rotation error {:.3e} rad \
+        "target unreachable: best attempt has position error {} m and rotation error {} rad \
          after {} iterations and {} restarts",
-        best.position_error_m, best.rotation_error_rad, best.iterations, best.restarts
+        Sig(best.position_error_m), Sig(best.rotation_error_rad), best.iterations, best.restarts
     )]
     Unreachable {
         /// The best attempt.
@@ -19,9 +19,9 @@ pub enum KinematicsError {
     },
     /// A path point could not be solved (see [`crate::ik_path`]).
     #[error(
-        "path point {index} unreachable: best attempt has position error {:.3e} m and rotation \
-         error {:.3e} rad",
-        best.position_error_m, best.rotation_error_rad
+        "path point {index} unreachable: best attempt has position error {} m and rotation \
+         error {} rad",
+        Sig(best.position_error_m), Sig(best.rotation_error_rad)
     )]
     PathPointUnreachable {
         /// Index of the pose in the path.
@@ -76,4 +76,65 @@ pub enum KinematicsError {
     /// A solver or path parameter is out of range.
     #[error("invalid parameter: {0}")]
     InvalidParameter(String),
+}
+
+/// A number for messages: 4 significant digits, plain between `10⁻³` and `10⁵`
+/// (`4.28`, `0.01234`, `1234`), scientific outside (`1.234e-5`, `2.5e7`), `0` for zero, and
+/// `NaN`/`inf` as Rust writes them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sig(pub f64);
+
+impl std::fmt::Display for Sig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0 + 0.0;
+        if x == 0.0 || !x.is_finite() {
+            return write!(f, "{x}");
+        }
+        let a = x.abs();
+        if (1e-3..1e5).contains(&a) {
+            let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+            let s = format!("{x:.decimals$}");
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                &s
+            };
+            f.write_str(s)
+        } else {
+            let s = format!("{x:.3e}");
+            // `1.500e-5` → `1.5e-5`.
+            let (m, e) = s
+                .split_once('e')
+                .expect("scientific notation has an exponent");
+            let m = m.trim_end_matches('0').trim_end_matches('.');
+            write!(f, "{m}e{e}")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Sig;
+
+    #[test]
+    fn sig_writes_four_significant_digits() {
+        let cases = [
+            (4.28, "4.28"),
+            (4.2800001, "4.28"),
+            (0.012345, "0.01234"),
+            (-0.5, "-0.5"),
+            (1234.4, "1234"),
+            (99999.0, "99999"),
+            (123456.0, "1.235e5"),
+            (1.5e-5, "1.5e-5"),
+            (0.000999, "9.99e-4"),
+            (1e-3, "0.001"),
+            (-0.0, "0"),
+            (0.0, "0"),
+            (f64::INFINITY, "inf"),
+        ];
+        for (x, want) in cases {
+            assert_eq!(Sig(x).to_string(), want, "{x}");
+        }
+    }
 }

@@ -25,7 +25,7 @@ pub mod robot;
 mod trig;
 pub mod urdf;
 
-pub use error::KinematicsError;
+pub use error::{KinematicsError, Sig};
 pub use ik::{
     build_solver, ik_path, BoxedSolver, IkOptions, IkSolution, InverseKinematicsSolver, NewtonMp,
     Scr3Decoupled, SolverKind,

@@ -51,6 +51,7 @@
 use std::str::FromStr;
 use std::time::Instant;
 
+use m2acd_kinematics::Sig;
 use m2acd_nurbs::metrics::g1_variation;
 use m2acd_scene::{CollisionError, CollisionModel, Scene};
 use m2acd_sim::task_scene;
@@ -1073,7 +1074,8 @@ fn plan_from_joints(
     let final_error_m = rollout.last().map_or(f64::INFINITY, |f| f.distance_m);
     if final_error_m > 1e-4 {
         return Err(ScenePlanError::Internal(format!(
-            "the RRT-Connect path ends {final_error_m:.2e} m from the target"
+            "the RRT-Connect path ends {} m from the target",
+            Sig(final_error_m)
         )));
     }
     let diagnostics = PlanDiagnostics {

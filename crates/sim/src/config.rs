@@ -29,6 +29,24 @@ pub struct Aabb {
     pub max_m: [f64; 3],
 }
 
+/// `x ∈ [-0.2, 0.8], y ∈ [-0.5, 0.5], z ∈ [0, 0.6] m` (what messages print).
+impl std::fmt::Display for Aabb {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            write!(
+                f,
+                "{axis} ∈ [{}, {}]",
+                self.min_m[i] + 0.0,
+                self.max_m[i] + 0.0
+            )?;
+        }
+        f.write_str(" m")
+    }
+}
+
 impl Aabb {
     /// True when `p` lies inside the box (boundary included).
     pub fn contains(&self, p: [f64; 3]) -> bool {
@@ -42,7 +60,7 @@ impl Aabb {
                 || self.min_m[i] >= self.max_m[i]
             {
                 return Err(SimError::InvalidConfig(format!(
-                    "{what}: need finite min_m < max_m on every axis, got {self:?}"
+                    "{what}: need finite min_m < max_m on every axis, got {self}"
                 )));
             }
         }

@@ -553,7 +553,7 @@ impl ReachTask {
         }
         if !self.config.workspace.contains(target_m) {
             return Err(SimError::InvalidEpisode(format!(
-                "target {target_m:?} outside the workspace {:?}",
+                "target {target_m:?} m outside the workspace ({})",
                 self.config.workspace
             )));
         }
@@ -563,9 +563,11 @@ impl ReachTask {
             .workspace
             .contains(vec3(&tcp.translation.vector))
         {
-            return Err(SimError::InvalidEpisode(
-                "start TCP outside the workspace".into(),
-            ));
+            return Err(SimError::InvalidEpisode(format!(
+                "start TCP {:?} m outside the workspace ({})",
+                vec3(&tcp.translation.vector),
+                self.config.workspace
+            )));
         }
         // A target inside an obstacle of the scene cannot be reached without contact.
         let target_point = nalgebra::Point3::from(target_m);

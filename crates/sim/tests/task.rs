@@ -338,9 +338,18 @@ fn bad_input_is_an_error_and_clipping_is_applied() {
     assert!(task
         .reset_to(&[0.0, 0.5, 0.0, 1.6, 0.0, 1.0, 0.0], [f64::NAN, 0.0, 0.2])
         .is_err());
-    assert!(task
-        .reset_to(&[0.0, 0.5, 0.0, 1.6, 0.0, 1.0, 0.0], [5.0, 0.0, 0.2])
-        .is_err());
+    // The message names the box by its ranges, not as a Rust struct.
+    let ws = task.config().workspace;
+    match task.reset_to(&[0.0, 0.5, 0.0, 1.6, 0.0, 1.0, 0.0], [5.0, 0.0, 0.2]) {
+        Err(SimError::InvalidEpisode(m)) => {
+            let want = format!(
+                "target [5.0, 0.0, 0.2] m outside the workspace (x ∈ [{}, {}], y ∈ [{}, {}], z ∈ [{}, {}] m)",
+                ws.min_m[0], ws.max_m[0], ws.min_m[1], ws.max_m[1], ws.min_m[2], ws.max_m[2]
+            );
+            assert_eq!(m, want);
+        }
+        other => panic!("{:?}", other.map(|_| ())),
+    }
     assert!(task
         .reset_to(&[9.0, 0.5, 0.0, 1.6, 0.0, 1.0, 0.0], [0.5, 0.0, 0.2])
         .is_err());

@@ -37,6 +37,7 @@ pub mod smooth;
 
 use std::time::Instant;
 
+use m2acd_kinematics::Sig;
 use m2acd_scene::{CollisionError, CollisionModel, CollisionWorkspace, Proximity};
 use nalgebra::Isometry3;
 
@@ -221,7 +222,7 @@ pub enum MotionError {
     #[error("the goal is in collision: {0} (signed distance {d:.4} m; a contact is any distance within the model's padding)", d = .0.distance_m)]
     GoalInCollision(Proximity),
     /// No IK solution reaches the goal pose.
-    #[error("the goal pose is unreachable: best IK attempt has position error {position_error_m:.3e} m, rotation error {rotation_error_rad:.3e} rad")]
+    #[error("the goal pose is unreachable: best IK attempt has position error {} m, rotation error {} rad", Sig(*.position_error_m), Sig(*.rotation_error_rad))]
     GoalUnreachable {
         /// Best position error, m.
         position_error_m: f64,

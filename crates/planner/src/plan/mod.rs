@@ -29,7 +29,7 @@ mod smooth;
 
 use std::time::Instant;
 
-use m2acd_kinematics::KinematicsError;
+use m2acd_kinematics::{KinematicsError, Sig};
 use m2acd_nurbs::NurbsError;
 use m2acd_sim::{ReachTask, SimError, StepFrame};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
@@ -73,7 +73,7 @@ pub enum PlanError {
         max_m: [f64; 3],
     },
     /// IK found no joint configuration for the start pose.
-    #[error("start pose is unreachable: no joint solution within tolerance (best position error {position_error_m:.3e} m, rotation error {rotation_error_rad:.3e} rad)")]
+    #[error("start pose is unreachable: no joint solution within tolerance (best position error {} m, rotation error {} rad)", Sig(*.position_error_m), Sig(*.rotation_error_rad))]
     StartUnreachable {
         /// Best attempt's position error, m.
         position_error_m: f64,
@@ -81,7 +81,7 @@ pub enum PlanError {
         rotation_error_rad: f64,
     },
     /// IK found no joint configuration reaching the target with the held tool orientation.
-    #[error("target is unreachable with the tool orientation of the start: best position error {position_error_m:.3e} m")]
+    #[error("target is unreachable with the tool orientation of the start: best position error {} m", Sig(*.position_error_m))]
     TargetUnreachable {
         /// Best attempt's position error, m.
         position_error_m: f64,
