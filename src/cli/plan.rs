@@ -125,7 +125,7 @@ pub struct PlanArgs {
     /// How the policy's path is smoothed and timed: `tcp` (the paper's NURBS curve under
     /// `--max-speed` and `--max-accel`), `joint` (that curve's joint path timed again
     /// time-optimally under the joint limits, as RRT-Connect's is, and checked again; faster,
-    /// the TCP speed limit no longer holds) or `simplified` (the rollout simplified and its
+    /// still within `--max-speed` and `--max-accel`) or `simplified` (the rollout simplified and its
     /// corners rounded exactly as RRT-Connect's path, then timed as `joint`; the smoothest and
     /// fastest trajectories, a few ms more planning).
     #[arg(long, default_value = "tcp")]
