@@ -175,3 +175,33 @@ def test_a_scene_dict_with_nan_says_so():
 
     with pytest.raises(ValueError, match="NaN or infinite"):  # "expected value at line 1 column 68" before
         Scene(obstacles=[{"type": "sphere", "radius_m": 0.05, "position_m": [math.nan, 0.0, 0.3]}])
+
+
+def test_a_diverged_run_raises_and_its_run_json_says_so(tmp_path, monkeypatch):
+    import json
+
+    from m2acd.agents import loop
+
+    made = loop.make_agent
+
+    def nan_acting_agent(*args, **kwargs):
+        agent = made(*args, **kwargs)
+        act = agent.act_numpy
+
+        def act_numpy(obs, explore=False, **kw):
+            a = act(obs, explore=explore, **kw)
+            return np.full_like(a, np.nan) if explore else a
+
+        agent.act_numpy = act_numpy
+        return agent
+
+    monkeypatch.setattr(loop, "make_agent", nan_acting_agent)
+    cfg = loop.TrainConfig(algo="td3", total_steps=200, num_envs=2, env_id=KIN, eval_interval=0,
+                           eval_episodes=2, eval_num_envs=2, tensorboard=False,
+                           overrides={"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16]})
+    with pytest.raises(ValueError, match="training diverged: the policy's actions are not finite"):
+        loop.train(cfg, tmp_path / "run", progress=False)
+    meta = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert meta["status"] == "failed" and meta["error"].startswith("training diverged")
+    assert meta["train"]["algo"] == "td3"  # the settings that diverged are still there
+    assert not (tmp_path / "run" / "result.json").exists()

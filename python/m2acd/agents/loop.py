@@ -257,6 +257,16 @@ def _write_json(path: Path, obj) -> None:
     os.replace(tmp, path)
 
 
+def _mark_failed(path: Path, error: str) -> None:
+    """Adds ``"status": "failed"`` and ``"error"`` to the run's ``run.json``."""
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, ValueError):
+        meta = {}
+    meta.update(status="failed", error=error)
+    _write_json(path, meta)
+
+
 def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False, progress: bool = True,
           command: str = "", stop_after_steps: int | None = None, export: bool = True,
           on_report: Callable[[dict], None] | None = None) -> TrainResult:
@@ -269,6 +279,10 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
     mid-run checkpoint, with ``{"env_steps", "eval": the new evaluation record or None,
     "checkpoint": whether <run>/checkpoint was just written}`` (how ``m2acd.distributed`` reports
     to Ray Tune); it only observes, so it cannot change the run.
+
+    A run whose policy's actions stop being finite raises ``ValueError`` ("training diverged");
+    its ``run.json`` then also holds ``"status": "failed"`` and that ``"error"`` (no policy is
+    exported).
     """
     run = Path(run_dir)
     ckdir = run / "checkpoint"
@@ -347,10 +361,12 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
         else:
             a = agent.act_numpy(obs, explore=True, episodes=r.episodes)
             if not np.all(np.isfinite(a)):
-                raise ValueError(
-                    f"training diverged: the policy's actions are not finite after {agent.updates} "
-                    f"updates ({r.env_steps} env steps); lower the learning rates or raise "
-                    f"max_grad_norm")
+                msg = (f"training diverged: the policy's actions are not finite after {agent.updates} "
+                       f"updates ({r.env_steps} env steps); lower the learning rates or raise "
+                       f"max_grad_norm")
+                # The run directory says so too: it holds no policy, and resuming repeats this.
+                _mark_failed(run / "run.json", msg)
+                raise ValueError(msg)
         next_obs, rew, term, trunc, _info = env.step(scale_action(a, low, high))
         valid = ~autoreset
         n_new = int(valid.sum())
