@@ -31,34 +31,48 @@ def _value(text: str):
         return text
 
 
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows a default, unless it is ``None`` (those options state theirs in their help)."""
+
+    def _get_help_string(self, action):
+        if action.default is None:
+            return action.help or ""
+        return super()._get_help_string(action)
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="m2acd-train", description=__doc__.split("\n")[0],
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                formatter_class=_DefaultsFormatter)
     d = TrainConfig()
     p.add_argument("--config", default=None, metavar="FILE",
                    help="a preset JSON (as m2acd-sweep writes): algorithm, agent fields and env options; "
-                        "--algo/--preset/--set/--env-id/--reward/--env-kwargs given here override it")
-    p.add_argument("--algo", choices=sorted(ALGORITHMS), default=None, help=f"(default {d.algo})")
+                        "--preset/--set/--env-id/--reward/--env-kwargs given here override it; --algo, if given, "
+                        "must be the preset's")
+    p.add_argument("--algo", choices=sorted(ALGORITHMS), default=None, help=f"(default: {d.algo}, or the --config preset's)")
     p.add_argument("--preset", choices=PRESETS, default=None,
-                   help=f"agent hyperparameters: tuned default or Table 1 (default {d.preset})")
+                   help=f"agent hyperparameters: tuned default or Table 1 (default: {d.preset}, or the --config preset's)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override one agent hyperparameter (JSON value), e.g. --set gamma=0.9")
-    p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument("--steps", type=int, default=None, help=f"env steps (default {d.total_steps})")
-    p.add_argument("--num-envs", type=int, default=d.num_envs)
-    p.add_argument("--reward", choices=("tsr", "dense", "sparse"), default=None, help="(default tsr)")
-    p.add_argument("--env-id", default=None, help=f"(default {DEFAULT_ENV_ID})")
+    p.add_argument("--seed", type=int, default=d.seed,
+                   help="seed of the networks, exploration, minibatches and training episodes")
+    p.add_argument("--steps", type=int, default=None, help=f"env steps (default: {d.total_steps}; with --resume, the run's own)")
+    p.add_argument("--num-envs", type=int, default=d.num_envs, help="training sub-envs")
+    p.add_argument("--reward", choices=("tsr", "dense", "sparse"), default=None, help="(default: the --config preset's, else tsr)")
+    p.add_argument("--env-id", default=None, help=f"(default: {DEFAULT_ENV_ID}, or the --config preset's)")
     p.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON",
                    help='more env kwargs, e.g. \'{"max_target_distance_m": 0.1}\'')
-    p.add_argument("--eval-interval", type=int, default=d.eval_interval)
-    p.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
-    p.add_argument("--eval-num-envs", type=int, default=d.eval_num_envs)
-    p.add_argument("--checkpoint-interval", type=int, default=d.checkpoint_interval)
+    p.add_argument("--eval-interval", type=int, default=d.eval_interval,
+                   help="env steps between evaluations (0: only at the end)")
+    p.add_argument("--eval-episodes", type=int, default=d.eval_episodes,
+                   help="held-out episodes per evaluation")
+    p.add_argument("--eval-num-envs", type=int, default=d.eval_num_envs, help="evaluation sub-envs")
+    p.add_argument("--checkpoint-interval", type=int, default=d.checkpoint_interval,
+                   help="env steps between checkpoints")
     p.add_argument("--threads", type=int, default=d.torch_threads, help="torch threads")
     p.add_argument("--out", default=None, help="run directory (required unless --resume)")
     p.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue the run in RUN_DIR")
-    p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--no-tensorboard", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-tensorboard", action="store_true", help="no TensorBoard event files")
     return p
 
 
@@ -73,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
             given = [f"--{k.replace('_', '-')}" for k in ("config", "algo", "preset", "set", "seed", "num_envs",
                                                         "reward", "env_id", "env_kwargs", "eval_interval",
                                                         "eval_episodes", "eval_num_envs", "checkpoint_interval",
-                                                        "out")
+                                                        "out", "threads", "no_tensorboard")
                      if getattr(args, k) != getattr(defaults, k)]
             if given:
                 raise ValueError(f"--resume continues {args.resume} with its own settings; "

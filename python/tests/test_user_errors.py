@@ -103,6 +103,15 @@ def test_resume_refuses_settings_it_would_ignore(tmp_path, capsys):
     assert train_cli.main(["--resume", str(tmp_path / "run"), "--algo", "ddpg", "--seed", "5"]) == 2
     err = capsys.readouterr().err
     assert "--algo, --seed cannot change them" in err
+    # Speed and logging flags were taken and silently ignored too.
+    assert train_cli.main(["--resume", str(tmp_path / "run"), "--threads", "2", "--no-tensorboard"]) == 2
+    assert "--threads, --no-tensorboard cannot change them" in capsys.readouterr().err
+
+
+def test_train_help_shows_each_default_once():
+    text = train_cli.parser().format_help()
+    assert "(default: None)" not in text  # was "(default m2acd) (default: None)"
+    assert "(default: m2acd, or the --config preset's)" in " ".join(text.split())
 
 
 def test_load_policy_and_plan_take_what_a_user_has(tmp_path):
@@ -205,3 +214,17 @@ def test_a_diverged_run_raises_and_its_run_json_says_so(tmp_path, monkeypatch):
     assert meta["status"] == "failed" and meta["error"].startswith("training diverged")
     assert meta["train"]["algo"] == "td3"  # the settings that diverged are still there
     assert not (tmp_path / "run" / "result.json").exists()
+
+
+def test_each_evaluation_record_counts_its_own_and_the_training_episodes(tmp_path):
+    from m2acd.agents import loop
+
+    cfg = loop.TrainConfig(algo="td3", total_steps=120, num_envs=2, env_id=KIN, env_kwargs={"max_steps": 10},
+                           eval_interval=60, eval_episodes=4, eval_num_envs=2, tensorboard=False,
+                           overrides={"learning_starts": 50, "batch_size": 16, "hidden_sizes": [16]})
+    res = loop.train(cfg, tmp_path / "run", progress=False, export=False)
+    assert [e["episodes"] for e in res.evals] == [4, 4]  # the evaluation's
+    # The training's, ended so far: 60 and 120 steps of 2 sub-envs with 10-step episodes (the
+    # training count was overwritten by the evaluation's before).
+    assert [e["train_episodes"] for e in res.evals] == [6, len(res.train_episode_returns)]
+    assert len(res.train_episode_returns) == 12

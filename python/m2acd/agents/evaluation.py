@@ -50,7 +50,7 @@ ActFn = Callable[[np.ndarray], np.ndarray]
 
 
 def evaluate(act: ActFn, env, episodes: int, seed_base: int = EVAL_SEED_BASE) -> EvalResult:
-    """Run ``episodes`` episodes with the noiseless ``act(obs [M, 26]) -> actions [M, 3]``.
+    """Run ``episodes`` episodes with the noiseless ``act(obs [M, obs_dim]) -> actions [M, 3]``.
 
     ``env`` is a vector env with NEXT_STEP autoreset (M = ``env.num_envs``); each sub-env plays
     ``ceil(episodes / M)`` consecutive episodes, the first ``episodes`` (in order ``k·M + j``)

@@ -98,7 +98,8 @@ class TrainResult:
     """Wall-clock spent outside evaluation (s)."""
     eval_wall_s: float
     evals: list[dict]
-    """Every evaluation: ``{"env_steps", "train_wall_s", **EvalResult}``."""
+    """Every evaluation: ``{"env_steps", "train_wall_s", "train_episodes", **EvalResult}`` (its
+    ``episodes`` are the evaluation's, ``train_episodes`` the training episodes ended so far)."""
     final: dict
     """The last evaluation."""
     policy_dir: str
@@ -336,7 +337,8 @@ def train(cfg: TrainConfig | None, run_dir: str | Path, *, resume: bool = False,
         t0 = time.perf_counter()
         res: EvalResult = evaluate(lambda o: scale_action(agent.act_numpy(o), low, high), eval_env, cfg.eval_episodes)
         r.eval_wall_s += time.perf_counter() - t0
-        rec = {"env_steps": r.env_steps, "train_wall_s": r.train_wall_s, "episodes": r.episodes, **res.to_dict()}
+        # `episodes` is the evaluation's (EvalResult's); the training episodes so far are `train_episodes`.
+        rec = {"env_steps": r.env_steps, "train_wall_s": r.train_wall_s, "train_episodes": r.episodes, **res.to_dict()}
         r.evals.append(rec)
         if writer:
             for k in ("success_rate", "mean_return", "mean_final_distance_m", "mean_steps_to_success"):

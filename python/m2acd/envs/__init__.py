@@ -10,8 +10,8 @@
 - ``m2acd/SCR3ReachObstacles-v0`` / ``m2acd/SCR3ReachObstaclesKinematic-v0``: among obstacles
   (issue 13): every episode a problem of the scene families, the observation extended by the
   obstacle encoding (16 values; 42 in all), every step's motion checked, a collision ends the episode.
-  ``reset(options={"scene": ...})`` takes any scene, ``{"problem": {"family", "seed"}}`` one
-  generated problem.
+  The single env's ``reset(options={"scene": ...})`` takes any scene, ``{"problem": {"family",
+  "seed"}}`` one generated problem (the vector env takes no reset options).
 - :data:`OBSERVATION_NAMES`, :func:`make_task_config`, :func:`default_task_config`.
 """
 

@@ -124,7 +124,8 @@ def make_task_config(config: Optional[Union[Mapping[str, Any], str]] = None, **o
       ``max_z_m``: starts and targets drawn there instead, see ``TaskConfig``), ``obstacles`` (dicts or
       ``(center_m, half_extents_m)`` pairs), ``target_marker_radius_m``, ``gravity_m_s2``,
       ``motor`` (dict), ``terminate_on_collision``, ``max_sampling_attempts``,
-      ``scene_families`` (names of ``m2acd.SCENE_FAMILIES``), ``obstacle_observation``,
+      ``scene_families`` (names of ``m2acd.SCENE_FAMILIES``), ``scene_split`` (``"train"`` |
+      ``"test"``: which seeds the families' problems are drawn from), ``obstacle_observation``,
       ``obstacle_range_m``, ``check_motion``, ``safety_filter`` (``None``, the default, or a dict
       ``margin_m``, ``gain``, ``active_m``, ``probe_m``, ``{}`` for the defaults 0.005 m, 0.5,
       0.06 m, 0.002 m: near an obstacle or the table the TCP step is projected so that no link

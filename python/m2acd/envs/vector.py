@@ -47,10 +47,10 @@ INFO_KEYS = (
 class ReachVectorEnv(VectorEnv):
     """``num_envs`` reach tasks (see ``ReachEnv`` for the task and its keyword arguments).
 
-    ``step`` returns ``(obs (N, 26) float32, rewards (N,) float32, terminated (N,) bool,
-    truncated (N,) bool, info)``; ``info`` holds (N,) arrays ``is_success``, ``distance_m``,
-    ``collided``, ``left_workspace``, ``ik_failed``, ``safety_filtered``, ``episode_step`` and
-    ``autoreset``, each with
+    ``step`` returns ``(obs (N, 26) float32 — (N, 42) for the obstacle ids —, rewards (N,)
+    float32, terminated (N,) bool, truncated (N,) bool, info)``; ``info`` holds (N,) arrays
+    ``is_success``, ``distance_m``, ``collided``, ``swept_collision``, ``left_workspace``,
+    ``ik_failed``, ``safety_filtered``, ``episode_step`` and ``autoreset``, each with
     gymnasium's ``_<key>`` mask. ``max_episode_steps`` (passed by ``gymnasium.make_vec``) is an
     alias of ``max_steps``.
     """
