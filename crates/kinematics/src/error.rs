@@ -35,7 +35,8 @@ pub enum KinematicsError {
         /// Which input.
         what: &'static str,
     },
-    /// A joint vector had the wrong length.
+    /// A joint vector, or an output buffer of per-link poses (`expected`: the number of
+    /// links), had the wrong length.
     #[error("wrong number of joint values: expected {expected}, got {got}")]
     WrongDof {
         /// The chain's degrees of freedom.

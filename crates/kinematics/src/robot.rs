@@ -703,8 +703,8 @@ impl Robot {
         self.segments.iter().map(|s| s.kind).collect()
     }
 
-    /// The neutral configuration: every joint at 0 clamped into its limits (rad / m). The
-    /// start of every IK restart schedule and of the simulator's episodes.
+    /// The neutral configuration: every joint at 0 clamped into its limits (rad / m); one of
+    /// the seeds of the planner's pose-goal IK (`m2acd_planner`'s `motion/goal.rs`).
     pub fn neutral_q(&self) -> Vec<f64> {
         self.lower_rad
             .iter()

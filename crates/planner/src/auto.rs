@@ -195,8 +195,8 @@ pub struct SceneOptions {
     ///
     /// - **In the programme** ([`crate::timing::time_optimal_with_tcp`]): at every grid
     ///   station, with the joint limits, `ṡ ≤ v_max / ‖J_v q'(s)‖` and the acceleration's disc
-    ///   as an inscribed 16-gon of linear rows in `(ṡ², s̈)`, each a hair (0.2 %) inside the
-    ///   limit. The law is time-optimal under the joint and TCP limits together: a TCP limit
+    ///   as an inscribed 16-gon of linear rows in `(ṡ², s̈)`: `‖p̈‖ ≤ a_max` with its corners
+    ///   on the limit, at most 1.9 % inside it between them. The law is time-optimal under the joint and TCP limits together: a TCP limit
     ///   binds only where the TCP is fast or accelerates hard.
     /// - **What the stations miss**: the trajectory is measured at its samples, and when `r =
     ///   max(max ‖v‖ / v_max, √(max ‖a‖ / a_max)) > 1` it is timed again `k = r · 1.002` times
@@ -239,7 +239,9 @@ pub struct ScenePlan {
     pub plan: Plan,
     /// `"policy"`, `"rrt-connect"` or `"direct"` (the straight joint motion was free).
     pub planner: &'static str,
-    /// Smallest signed distance to the scene over the output joint trajectory's samples, m.
+    /// Smallest signed distance to the scene over the output joint trajectory's samples and the
+    /// joint segments between them (at the model's motion resolution, [`motion::min_clearance`]),
+    /// m.
     pub min_clearance_m: f64,
     /// Why the policy's plan was not used (`auto` only).
     pub policy_rejected: Option<String>,
@@ -312,6 +314,7 @@ fn policy_may_fall_back(e: &PlanError) -> bool {
             | PlanError::TargetOutsideWorkspace { .. }
             | PlanError::TargetUnreachable { .. }
             | PlanError::RolloutDidNotMove
+            | PlanError::JointSpeedLimit { .. }
             | PlanError::Nurbs(_)
             | PlanError::Kinematics(_)
             | PlanError::Sim(_)
@@ -324,7 +327,10 @@ fn policy_may_fall_back(e: &PlanError) -> bool {
 fn rollout_may_retry(e: &PlanError) -> bool {
     matches!(
         e,
-        PlanError::RolloutDidNotMove | PlanError::Nurbs(_) | PlanError::Kinematics(_)
+        PlanError::RolloutDidNotMove
+            | PlanError::JointSpeedLimit { .. }
+            | PlanError::Nurbs(_)
+            | PlanError::Kinematics(_)
     )
 }
 
@@ -1101,4 +1107,27 @@ fn plan_from_joints(
         link_names: robot.link_names().to_vec(),
         diagnostics,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A curve whose joint speeds cannot be kept is the rollout's failure (another rollout,
+    /// then RRT-Connect), not bad input: it was `InvalidRequest`, which `auto` returned as the
+    /// caller's fault instead of falling back.
+    #[test]
+    fn a_joint_speed_failure_is_retried_and_falls_back() {
+        let e = PlanError::JointSpeedLimit {
+            ratio: 1.3,
+            slowdowns: 12,
+        };
+        assert!(rollout_may_retry(&e) && policy_may_fall_back(&e));
+        assert_eq!(
+            e.to_string(),
+            "cannot keep the joint speed limit: still 1.30x over after 12 slowdowns"
+        );
+        let bad = PlanError::InvalidRequest("start and target are the same point".into());
+        assert!(!rollout_may_retry(&bad) && !policy_may_fall_back(&bad));
+    }
 }

@@ -2095,10 +2095,11 @@ impl CollisionModel {
     ) -> Result<(), CollisionError> {
         let n = self.batch_len(q0s, out.len())?;
         if q1s.len() != q0s.len() {
-            return Err(CollisionError::RaggedBatch {
-                len: q1s.len(),
-                dof: self.dof(),
-            });
+            return Err(CollisionError::InvalidOption(format!(
+                "{} start and {} end values: one end per start",
+                q0s.len(),
+                q1s.len()
+            )));
         }
         let d = self.dof();
         for (i, o) in out.iter_mut().enumerate().take(n) {

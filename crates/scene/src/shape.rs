@@ -59,7 +59,7 @@ pub enum Shape {
 }
 
 impl Shape {
-    /// Checks the dimensions (positive, finite); `what` names the shape in the message.
+    /// Checks the dimensions (positive, finite); the message names the bad dimension.
     pub fn validate(&self) -> Result<(), String> {
         let positive = |v: f64, name: &str| {
             if v.is_finite() && v > 0.0 && v <= MAX_EXTENT_M {

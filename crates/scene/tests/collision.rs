@@ -458,6 +458,16 @@ fn bad_query_input_is_an_error() {
         model.are_valid(&mut ws, &[0.0; 13], &mut out),
         Err(CollisionError::RaggedBatch { .. })
     ));
+    // Ends that do not pair with the starts: named as such, not as a ragged batch (both are
+    // whole configurations).
+    let q = [0.0, 0.3, 0.0, -1.5, 0.0, 1.8, 0.0];
+    let (q0s, q1s): (Vec<f64>, Vec<f64>) = (q.repeat(2), q.to_vec());
+    match model.motions_valid(&mut ws, &q0s, &q1s, &mut out) {
+        Err(CollisionError::InvalidOption(m)) => {
+            assert!(m.contains("14 start and 7 end values"), "{m}")
+        }
+        other => panic!("{other:?}"),
+    }
     let (robot, _) = panda();
     let bad = CollisionOptions {
         disabled_pairs: vec![("panda_link1".into(), "no_such_link".into())],

@@ -169,8 +169,9 @@ pub struct MotionPlan {
     /// path the final validation rejected, so that the path is the one before them: 0 nearly
     /// always (see step 6 of the module docs).
     pub stages_dropped: usize,
-    /// Smallest signed distance over the configurations the validation checked, m (`None`
-    /// unless [`MotionOptions::measure_clearance`]).
+    /// Smallest signed distance over the configurations [`CollisionModel::motion_valid`] would
+    /// check along the returned path ([`min_clearance`]: `motion_intervals + 1` evenly spaced
+    /// per segment), m (`None` unless [`MotionOptions::measure_clearance`]).
     pub min_clearance_m: Option<f64>,
 }
 

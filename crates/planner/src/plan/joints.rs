@@ -2,7 +2,8 @@
 //! `period_s` under the TCP speed and acceleration limits ([`m2acd_nurbs::resample`]); the
 //! timed TCP poses (orientation held) go through `ik_path`, each solve seeded by the previous
 //! one. If any joint would exceed its velocity limit, the TCP limits are lowered by the excess
-//! and both steps repeat, so the joint trajectory always respects the robot's limits.
+//! and both steps repeat (at most 12 times), so a returned joint trajectory respects the
+//! robot's limits; a curve that still exceeds them is [`PlanError::JointSpeedLimit`].
 
 use m2acd_kinematics::{ik_path, Robot, Scr3Decoupled};
 use m2acd_nurbs::{resample, NurbsCurve, Sample, TimingLimits};
@@ -60,9 +61,10 @@ pub(super) fn time_and_solve(
         slowdowns += 1;
     };
     if max_ratio > 1.0 {
-        return Err(PlanError::InvalidRequest(format!(
-            "cannot keep the joint speed limit: still {max_ratio:.2}x over after {slowdowns} slowdowns"
-        )));
+        return Err(PlanError::JointSpeedLimit {
+            ratio: max_ratio,
+            slowdowns,
+        });
     }
     let n = q_path.len();
     let dof = robot.dof();

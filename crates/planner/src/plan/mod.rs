@@ -17,8 +17,8 @@
 //!    TCP speed and acceleration limits ([`m2acd_nurbs::resample`]).
 //! 5. **Joints**: the timed TCP poses (orientation held) go through `ik_path`, each solve seeded
 //!    by the previous one. If any joint would exceed its velocity limit, the TCP limits are
-//!    lowered by the excess and steps 4–5 repeat, so the joint trajectory always respects the
-//!    robot's 90°/s.
+//!    lowered by the excess and steps 4–5 repeat (at most 12 times; then
+//!    [`PlanError::JointSpeedLimit`]), so a returned joint trajectory respects the robot's 90°/s.
 //!
 //! Everything is deterministic: the same policy and request give bit-identical results.
 
@@ -49,9 +49,22 @@ pub enum PlanError {
     /// The policy's recorded task config is not one this simulator accepts.
     #[error("the policy's task config is invalid: {0}")]
     TaskConfig(String),
-    /// A request value is out of range or not finite.
+    /// A request value is out of range or not finite, or the request asks for nothing (start
+    /// and target the same point).
     #[error("invalid request: {0}")]
     InvalidRequest(String),
+    /// The smoothed curve's joint speeds stay above the robot's limits after the TCP limits
+    /// were lowered `slowdowns` times (a curve through a near-singular pose): the policy's
+    /// plan fails, and `auto` tries another rollout, then RRT-Connect.
+    #[error(
+        "cannot keep the joint speed limit: still {ratio:.2}x over after {slowdowns} slowdowns"
+    )]
+    JointSpeedLimit {
+        /// Largest joint speed over its limit, at the last try.
+        ratio: f64,
+        /// TCP-limit reductions made.
+        slowdowns: usize,
+    },
     /// The start position is outside the workspace.
     #[error("start {start_m:?} m is outside the workspace (box {min_m:?}..{max_m:?} m)")]
     StartOutsideWorkspace {

@@ -32,10 +32,13 @@ impl Policy {
     pub fn act(&self, observation: &[f32], action: &mut [f32]) -> Result<(), PolicyError> {
         let obs_dim = self.observation_dim();
         let act_dim = self.action_dim();
-        if observation.len() != obs_dim
-            || action.len() != act_dim
-            || observation.iter().any(|v| !v.is_finite())
-        {
+        if action.len() != act_dim {
+            return Err(PolicyError::BadActionBuffer {
+                expected: act_dim,
+                got: action.len(),
+            });
+        }
+        if observation.len() != obs_dim || observation.iter().any(|v| !v.is_finite()) {
             return Err(PolicyError::BadObservation {
                 expected: obs_dim,
                 got: observation.len(),

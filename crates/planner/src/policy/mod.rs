@@ -96,6 +96,14 @@ pub enum PolicyError {
         /// Given length.
         got: usize,
     },
+    /// The buffer given for the action has the wrong length.
+    #[error("action buffer has {got} values (expected {expected})")]
+    BadActionBuffer {
+        /// Expected length (the action dimension).
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
 }
 
 /// A loaded policy, ready to act.
@@ -444,5 +452,18 @@ mod tests {
         let mut a = [0.0f32];
         assert!(p.act(&[f32::NAN, 0.0], &mut a).is_err());
         assert!(p.act(&[0.0], &mut a).is_err());
+        // A wrong action buffer is named as such (it was reported as a bad observation of the
+        // right length).
+        match p.act(&[0.0, 0.0], &mut [0.0f32; 3]) {
+            Err(
+                e @ PolicyError::BadActionBuffer {
+                    expected: 1,
+                    got: 3,
+                },
+            ) => {
+                assert_eq!(e.to_string(), "action buffer has 3 values (expected 1)")
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

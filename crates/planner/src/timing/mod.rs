@@ -485,7 +485,9 @@ pub(crate) fn jacobian_and_rate(
 }
 
 /// Sides of the polygon that stands for the TCP acceleration's disc in [`time_optimal_with_tcp`]
-/// (inscribed: the rows keep `‖p̈‖ ≤ cos(π/16) a_max ≈ 0.981 a_max`, 2 % below the limit).
+/// (inscribed: rows `d_k · p̈ ≤ cos(π/16) a_max` along 16 directions `d_k` of the plane of `p̈`
+/// put the polygon's corners on the circle, so `‖p̈‖ ≤ a_max`, reached at the corners only, and
+/// the polygon gives up at most `1 − cos(π/16) ≈ 1.9 %` of the disc's radius between them).
 pub const TCP_ACCEL_POLYGON_SIDES: usize = 16;
 
 /// [`time_optimal`] whose TCP also keeps `tcp` at every grid station, inside the same
