@@ -40,6 +40,10 @@ pub fn g1_vectors<const D: usize>(samples: &[SVector<f64, D>]) -> Vec<SVector<f6
         .collect()
 }
 
+/// G1 variation (dimensionless; about the mean turn per step in rad) at or below which a curve counts as
+/// straight: unit tangents of a straight line computed in `f64` differ by `~1e-16`.
+pub const STRAIGHT_G1: f64 = 1e-12;
+
 /// The variation of G1 (the paper: "the variation in G1 indicates tangential continuity, and
 /// the larger G1 indicates less continuity"): the mean of `|g_{i+1} − g_i|` over consecutive
 /// G1 vectors (dimensionless, `2 sin(θ_i/2)` for turning angle `θ_i`; 0 for a straight line).
@@ -154,7 +158,8 @@ pub struct SmoothnessReport {
     pub g1_smoothed: f64,
     /// `(g1_raw / g1_smoothed − 1) × 100`: how many percent the G1 variation is larger before
     /// smoothing than after (the paper's "improves by 275%" reads as a ratio of 3.75). `None`
-    /// when `g1_smoothed` is 0 (a straight line).
+    /// when `g1_smoothed` is at most [`STRAIGHT_G1`] (a straight line: its unit tangents
+    /// differ by rounding only, and a ratio of two rounding errors means nothing).
     pub g1_improvement_percent: Option<f64>,
     /// Largest turning angle between consecutive raw steps, rad.
     pub max_turning_raw_rad: f64,
@@ -216,7 +221,8 @@ pub fn compare_smoothness<const D: usize>(
         g0_max_gap: g0_max_gap(curve),
         g1_raw,
         g1_smoothed,
-        g1_improvement_percent: (g1_smoothed > 0.0).then(|| (g1_raw / g1_smoothed - 1.0) * 100.0),
+        g1_improvement_percent: (g1_smoothed > STRAIGHT_G1)
+            .then(|| (g1_raw / g1_smoothed - 1.0) * 100.0),
         max_turning_raw_rad: max_turning_angle_rad(&raw),
         max_turning_smoothed_rad: max_turning_angle_rad(&smooth),
         total_turning_raw_rad: total_turning_rad(&raw),

@@ -198,6 +198,18 @@ fn smoothing_improves_tangential_continuity() {
     assert!(lr.g1_raw < 1e-12);
     assert!(lr.g1_smoothed < 1e-12, "{lr:?}");
     assert!(lr.g1_improvement_percent.is_none(), "{lr:?}");
+    // The same for a line whose samples carry rounding noise (1/39 steps): the two G1 values
+    // are rounding errors, and their ratio was reported as an "improvement" of -33 %.
+    let noisy: Vec<Vector3<f64>> = (0..40)
+        .map(|i| {
+            let t = i as f64 / 39.0;
+            Vector3::new(t, t, t)
+        })
+        .collect();
+    let nc = interpolate(&noisy, &InterpolationOptions::default()).unwrap();
+    let nr = compare_smoothness(&noisy, &nc);
+    assert!(nr.g1_raw > 0.0 || nr.g1_smoothed > 0.0, "{nr:?}"); // the noise is there
+    assert!(nr.g1_improvement_percent.is_none(), "{nr:?}");
 }
 
 /// `max_jerk` against a motion whose jerk is known: `a(t) = j·t` along x sampled every 16 ms
