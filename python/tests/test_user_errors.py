@@ -228,3 +228,27 @@ def test_each_evaluation_record_counts_its_own_and_the_training_episodes(tmp_pat
     # training count was overwritten by the evaluation's before).
     assert [e["train_episodes"] for e in res.evals] == [6, len(res.train_episode_returns)]
     assert len(res.train_episode_returns) == 12
+
+
+def test_a_huge_finite_action_is_clipped_like_any_other():
+    import warnings
+
+    single = gym.make(KIN).unwrapped
+    vec = make_vec_env(KIN, 2, {})
+    for huge in (1e300, -1e39):
+        unit = np.float32(np.sign(huge))
+        with warnings.catch_warnings():
+            # It was numpy's "overflow encountered in cast", then "contains a non-finite value".
+            warnings.simplefilter("error")
+            runs = []
+            for action in (np.array([huge, 0.0, 0.0]), np.array([unit, 0.0, 0.0], np.float32)):
+                single.reset(seed=3)
+                runs.append(single.step(action)[0])
+                vec.reset(seed=3)
+                runs.append(vec.step(np.tile(action, (2, 1)))[0])
+        np.testing.assert_array_equal(runs[0], runs[2])
+        np.testing.assert_array_equal(runs[1], runs[3])
+    for bad in (np.inf, np.nan):
+        single.reset(seed=3)
+        with pytest.raises(ValueError, match="non-finite"):
+            single.step(np.array([bad, 0.0, 0.0]))

@@ -113,6 +113,20 @@ pub(crate) fn check_shape(
 }
 
 /// Refuses NaN and ±∞ (in `f64` or `f32` data), naming the first offending flat index.
+/// Actions as float32: read as float64, refused if not finite, then clamped into float32's
+/// range before the cast (the task clips every action to [-1, 1] anyway). A finite action
+/// beyond float32 (`1e300`) is a large action, not numpy's "overflow in cast" warning and then
+/// a "non-finite" error.
+pub(crate) fn actions_f32(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Owned<f32>> {
+    let a = to_owned::<f64>(obj, name, "float64")?;
+    check_finite(name, &a.data)?;
+    let m = f64::from(f32::MAX);
+    Ok(Owned {
+        shape: a.shape,
+        data: a.data.iter().map(|v| v.clamp(-m, m) as f32).collect(),
+    })
+}
+
 pub(crate) fn check_finite<T: Copy + Into<f64>>(name: &str, data: &[T]) -> PyResult<()> {
     match data.iter().position(|v| !(*v).into().is_finite()) {
         None => Ok(()),

@@ -16,7 +16,9 @@ use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{array, check_finite, check_shape, poses_array, to_owned, value_error};
+use crate::convert::{
+    actions_f32, array, check_finite, check_shape, poses_array, to_owned, value_error,
+};
 use crate::kinematics::PyRobot;
 
 /// Maps a [`SimError`]: bad input (config, robot, action, episode, buffer, kinematics) is a
@@ -78,9 +80,8 @@ fn lock<T>(m: &Mutex<T>) -> PyResult<MutexGuard<'_, T>> {
 
 /// One action of shape (3,), any real dtype, as `f32`; finite.
 fn action3(obj: &Bound<'_, PyAny>) -> PyResult<[f32; 3]> {
-    let a = to_owned::<f32>(obj, "action", "float32")?;
+    let a = actions_f32(obj, "action")?;
     check_shape("action", &a.shape, &[Some(ACTION_DIM)], "(3,)")?;
-    check_finite("action", &a.data)?;
     Ok([a.data[0], a.data[1], a.data[2]])
 }
 
@@ -531,14 +532,13 @@ impl PyVecEnv {
         Bound<'py, PyDict>,
     )> {
         let n = self.num_envs;
-        let a = to_owned::<f32>(actions, "actions", "float32")?;
+        let a = actions_f32(actions, "actions")?;
         check_shape(
             "actions",
             &a.shape,
             &[Some(n), Some(ACTION_DIM)],
             &format!("({n}, {ACTION_DIM})"),
         )?;
-        check_finite("actions", &a.data)?;
         type Out = (
             Vec<f32>,
             Vec<f32>,
