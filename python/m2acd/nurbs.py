@@ -172,9 +172,9 @@ def compare_smoothness(raw: npt.ArrayLike, curve: Curve) -> dict[str, Any]:
     """The paper's raw-vs-smoothed comparison ("G1 improves by 275%") as a dict.
 
     Keys: ``samples``, ``g0_max_gap``, ``g1_raw``, ``g1_smoothed``, ``g1_improvement_percent``
-    (``(g1_raw/g1_smoothed − 1)·100``, None for a straight line: ``g1_smoothed`` ≤ 1e-12, rounding
-    noise), ``max_turning_raw_rad``,
-    ``max_turning_smoothed_rad``, ``total_turning_raw_rad``, ``total_turning_smoothed_rad``,
-    ``max_curvature_smoothed``, ``jerk_raw``, ``jerk_smoothed``, ``max_deviation``.
+    (``(g1_raw/g1_smoothed − 1)·100``, None for a straight line: ``g1_smoothed`` ≤ 1e-12,
+    rounding noise), ``max_turning_raw_rad``, ``max_turning_smoothed_rad``,
+    ``total_turning_raw_rad``, ``total_turning_smoothed_rad``, ``max_curvature_smoothed``,
+    ``jerk_raw``, ``jerk_smoothed``, ``max_deviation``.
     """
     return _native.nurbs_compare_smoothness(raw, curve)

@@ -40,8 +40,9 @@ pub fn g1_vectors<const D: usize>(samples: &[SVector<f64, D>]) -> Vec<SVector<f6
         .collect()
 }
 
-/// G1 variation (dimensionless; about the mean turn per step in rad) at or below which a curve counts as
-/// straight: unit tangents of a straight line computed in `f64` differ by `~1e-16`.
+/// G1 variation (dimensionless; about the mean turn per step in rad) at or below which a
+/// curve counts as straight: unit tangents of a straight line computed in `f64` differ by
+/// `~1e-16`.
 pub const STRAIGHT_G1: f64 = 1e-12;
 
 /// The variation of G1 (the paper: "the variation in G1 indicates tangential continuity, and

@@ -196,8 +196,9 @@ pub struct SceneOptions {
     /// - **In the programme** ([`crate::timing::time_optimal_with_tcp`]): at every grid
     ///   station, with the joint limits, `ṡ ≤ v_max / ‖J_v q'(s)‖` and the acceleration's disc
     ///   as an inscribed 16-gon of linear rows in `(ṡ², s̈)`: `‖p̈‖ ≤ a_max` with its corners
-    ///   on the limit, at most 1.9 % inside it between them. The law is time-optimal under the joint and TCP limits together: a TCP limit
-    ///   binds only where the TCP is fast or accelerates hard.
+    ///   on the limit, at most 1.9 % inside it between them. The law is time-optimal under the
+    ///   joint and TCP limits together: a TCP limit binds only where the TCP is fast or
+    ///   accelerates hard.
     /// - **What the stations miss**: the trajectory is measured at its samples, and when `r =
     ///   max(max ‖v‖ / v_max, √(max ‖a‖ / a_max)) > 1` it is timed again `k = r · 1.002` times
     ///   slower (the joint limits by [`JointLimits::slowed_by`] `k`, the TCP bounds by `k` and

@@ -112,7 +112,6 @@ pub(crate) fn check_shape(
     }
 }
 
-/// Refuses NaN and ±∞ (in `f64` or `f32` data), naming the first offending flat index.
 /// Actions as float32: read as float64, refused if not finite, then clamped into float32's
 /// range before the cast (the task clips every action to [-1, 1] anyway). A finite action
 /// beyond float32 (`1e300`) is a large action, not numpy's "overflow in cast" warning and then
@@ -127,6 +126,7 @@ pub(crate) fn actions_f32(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Owned<
     })
 }
 
+/// Refuses NaN and ±∞ (in `f64` or `f32` data), naming the first offending flat index.
 pub(crate) fn check_finite<T: Copy + Into<f64>>(name: &str, data: &[T]) -> PyResult<()> {
     match data.iter().position(|v| !(*v).into().is_finite()) {
         None => Ok(()),

@@ -11,7 +11,8 @@ use crate::shape::Shape;
 /// One static obstacle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
-    /// A name for messages ("the hand touches `Cube1`"); MoveIt's object id; without one, `obstacle_N` (JSON) or `object_N` (MoveIt).
+    /// A name for messages ("the hand touches `Cube1`"); MoveIt's object id; without one,
+    /// `obstacle_N` (JSON) or `object_N` (MoveIt).
     pub name: String,
     /// The geometry, in its own frame.
     pub shape: Shape,

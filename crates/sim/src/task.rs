@@ -558,14 +558,10 @@ impl ReachTask {
             )));
         }
         let tcp = self.robot.fk(start_q_rad)?;
-        if !self
-            .config
-            .workspace
-            .contains(vec3(&tcp.translation.vector))
-        {
+        let tcp_m = vec3(&tcp.translation.vector);
+        if !self.config.workspace.contains(tcp_m) {
             return Err(SimError::InvalidEpisode(format!(
-                "start TCP {:?} m outside the workspace ({})",
-                vec3(&tcp.translation.vector),
+                "start TCP {tcp_m:?} m outside the workspace ({})",
                 self.config.workspace
             )));
         }

@@ -34,8 +34,9 @@ def make_config(algo: str, preset: str = "default", **overrides) -> AgentConfig:
     """The config of ``algo`` for ``preset`` with ``overrides`` (field name → value) applied.
 
     The ``paper`` preset sets Table 1's values (buffer 1000, batch 16, learning rate 1e-2,
-    network update rate 100 with τ = 1, exploration rate 1e-2, epsilon decay 10; and, as the paper
-    has neither, learning_starts 16 and action_l2 0) on the fields the algorithm has. Raises ``ValueError`` for an unknown algorithm, preset or field.
+    network update rate 100 with τ = 1, exploration rate 1e-2, epsilon decay 10; and, as the
+    paper has neither, learning_starts 16 and action_l2 0) on the fields the algorithm has.
+    Raises ``ValueError`` for an unknown algorithm, preset or field.
     """
     if algo not in ALGORITHMS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {sorted(ALGORITHMS)}")

@@ -1,8 +1,8 @@
 """Atomic, verified training checkpoints.
 
-A checkpoint is ``ckpt-<env_steps, 10 digits>.pt`` (``ckpt-0000002000.pt``) (a ``torch.save`` of tensors and plain Python values,
-loaded with ``weights_only=True``) plus the manifest ``checkpoint.json`` naming it with its
-SHA-256. Both are written to a temporary name, fsynced and renamed, the manifest last, so a run
+A checkpoint is ``ckpt-<env_steps, 10 digits>.pt`` (``ckpt-0000002000.pt``: a ``torch.save``
+of tensors and plain Python values, loaded with ``weights_only=True``) plus the manifest
+``checkpoint.json`` naming it with its SHA-256. Both are written to a temporary name, fsynced and renamed, the manifest last, so a run
 killed at any instant leaves either the previous or the new checkpoint intact. A file whose hash,
 zip structure or content does not match is reported as :class:`CheckpointError`.
 """

@@ -52,7 +52,8 @@ class AgentConfig:
     critic_lr: float = 1e-3
     """Adam learning rate α of the critics (Eq. 16)."""
     gamma: float = 0.9
-    """Discount factor γ of the TD target (Eq. 13). Episodes are ``max_steps`` long at most (100 by default, 200 for the obstacle ids)."""
+    """Discount factor γ of the TD target (Eq. 13). Episodes are at most ``max_steps`` long
+    (100 by default, 200 for the obstacle ids)."""
     tau: float = 0.005
     """Soft target update rate τ (Eq. 18–19): ``θ⁻ ← τ·θ + (1 − τ)·θ⁻``."""
     target_update_interval: int = 1

@@ -41,7 +41,8 @@ class ReachEnv(gym.Env):
     its lattice ``detour_*``; ``mode``, ``max_steps``, ``success_radius_m``,
     ``min_target_distance_m``, ``max_target_distance_m``, ``max_step_m``, …), plus
     ``robot`` (``"scr3"``, ``"panda"`` or an ``m2acd.Robot``), ``ik_solver``
-    (``"auto"``, the default, | ``"decoupled"`` | ``"newton-mp"``), ``config`` (a full config dict/JSON to start from) and
+    (``"auto"``, the default, | ``"decoupled"`` | ``"newton-mp"``), ``config`` (a full config
+    dict/JSON to start from) and
     ``render_mode`` (``None`` or ``"rgb_array"``).
 
     Seeding follows gymnasium: ``reset(seed=s)`` reproduces the episode exactly (the Rust

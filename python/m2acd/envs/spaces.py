@@ -4,7 +4,8 @@ Action: ``Box(−1, 1, (3,), float32)``, the normalised Cartesian TCP displaceme
 ``max_step_m`` per axis). Observation: ``Box(low, high, (26,) or (42,), float32)`` with loose but finite
 physical bounds (gymnasium's checker flags infinite ones): joint angles within the limits
 ± 0.2 rad (continuous joints ± 4π), joint speeds ± 50 rad/s, positions within the workspace
-± 1 m, deltas within ± (the diagonal of the workspace grown by 1 m on every side + 2 m), previous action within [−1, 1].
+± 1 m, deltas within ± (the diagonal of the workspace grown by 1 m on every side + 2 m),
+previous action within [−1, 1].
 """
 
 from __future__ import annotations
